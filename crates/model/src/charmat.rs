@@ -1,0 +1,257 @@
+//! The exact characteristic matrix of the linearised state-dependent delay equation
+//! (MODEL.md section 4), its determinant, and Newton's method on it.
+//!
+//! With `E(l) = 1 - exp(-l tau0)`:
+//!
+//! ```text
+//! Delta(l) = [ M l^2 + C_a l + K_a + k_c E      -k_c (d0 / 2pi) E          ]
+//!            [ k_q E                            I l^2 + C_t l + K_t - k_q (d0 / 2pi) E ]
+//! ```
+//!
+//! where `k_c = zeta eps a n` and `k_q = eps a^2 n / 2`. This 2 x 2 matrix acts on the
+//! amplitudes `(X, Theta)`; the first-order 4 x 4 form in `(x, v, theta, w)` has the
+//! same roots (its determinant is `det Delta / (M I)`), so the 2 x 2 form is used.
+
+use crate::system::Model;
+use nalgebra::Matrix2;
+use std::f64::consts::PI;
+
+/// Complex double, as used by nalgebra and faer (both re-export `num_complex`).
+pub type C64 = nalgebra::Complex<f64>;
+
+/// The coefficients of `Delta(l)` for one parameter set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CharMatrix {
+    mass: f64,
+    c_a: f64,
+    ka: f64,
+    inertia: f64,
+    c_t: f64,
+    kt: f64,
+    tau0: f64,
+    k_cut: f64,
+    k_torque: f64,
+    /// `d0 / (2 pi)` (m/rad): chip change per radian of twist change.
+    lead: f64,
+}
+
+/// How a Newton polish on `det Delta` ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonOutcome {
+    /// Last iterate (1/s).
+    pub root: C64,
+    /// Number of Newton steps taken.
+    pub iterations: u32,
+    /// Whether the step fell below the tolerance.
+    pub converged: bool,
+    /// `|det Delta(root)|` relative to the sum of the magnitudes of its terms.
+    pub residual: f64,
+}
+
+impl CharMatrix {
+    /// The characteristic matrix of `model`'s parameters (it does not depend on N).
+    pub fn new(model: &Model) -> Self {
+        let p = &model.params;
+        let d = &model.derived;
+        CharMatrix {
+            mass: p.mass,
+            c_a: d.c_a,
+            ka: p.ka,
+            inertia: p.inertia,
+            c_t: d.c_t,
+            kt: p.kt,
+            tau0: d.tau0,
+            k_cut: d.k_cut,
+            k_torque: d.k_torque,
+            lead: d.d0 / (2.0 * PI),
+        }
+    }
+
+    /// Blade-passing delay `tau0` (s).
+    pub fn tau0(&self) -> f64 {
+        self.tau0
+    }
+
+    #[inline]
+    fn parts(&self, l: C64) -> Parts {
+        let e_m = (-l * self.tau0).exp();
+        let e = C64::new(1.0, 0.0) - e_m;
+        let de = e_m * self.tau0;
+        let px = (l * self.mass + self.c_a) * l + self.ka;
+        let dpx = l * (2.0 * self.mass) + self.c_a;
+        let pt = (l * self.inertia + self.c_t) * l + self.kt;
+        let dpt = l * (2.0 * self.inertia) + self.c_t;
+        Parts {
+            e,
+            de,
+            px,
+            dpx,
+            pt,
+            dpt,
+        }
+    }
+
+    /// `Delta(l)` as a 2 x 2 complex matrix (rows: axial, torsional; columns: X, Theta).
+    pub fn matrix(&self, l: C64) -> Matrix2<C64> {
+        let q = self.parts(l);
+        Matrix2::new(
+            q.px + q.e * self.k_cut,
+            -q.e * (self.k_cut * self.lead),
+            q.e * self.k_torque,
+            q.pt - q.e * (self.k_torque * self.lead),
+        )
+    }
+
+    /// `det Delta(l)` (N^2 m / rad units; only its zeros matter).
+    pub fn det(&self, l: C64) -> C64 {
+        self.det_and_derivative(l).0
+    }
+
+    /// `det Delta(l)` and `d det Delta / dl`.
+    ///
+    /// The `E^2` terms cancel exactly (`k_c * k_q * lead` appears in both products),
+    /// so `det = p_x p_t + E (k_c p_t - k_q lead p_x)`; using the cancelled form avoids
+    /// a catastrophic subtraction.
+    #[inline]
+    pub fn det_and_derivative(&self, l: C64) -> (C64, C64) {
+        let q = self.parts(l);
+        let kc = self.k_cut;
+        let kd = self.k_torque * self.lead;
+        let mix = q.pt * kc - q.px * kd;
+        let det = q.px * q.pt + q.e * mix;
+        let ddet = q.dpx * q.pt + q.px * q.dpt + q.de * mix + q.e * (q.dpt * kc - q.dpx * kd);
+        (det, ddet)
+    }
+
+    /// `|det Delta(l)|` divided by the sum of the magnitudes of its terms: a residual
+    /// that is 0 at a root and about machine epsilon for a root found to round-off.
+    pub fn relative_residual(&self, l: C64) -> f64 {
+        let q = self.parts(l);
+        let kc = self.k_cut;
+        let kd = self.k_torque * self.lead;
+        let det = q.px * q.pt + q.e * (q.pt * kc - q.px * kd);
+        let size = (q.px * q.pt).norm() + (q.e * q.pt * kc).norm() + (q.e * q.px * kd).norm();
+        if size > 0.0 {
+            det.norm() / size
+        } else {
+            det.norm()
+        }
+    }
+
+    /// Newton's method on `det Delta` from `l0`. Stops when the step is below
+    /// `tol * max(1, |l|)`, after `max_iter` steps, or as soon as the iterate is farther
+    /// than `leash` from `l0` (then it is not converged: the start was no root nearby).
+    pub fn newton(&self, l0: C64, tol: f64, max_iter: u32, leash: f64) -> NewtonOutcome {
+        let mut l = l0;
+        let mut converged = false;
+        let mut it = 0;
+        while it < max_iter {
+            let (f, df) = self.det_and_derivative(l);
+            if f == C64::new(0.0, 0.0) {
+                converged = true;
+                break;
+            }
+            let step = f / df;
+            if !(step.re.is_finite() && step.im.is_finite()) {
+                break;
+            }
+            l -= step;
+            it += 1;
+            if (l - l0).norm() > leash {
+                break;
+            }
+            if step.norm() <= tol * l.norm().max(1.0) {
+                converged = true;
+                break;
+            }
+        }
+        NewtonOutcome {
+            root: l,
+            iterations: it,
+            converged,
+            residual: self.relative_residual(l),
+        }
+    }
+
+    /// A null vector `(X, Theta)` of `Delta(l)` at a root `l`, from the row of larger
+    /// norm (so that it is well defined whichever entry vanishes).
+    pub fn null_vector(&self, l: C64) -> (C64, C64) {
+        let m = self.matrix(l);
+        let r0 = m[(0, 0)].norm_sqr() + m[(0, 1)].norm_sqr();
+        let r1 = m[(1, 0)].norm_sqr() + m[(1, 1)].norm_sqr();
+        let (a, b) = if r0 >= r1 {
+            (m[(0, 0)], m[(0, 1)])
+        } else {
+            (m[(1, 0)], m[(1, 1)])
+        };
+        // a X + b Theta = 0.
+        if a.norm() + b.norm() == 0.0 {
+            (C64::new(1.0, 0.0), C64::new(0.0, 0.0))
+        } else {
+            (b, -a)
+        }
+    }
+}
+
+struct Parts {
+    e: C64,
+    de: C64,
+    px: C64,
+    dpx: C64,
+    pt: C64,
+    dpt: C64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+
+    fn cm(w0: f64, omega0: f64) -> CharMatrix {
+        let p = Params {
+            w0,
+            omega0,
+            ..Params::default()
+        };
+        CharMatrix::new(&Model::with_modes(p, 1).unwrap())
+    }
+
+    #[test]
+    fn determinant_equals_matrix_determinant() {
+        let c = cm(30e3, 9.425);
+        for l in [C64::new(-0.05, 2.18), C64::new(3.0, 19.0), C64::new(-10.0, 100.0)] {
+            let d1 = c.det(l);
+            let d2 = c.matrix(l).determinant();
+            assert!((d1 - d2).norm() <= 1e-9 * d1.norm().max(d2.norm()), "{d1} vs {d2}");
+        }
+    }
+
+    #[test]
+    fn derivative_matches_finite_difference() {
+        let c = cm(20e3, 31.416);
+        let l = C64::new(-0.3, 2.0);
+        let h = 1e-6;
+        let fd = (c.det(l + h) - c.det(l - h)) / (2.0 * h);
+        let (_, d) = c.det_and_derivative(l);
+        assert!((fd - d).norm() < 1e-6 * d.norm());
+    }
+
+    #[test]
+    fn newton_finds_public_reference_roots() {
+        for (w0, om, re, im) in [
+            (30e3, 9.425, -0.051701, 2.185860),
+            (20e3, 31.416, -0.044315, 2.256036),
+            (30e3, 4.0, 3.586225, 19.028099),
+        ] {
+            let c = cm(w0, om);
+            let r = c.newton(C64::new(re, im), 1e-15, 50, 1.0);
+            assert!(r.converged);
+            assert!((r.root.re - re).abs() < 5e-7 && (r.root.im - im).abs() < 5e-7, "{}", r.root);
+            assert!(r.residual < 1e-13);
+            let (x, th) = c.null_vector(r.root);
+            let m = c.matrix(r.root);
+            let res = m * nalgebra::Vector2::new(x, th);
+            assert!(res.norm() < 1e-9 * m.norm() * (x.norm() + th.norm()));
+        }
+    }
+}

@@ -1,0 +1,24 @@
+//! The drillsweep model: a two-degree-of-freedom drill string with a regenerative,
+//! self-interrupting cutting law, reduced by Galerkin projection to a switched ODE of
+//! dimension N + 4 (see `MODEL.md`).
+//!
+//! The crate is organised as problem / solver / analysis:
+//! - [`params`]: parameters, validation, derived quantities;
+//! - [`galerkin`]: the projection matrices, one set per N;
+//! - [`system`]: the switched vector field and its Jacobian;
+//! - [`charmat`]: the exact characteristic matrix of the linearised delay equation;
+//! - [`stability`]: Galerkin eigenvalues, their verification and the stability verdict;
+//! - [`integrate`] and [`events`]: an adaptive Dormand-Prince 5(4) integrator with
+//!   dense output and event location.
+
+pub mod charmat;
+pub mod events;
+pub mod galerkin;
+pub mod integrate;
+pub mod params;
+pub mod stability;
+pub mod system;
+
+pub use galerkin::Galerkin;
+pub use params::{Derived, ParamError, Params};
+pub use system::{Model, Phase};

@@ -1,0 +1,354 @@
+//! Model parameters (MODEL.md section 1), their validation, and the derived quantities.
+//!
+//! All quantities are SI: N, m, kg, s, rad. The names of the fields are the names used
+//! everywhere else (CLI `--set NAME=VALUE`, TOML specs, Parquet columns), so they are
+//! part of the public contract.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// The physical parameters of the two-degree-of-freedom drill-string model.
+///
+/// Defaults are Table 1 of the paper (Nandakumar & Wiercigroch 2012/2013), with
+/// `W0 = 30 kN` and `Omega0 = 9.425 rad/s` (the first public reference point).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Axial stiffness `K_a` (N/m).
+    pub ka: f64,
+    /// Axial mass `M` (kg).
+    pub mass: f64,
+    /// Torsional stiffness `K_t` (N m/rad).
+    pub kt: f64,
+    /// Rotational inertia `I` (kg m^2).
+    pub inertia: f64,
+    /// Bit radius `a` (m).
+    pub a: f64,
+    /// Wear-flat length `l` (m).
+    pub l: f64,
+    /// Rock intrinsic specific energy `eps` (Pa).
+    pub eps: f64,
+    /// Contact stress `sigma` (Pa).
+    pub sigma: f64,
+    /// Friction coefficient `mu` (-).
+    pub mu: f64,
+    /// Cutter inclination `zeta` (-).
+    pub zeta: f64,
+    /// Axial damping ratio `xi` (-).
+    pub xi: f64,
+    /// Torsional damping ratio `kappa` (-).
+    pub kappa: f64,
+    /// Number of blades `n` (-), a whole number >= 1 (stored as `f64` so that it can be
+    /// set and swept by name like every other parameter).
+    pub blades: f64,
+    /// Bit geometry number `gamma` (-), > 1.
+    pub gamma: f64,
+    /// Weight on bit `W0` (N).
+    pub w0: f64,
+    /// Top-drive speed `Omega0` (rad/s).
+    pub omega0: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            ka: 5e5,
+            mass: 30667.0,
+            kt: 700.0,
+            inertia: 130.0,
+            a: 0.1,
+            l: 0.001,
+            eps: 50e6,
+            sigma: 70e6,
+            mu: 0.4,
+            zeta: 0.4,
+            xi: 0.02,
+            kappa: 0.03,
+            blades: 6.0,
+            gamma: 2.0,
+            w0: 30e3,
+            omega0: 9.425,
+        }
+    }
+}
+
+/// Largest number of Galerkin modes accepted; beyond it the surface modes are far
+/// stiffer than any use of the model needs, and the dense eigenproblem is slow.
+pub const MAX_MODES: usize = 512;
+
+/// Why a parameter set (or a parameter name) is rejected. Every variant names the
+/// field, the value and the rule.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// The name is not one of [`Params::NAMES`].
+    #[error("unknown parameter `{name}` (known: {known})", known = Params::NAMES.join(", "))]
+    UnknownName {
+        /// The name given.
+        name: String,
+    },
+    /// A parameter is NaN or infinite.
+    #[error("parameter `{field}` = {value} must be finite")]
+    NotFinite {
+        /// Parameter name.
+        field: &'static str,
+        /// Value given.
+        value: f64,
+    },
+    /// A parameter that must be strictly positive is not.
+    #[error("parameter `{field}` = {value} must be > 0")]
+    NotPositive {
+        /// Parameter name.
+        field: &'static str,
+        /// Value given.
+        value: f64,
+    },
+    /// `blades` is not a whole number >= 1.
+    #[error("parameter `blades` = {value} must be a whole number >= 1")]
+    BladesNotWhole {
+        /// Value given.
+        value: f64,
+    },
+    /// `gamma <= 1`.
+    #[error("parameter `gamma` = {value} must be > 1 (bit geometry number)")]
+    GammaNotAboveOne {
+        /// Value given.
+        value: f64,
+    },
+    /// `W0 <= F_f`: the weight on bit does not exceed the wear-flat friction force, so
+    /// there is no cutting steady state (`d0 <= 0`).
+    #[error(
+        "parameter `w0` = {w0} N must exceed the friction force F_f = sigma*a*l = {f_f} N: \
+         otherwise there is no cutting steady state (d0 <= 0)"
+    )]
+    NoCuttingSteadyState {
+        /// Weight on bit given (N).
+        w0: f64,
+        /// Friction force `F_f = sigma a l` (N).
+        f_f: f64,
+    },
+    /// The number of Galerkin modes is out of range.
+    #[error("`modes` = {value} must be a whole number in 1..={max}", max = MAX_MODES)]
+    Modes {
+        /// Value given.
+        value: f64,
+    },
+}
+
+impl Params {
+    /// The parameter names, in the canonical order used for columns and metadata.
+    pub const NAMES: [&'static str; 16] = [
+        "ka", "mass", "kt", "inertia", "a", "l", "eps", "sigma", "mu", "zeta", "xi", "kappa",
+        "blades", "gamma", "w0", "omega0",
+    ];
+
+    fn slot(&mut self, name: &str) -> Option<&mut f64> {
+        Some(match name {
+            "ka" => &mut self.ka,
+            "mass" => &mut self.mass,
+            "kt" => &mut self.kt,
+            "inertia" => &mut self.inertia,
+            "a" => &mut self.a,
+            "l" => &mut self.l,
+            "eps" => &mut self.eps,
+            "sigma" => &mut self.sigma,
+            "mu" => &mut self.mu,
+            "zeta" => &mut self.zeta,
+            "xi" => &mut self.xi,
+            "kappa" => &mut self.kappa,
+            "blades" => &mut self.blades,
+            "gamma" => &mut self.gamma,
+            "w0" => &mut self.w0,
+            "omega0" => &mut self.omega0,
+            _ => return None,
+        })
+    }
+
+    /// Sets the parameter called `name` (one of [`Params::NAMES`]) to `value` (SI units).
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
+        match self.slot(name) {
+            Some(s) => {
+                *s = value;
+                Ok(())
+            }
+            None => Err(ParamError::UnknownName {
+                name: name.to_string(),
+            }),
+        }
+    }
+
+    /// The value of the parameter called `name`, or `None` for an unknown name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        let mut copy = *self;
+        copy.slot(name).map(|v| *v)
+    }
+
+    /// `(name, value)` pairs in the order of [`Params::NAMES`].
+    pub fn entries(&self) -> [(&'static str, f64); 16] {
+        Self::NAMES.map(|n| (n, self.get(n).unwrap_or(f64::NAN)))
+    }
+
+    /// Checks the rules of MODEL.md section 1: every parameter finite and > 0, `blades`
+    /// whole, `gamma > 1` and `W0 > F_f`. The first violation found is returned.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (field, value) in self.entries() {
+            if !value.is_finite() {
+                return Err(ParamError::NotFinite { field, value });
+            }
+            if value <= 0.0 {
+                return Err(ParamError::NotPositive { field, value });
+            }
+        }
+        if self.blades.fract() != 0.0 || self.blades < 1.0 {
+            return Err(ParamError::BladesNotWhole { value: self.blades });
+        }
+        if self.gamma <= 1.0 {
+            return Err(ParamError::GammaNotAboveOne { value: self.gamma });
+        }
+        let f_f = self.sigma * self.a * self.l;
+        if self.w0 <= f_f {
+            return Err(ParamError::NoCuttingSteadyState { w0: self.w0, f_f });
+        }
+        Ok(())
+    }
+
+    /// The derived quantities. Meaningful only for parameters that pass
+    /// [`Params::validate`].
+    pub fn derived(&self) -> Derived {
+        Derived::new(self)
+    }
+}
+
+/// Checks a number of Galerkin modes given as a real number (from a spec or a flag).
+pub fn validate_modes(value: f64) -> Result<usize, ParamError> {
+    if value.is_finite() && value.fract() == 0.0 && value >= 1.0 && value <= MAX_MODES as f64 {
+        Ok(value as usize)
+    } else {
+        Err(ParamError::Modes { value })
+    }
+}
+
+/// Quantities derived from [`Params`]; computed here and nowhere else.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Derived {
+    /// Axial damping `C_a = 2 xi sqrt(K_a M)` (N s/m).
+    pub c_a: f64,
+    /// Torsional damping `C_t = 2 kappa sqrt(K_t I)` (N m s/rad).
+    pub c_t: f64,
+    /// Wear-flat friction force `F_f = sigma a l` (N).
+    pub f_f: f64,
+    /// Friction torque `T_f = mu a gamma F_f / 2` (N m).
+    pub t_f: f64,
+    /// Steady depth of cut per revolution `d0` (m).
+    pub d0: f64,
+    /// Steady penetration rate `V0 = Omega0 d0 / (2 pi)` (m/s).
+    pub v0: f64,
+    /// Steady chip per blade `c0 = d0 / n` (m).
+    pub c0: f64,
+    /// Steady twist `phi_s` (rad).
+    pub phi_s: f64,
+    /// Blade-passing delay `tau0 = 2 pi / (n Omega0)` (s).
+    pub tau0: f64,
+    /// Axial cutting stiffness `zeta eps a n` (N/m): the force per metre of chip per blade.
+    pub k_cut: f64,
+    /// Torque per metre of chip per blade `eps a^2 n / 2` (N m/m).
+    pub k_torque: f64,
+}
+
+impl Derived {
+    /// Computes every derived quantity of MODEL.md section 1.
+    pub fn new(p: &Params) -> Self {
+        let c_a = 2.0 * p.xi * (p.ka * p.mass).sqrt();
+        let c_t = 2.0 * p.kappa * (p.kt * p.inertia).sqrt();
+        let f_f = p.sigma * p.a * p.l;
+        let t_f = p.mu * p.a * p.gamma * f_f / 2.0;
+        let d0 = (p.w0 - f_f) / (p.zeta * p.a * p.eps + c_a * p.omega0 / (2.0 * PI));
+        let v0 = p.omega0 * d0 / (2.0 * PI);
+        let c0 = d0 / p.blades;
+        let phi_s = -(p.a * p.a * p.eps * d0 + p.mu * p.gamma * p.a * p.a * p.sigma * p.l
+            + 2.0 * c_t * p.omega0)
+            / (2.0 * p.kt);
+        let tau0 = 2.0 * PI / (p.blades * p.omega0);
+        Derived {
+            c_a,
+            c_t,
+            f_f,
+            t_f,
+            d0,
+            v0,
+            c0,
+            phi_s,
+            tau0,
+            k_cut: p.zeta * p.eps * p.a * p.blades,
+            k_torque: p.eps * p.a * p.a * p.blades / 2.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_steady_values() {
+        // MODEL.md section 4 table.
+        let d = Params::default().derived();
+        assert!((d.d0 - 0.0114574).abs() < 5e-8, "d0 = {}", d.d0);
+        assert!((d.phi_s - -4.73564).abs() < 5e-6, "phi_s = {}", d.phi_s);
+        let p = Params {
+            w0: 20e3,
+            omega0: 31.416,
+            ..Params::default()
+        };
+        let d = p.derived();
+        assert!((d.d0 - 0.0064205).abs() < 5e-8, "d0 = {}", d.d0);
+        assert!((d.phi_s - -3.50535).abs() < 5e-6, "phi_s = {}", d.phi_s);
+    }
+
+    #[test]
+    fn validation_names_field_value_and_rule() {
+        let mut p = Params::default();
+        p.w0 = 5000.0;
+        let e = p.validate().unwrap_err();
+        assert_eq!(
+            e,
+            ParamError::NoCuttingSteadyState {
+                w0: 5000.0,
+                f_f: 7000.0
+            }
+        );
+        assert!(e.to_string().contains("7000"));
+        p = Params::default();
+        p.xi = -1.0;
+        assert!(p.validate().unwrap_err().to_string().contains("`xi` = -1"));
+        p = Params::default();
+        p.blades = 2.5;
+        assert!(matches!(p.validate(), Err(ParamError::BladesNotWhole { .. })));
+        p = Params::default();
+        p.gamma = 1.0;
+        assert!(matches!(p.validate(), Err(ParamError::GammaNotAboveOne { .. })));
+        p = Params::default();
+        p.kt = f64::NAN;
+        assert!(matches!(p.validate(), Err(ParamError::NotFinite { field: "kt", .. })));
+        assert!(Params::default().validate().is_ok());
+    }
+
+    #[test]
+    fn set_and_get_by_name() {
+        let mut p = Params::default();
+        for (i, n) in Params::NAMES.iter().enumerate() {
+            p.set(n, i as f64 + 0.5).unwrap();
+        }
+        for (i, n) in Params::NAMES.iter().enumerate() {
+            assert_eq!(p.get(n), Some(i as f64 + 0.5));
+        }
+        assert!(matches!(p.set("W0", 1.0), Err(ParamError::UnknownName { .. })));
+    }
+
+    #[test]
+    fn modes_rule() {
+        assert_eq!(validate_modes(16.0), Ok(16));
+        assert!(validate_modes(0.0).is_err());
+        assert!(validate_modes(2.5).is_err());
+        assert!(validate_modes(1e9).is_err());
+    }
+}

@@ -1,0 +1,323 @@
+//! The switched vector field of MODEL.md section 3: one right-hand side and its
+//! analytic Jacobian, for both phases. Integration, the steady state, the Jacobian
+//! and the eigenvalues all go through this module.
+
+use crate::galerkin::Galerkin;
+use crate::params::{validate_modes, Derived, ParamError, Params};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+/// Index of the axial displacement `x` (m, positive downward) in the state.
+pub const X: usize = 0;
+/// Index of the axial velocity `v = x'` (m/s).
+pub const V: usize = 1;
+/// Index of the twist `theta` (rad) in the frame turning with the top drive.
+pub const THETA: usize = 2;
+/// Index of the twist rate `w = theta'` (rad/s); the bit speed is `Omega0 + w`.
+pub const W: usize = 3;
+/// Index of `a1 = Lbar(1)`, the surface height under the next blade (m).
+pub const A1: usize = 4;
+/// Index of the first sine coefficient `b_1` (m); `b_k` sits at `B + k - 1`.
+pub const B: usize = 5;
+
+/// Which boundary condition the surface PDE has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// The bit is in contact and cuts: `a0 = -x`.
+    Cutting,
+    /// Bit-bounce: no contact, no bit forces, `a0 = a1`.
+    Interrupted,
+}
+
+impl Phase {
+    /// Short name for tables and files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase::Cutting => "cutting",
+            Phase::Interrupted => "interrupted",
+        }
+    }
+}
+
+/// A validated parameter set with its derived quantities and the Galerkin matrices of
+/// its N: everything needed to evaluate the vector field.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The parameters (SI), already validated.
+    pub params: Params,
+    /// Derived quantities of `params`.
+    pub derived: Derived,
+    /// Shared Galerkin matrices of N modes.
+    pub galerkin: Arc<Galerkin>,
+}
+
+impl Model {
+    /// Validates `params` and pairs them with the matrices of `galerkin`.
+    pub fn new(params: Params, galerkin: Arc<Galerkin>) -> Result<Self, ParamError> {
+        params.validate()?;
+        Ok(Model {
+            derived: params.derived(),
+            params,
+            galerkin,
+        })
+    }
+
+    /// Convenience: validates `params` and `modes` and builds fresh matrices. Sweeps
+    /// should share one [`Galerkin`] per N instead.
+    pub fn with_modes(params: Params, modes: usize) -> Result<Self, ParamError> {
+        let n = validate_modes(modes as f64)?;
+        Self::new(params, Arc::new(Galerkin::new(n)))
+    }
+
+    /// Number of Galerkin modes N.
+    pub fn modes(&self) -> usize {
+        self.galerkin.modes()
+    }
+
+    /// State dimension N + 4.
+    pub fn dim(&self) -> usize {
+        self.galerkin.dim()
+    }
+
+    /// Contact function `g_c = a1 + x` (m): the chip per blade while positive.
+    #[inline]
+    pub fn contact(u: &[f64]) -> f64 {
+        u[A1] + u[X]
+    }
+
+    /// Bit speed `Omega0 + w` (rad/s).
+    #[inline]
+    pub fn bit_speed(&self, u: &[f64]) -> f64 {
+        self.params.omega0 + u[W]
+    }
+
+    /// The steady cutting state of MODEL.md section 3, exact for every N:
+    /// `x = v = w = 0`, `theta = phi_s`, `a1 = c0`, `b = 0`.
+    pub fn steady_state_into(&self, u: &mut [f64]) {
+        u.fill(0.0);
+        u[THETA] = self.derived.phi_s;
+        u[A1] = self.derived.c0;
+    }
+
+    /// The steady state as a new vector.
+    pub fn steady_state(&self) -> Vec<f64> {
+        let mut u = vec![0.0; self.dim()];
+        self.steady_state_into(&mut u);
+        u
+    }
+
+    /// The right-hand side `du = f_phase(u)` (SI units per second). Allocation-free.
+    pub fn rhs(&self, phase: Phase, u: &[f64], du: &mut [f64]) {
+        let p = &self.params;
+        let d = &self.derived;
+        let g = &*self.galerkin;
+        let n = g.modes();
+        let nb = n - 1;
+        let (x, v, th, w, a1) = (u[X], u[V], u[THETA], u[W], u[A1]);
+        let b = &u[B..B + nb];
+        let omega = p.blades * (p.omega0 + w) / (2.0 * PI);
+
+        let (f_bit, t_bit) = match phase {
+            Phase::Cutting => {
+                let chip = (a1 + x).max(0.0);
+                (d.k_cut * chip + d.f_f, d.k_torque * chip + d.t_f)
+            }
+            Phase::Interrupted => (0.0, 0.0),
+        };
+        du[X] = v;
+        du[V] = (p.w0 - d.c_a * (v + d.v0) - p.ka * x - f_bit) / p.mass;
+        du[THETA] = w;
+        du[W] = (-d.c_t * (w + p.omega0) - p.kt * th - t_bit) / p.inertia;
+
+        let dq = &mut du[A1..A1 + n];
+        match phase {
+            Phase::Cutting => {
+                let cq = d.v0 - omega * (a1 + x);
+                for j in 0..n {
+                    let row = &g.cut_t[j * nb..(j + 1) * nb];
+                    dq[j] = v * g.cut_p[j] + cq * g.cut_q[j] - omega * dot(row, b);
+                }
+            }
+            Phase::Interrupted => {
+                for j in 0..n {
+                    let row = &g.int_t[j * nb..(j + 1) * nb];
+                    dq[j] = d.v0 * g.int_q[j] - omega * dot(row, b);
+                }
+            }
+        }
+    }
+
+    /// The analytic Jacobian `df_phase/du` at `u`, written through `set(row, col, value)`
+    /// for every entry (zeros included), so that it can fill any dense matrix type.
+    /// In the cutting phase it is the derivative for `g_c > 0`.
+    pub fn jacobian(&self, phase: Phase, u: &[f64], mut set: impl FnMut(usize, usize, f64)) {
+        let p = &self.params;
+        let d = &self.derived;
+        let g = &*self.galerkin;
+        let n = g.modes();
+        let nb = n - 1;
+        let dim = n + 4;
+        for i in 0..dim {
+            for j in 0..dim {
+                set(i, j, 0.0);
+            }
+        }
+        let (x, w, a1) = (u[X], u[W], u[A1]);
+        let b = &u[B..B + nb];
+        let omega = p.blades * (p.omega0 + w) / (2.0 * PI);
+        let domega = p.blades / (2.0 * PI);
+        let cutting = phase == Phase::Cutting;
+        let (kc, kq) = if cutting {
+            (d.k_cut, d.k_torque)
+        } else {
+            (0.0, 0.0)
+        };
+
+        set(X, V, 1.0);
+        set(V, X, -(p.ka + kc) / p.mass);
+        set(V, V, -d.c_a / p.mass);
+        set(V, A1, -kc / p.mass);
+        set(THETA, W, 1.0);
+        set(W, X, -kq / p.inertia);
+        set(W, THETA, -p.kt / p.inertia);
+        set(W, W, -d.c_t / p.inertia);
+        set(W, A1, -kq / p.inertia);
+
+        for j in 0..n {
+            let r = A1 + j;
+            if cutting {
+                let row = &g.cut_t[j * nb..(j + 1) * nb];
+                set(r, X, -omega * g.cut_q[j]);
+                set(r, V, g.cut_p[j]);
+                set(r, W, -domega * ((a1 + x) * g.cut_q[j] + dot(row, b)));
+                set(r, A1, -omega * g.cut_q[j]);
+                for k in 0..nb {
+                    set(r, B + k, -omega * row[k]);
+                }
+            } else {
+                let row = &g.int_t[j * nb..(j + 1) * nb];
+                set(r, W, -domega * dot(row, b));
+                for k in 0..nb {
+                    set(r, B + k, -omega * row[k]);
+                }
+            }
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn params_strategy() -> impl Strategy<Value = Params> {
+        (
+            (1e5f64..2e6, 1e4f64..1e5, 100f64..3000.0, 50f64..500.0),
+            (0.05f64..0.2, 1e-4f64..3e-3, 1e7f64..2e8, 1e7f64..2e8),
+            (0.1f64..0.9, 0.1f64..0.9, 0.005f64..0.2, 0.005f64..0.2),
+            (1u32..=12, 1.1f64..4.0, 1.5f64..20.0, 0.5f64..60.0),
+        )
+            .prop_map(|((ka, mass, kt, inertia), (a, l, eps, sigma), (mu, zeta, xi, kappa), (n, gamma, wf, omega0))| {
+                let f_f = sigma * a * l;
+                Params {
+                    ka,
+                    mass,
+                    kt,
+                    inertia,
+                    a,
+                    l,
+                    eps,
+                    sigma,
+                    mu,
+                    zeta,
+                    xi,
+                    kappa,
+                    blades: n as f64,
+                    gamma,
+                    w0: f_f * wf,
+                    omega0,
+                }
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        #[test]
+        fn steady_state_residual_is_roundoff(p in params_strategy(), n in 1usize..=64) {
+            let m = Model::with_modes(p, n).unwrap();
+            let u = m.steady_state();
+            let mut du = vec![f64::NAN; m.dim()];
+            m.rhs(Phase::Cutting, &u, &mut du);
+            // Scale of each equation: the largest term that cancels in it.
+            let d = &m.derived;
+            let sv = p.w0 / p.mass;
+            let sw = (p.kt * d.phi_s.abs()) / p.inertia;
+            let sq = d.v0 * 4.0;
+            prop_assert!(du[X] == 0.0 && du[THETA] == 0.0);
+            prop_assert!(du[V].abs() <= 1e-13 * sv, "v' = {} (scale {})", du[V], sv);
+            prop_assert!(du[W].abs() <= 1e-13 * sw, "w' = {} (scale {})", du[W], sw);
+            for j in 0..n {
+                prop_assert!(du[A1 + j].abs() <= 1e-12 * sq, "q'_{} = {} (scale {})", j, du[A1 + j], sq);
+            }
+        }
+
+        #[test]
+        fn jacobian_matches_central_differences(
+            p in params_strategy(),
+            n in 1usize..=24,
+            seed in proptest::collection::vec(-1.0f64..1.0, 80),
+            cutting in any::<bool>(),
+        ) {
+            let m = Model::with_modes(p, n).unwrap();
+            let dim = m.dim();
+            let phase = if cutting { Phase::Cutting } else { Phase::Interrupted };
+            // A state near the steady state, perturbed on every component, with the
+            // contact kept open (g_c > 0) so that the cutting field is smooth there.
+            let mut u = m.steady_state();
+            let c0 = m.derived.c0;
+            let scale: Vec<f64> = (0..dim).map(|i| match i {
+                X => 0.3 * c0,
+                V => 0.3 * c0 * p.omega0,
+                THETA => 0.5,
+                W => 0.3 * p.omega0,
+                _ => 0.3 * c0,
+            }).collect();
+            for i in 0..dim {
+                u[i] += scale[i] * seed[i];
+            }
+            u[A1] = u[A1].max(-u[X] + 0.2 * c0);
+            let mut jac = vec![0.0; dim * dim];
+            m.jacobian(phase, &u, |i, j, v| jac[i * dim + j] = v);
+            let (mut fp, mut fm) = (vec![0.0; dim], vec![0.0; dim]);
+            // Every term of the field is at most bilinear in the state, so central
+            // differences are exact up to round-off for any step: a large step keeps
+            // the round-off (from terms such as W0 / M that cancel) small.
+            for j in 0..dim {
+                let h = 1e-3 * scale[j];
+                let (mut up, mut um) = (u.clone(), u.clone());
+                up[j] += h;
+                um[j] -= h;
+                m.rhs(phase, &up, &mut fp);
+                m.rhs(phase, &um, &mut fm);
+                for i in 0..dim {
+                    let fd = (fp[i] - fm[i]) / (2.0 * h);
+                    let an = jac[i * dim + j];
+                    // Row scale: the largest analytic entry times its column scale.
+                    let row_scale: f64 = (0..dim).map(|k| (jac[i * dim + k] * scale[k]).abs()).fold(0.0, f64::max);
+                    prop_assert!(
+                        ((fd - an) * scale[j]).abs() <= 1e-7 * row_scale + 1e-300,
+                        "J[{}][{}]: analytic {} vs FD {}", i, j, an, fd
+                    );
+                }
+            }
+        }
+    }
+}

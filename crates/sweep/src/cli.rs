@@ -1,0 +1,102 @@
+//! The `drillsweep` command line: definitions (clap) and parsing of the shared flags.
+//! The commands themselves live in [`crate::commands`].
+
+use crate::error::{Error, Result};
+use clap::{Args, Parser, Subcommand};
+use drillsweep_model::params::validate_modes;
+use drillsweep_model::Params;
+
+/// drillsweep: bifurcation and parameter-sweep engine for drill-string vibrations.
+#[derive(Debug, Parser)]
+#[command(name = "drillsweep", version, about, long_about = None)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Linear stability of the steady cutting state at one point.
+    Stability(StabilityArgs),
+}
+
+/// The parameters of one point: W0, Omega0, N and any override by name.
+#[derive(Debug, Clone, Args)]
+pub struct PointArgs {
+    /// Weight on bit W0 (N).
+    #[arg(long, value_name = "N")]
+    pub w0: Option<f64>,
+    /// Top-drive speed Omega0 (rad/s).
+    #[arg(long, value_name = "RAD_PER_S")]
+    pub omega0: Option<f64>,
+    /// Number of Galerkin modes N (state dimension N + 4).
+    #[arg(long, default_value_t = 16, value_name = "N")]
+    pub modes: u32,
+    /// Override a model parameter by name, in SI units (repeatable), e.g. `--set xi=0.05`.
+    /// Names: ka, mass, kt, inertia, a, l, eps, sigma, mu, zeta, xi, kappa, blades,
+    /// gamma, w0, omega0.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl PointArgs {
+    /// The resolved, validated parameters and N: the defaults of MODEL.md, then every
+    /// `--set` in order, then `--w0` and `--omega0`.
+    pub fn resolve(&self) -> Result<(Params, usize)> {
+        let mut p = Params::default();
+        for s in &self.set {
+            let (name, value) = parse_assignment(s)?;
+            p.set(name, value)?;
+        }
+        if let Some(w0) = self.w0 {
+            p.w0 = w0;
+        }
+        if let Some(om) = self.omega0 {
+            p.omega0 = om;
+        }
+        p.validate()?;
+        let n = validate_modes(self.modes as f64)?;
+        Ok((p, n))
+    }
+}
+
+/// Splits `NAME=VALUE` with a finite real VALUE.
+pub fn parse_assignment(s: &str) -> Result<(&str, f64)> {
+    let bad = |rule: &str| Error::Flag {
+        flag: "--set",
+        value: s.to_string(),
+        rule: rule.to_string(),
+    };
+    let (name, value) = s
+        .split_once('=')
+        .ok_or_else(|| bad("expected NAME=VALUE, e.g. xi=0.05"))?;
+    let name = name.trim();
+    let v: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| bad("VALUE must be a real number in SI units"))?;
+    if Params::NAMES.contains(&name) {
+        Ok((name, v))
+    } else {
+        Err(drillsweep_model::ParamError::UnknownName {
+            name: name.to_string(),
+        }
+        .into())
+    }
+}
+
+/// `drillsweep stability`.
+#[derive(Debug, Clone, Args)]
+pub struct StabilityArgs {
+    /// The point.
+    #[command(flatten)]
+    pub point: PointArgs,
+    /// A verified root with Re > TOL (1/s) counts as unstable.
+    #[arg(long, default_value_t = 1e-9, value_name = "TOL")]
+    pub tolerance: f64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}

@@ -20,6 +20,28 @@ pub struct Cli {
 pub enum Command {
     /// Linear stability of the steady cutting state at one point.
     Stability(StabilityArgs),
+    /// Run a sweep spec over its grid and write a Parquet map.
+    Run(RunArgs),
+}
+
+/// `drillsweep run`.
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// The sweep spec (TOML). Without one, the embedded NW2013 stability map runs.
+    #[arg(value_name = "SPEC")]
+    pub spec: Option<std::path::PathBuf>,
+    /// Write here instead of `[output].path`.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<std::path::PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "K")]
+    pub threads: Option<usize>,
+    /// Complete an interrupted run, reusing its finished chunks.
+    #[arg(long)]
+    pub resume: bool,
+    /// No progress bar.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
 }
 
 /// The parameters of one point: W0, Omega0, N and any override by name.

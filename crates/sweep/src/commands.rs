@@ -1,7 +1,7 @@
 //! The commands behind the CLI. Each takes its parsed arguments and writes its output
 //! to a writer, so that it can be tested without a process.
 
-use crate::cli::{Cli, Command, StabilityArgs};
+use crate::cli::{Cli, Command, RunArgs, StabilityArgs};
 use crate::error::{Error, Result};
 use crate::report::StabilityReport;
 use drillsweep_model::stability::{StabilityOptions, Workspace};
@@ -12,6 +12,7 @@ use std::io::Write;
 pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
     match cli.command {
         Command::Stability(a) => stability(&a, out),
+        Command::Run(a) => run_sweep(&a, out),
     }
 }
 
@@ -44,4 +45,59 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<()> {
     } else {
         write_out(out, &report.table())
     }
+}
+
+/// Reads and validates a spec file (or the embedded default).
+pub fn load_plan(path: Option<&std::path::Path>) -> Result<crate::spec::Plan> {
+    let (name, text) = match path {
+        Some(p) => (
+            p.display().to_string(),
+            std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?,
+        ),
+        None => (
+            crate::spec::DEFAULT_SPEC_PATH.to_string(),
+            crate::spec::DEFAULT_SPEC.to_string(),
+        ),
+    };
+    crate::spec::plan_from_str(&text).map_err(|e| Error::Spec {
+        path: name,
+        message: e.to_string(),
+    })
+}
+
+/// `drillsweep run`: a whole sweep to one Parquet file.
+pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
+    if a.threads == Some(0) {
+        return Err(Error::Flag {
+            flag: "--threads",
+            value: "0".into(),
+            rule: "must be >= 1".into(),
+        });
+    }
+    let plan = load_plan(a.spec.as_deref())?;
+    let opts = crate::runner::RunOptions {
+        threads: a.threads,
+        resume: a.resume,
+        progress: !a.quiet,
+        output: a.output.clone(),
+        ..Default::default()
+    };
+    let s = crate::runner::run(&plan, &opts)?;
+    let mut msg = format!(
+        "{}: {} points ({} ok, {} invalid_params, {} failed",
+        s.output.display(),
+        s.points,
+        s.ok,
+        s.invalid,
+        s.failed
+    );
+    if plan.stability.is_some() {
+        msg.push_str(&format!(", {} stable", s.stable));
+    }
+    msg.push_str(&format!(") in {:.2} s on {} threads", s.seconds, s.threads));
+    if s.reused_chunks > 0 {
+        msg.push_str(&format!("; resumed: {} of {} chunks reused", s.reused_chunks, s.reused_chunks + s.computed_chunks));
+    }
+    msg.push('\n');
+    write_out(out, &msg)
 }

@@ -7,6 +7,12 @@
 pub mod cli;
 pub mod commands;
 pub mod error;
+pub mod grid;
+pub mod progress;
 pub mod report;
+pub mod row;
+pub mod runner;
+pub mod sink;
+pub mod spec;
 
 pub use error::{Error, Result};

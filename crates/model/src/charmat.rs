@@ -51,8 +51,12 @@ pub struct NewtonOutcome {
 impl CharMatrix {
     /// The characteristic matrix of `model`'s parameters (it does not depend on N).
     pub fn new(model: &Model) -> Self {
-        let p = &model.params;
-        let d = &model.derived;
+        Self::from_params(&model.params, &model.derived)
+    }
+
+    /// The characteristic matrix of parameters `p` with derived quantities `d`
+    /// (`d = p.derived()`; `p` should be valid).
+    pub fn from_params(p: &crate::params::Params, d: &crate::params::Derived) -> Self {
         CharMatrix {
             mass: p.mass,
             c_a: d.c_a,
@@ -100,6 +104,18 @@ impl CharMatrix {
             q.e * self.k_torque,
             q.pt - q.e * (self.k_torque * self.lead),
         )
+    }
+
+    /// `d det Delta(l) / d lead`, where `lead = d0 / (2 pi)` (m/rad) is the only place
+    /// where the weight on bit enters (`d lead / d W0 = lead / (W0 - F_f)`).
+    pub fn det_lead_derivative(&self, l: C64) -> C64 {
+        let q = self.parts(l);
+        -(q.e * q.px * self.k_torque)
+    }
+
+    /// `d0 / (2 pi)` (m/rad).
+    pub fn lead(&self) -> f64 {
+        self.lead
     }
 
     /// `det Delta(l)` (N^2 m / rad units; only its zeros matter).

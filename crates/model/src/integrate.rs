@@ -71,6 +71,14 @@ pub trait System {
     }
     /// Switching functions g_i(t, y) written into g (len n_events). Must not allocate.
     fn switching(&self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+    /// The components of y that [`System::switching`] reads, if only a few: during the
+    /// event scan of a step the dense output then evaluates just these, and the other
+    /// entries of the y given to `switching` are unspecified. `None` (the default)
+    /// evaluates every component.
+    fn switching_inputs(&self) -> Option<&[usize]> {
+        None
+    }
+
     /// Which crossings of g_i to report: +1 rising only, -1 falling only, 0 both.
     fn event_direction(&self, _i: usize) -> i8 {
         0
@@ -97,7 +105,9 @@ pub enum EventAction {
 pub struct Options {
     /// Relative tolerance.
     pub rtol: f64,
-    /// Absolute tolerance (units of y).
+    /// Absolute tolerance (units of y). Component `i` uses `atol * scale_i`, where the
+    /// scales are 1 unless set with [`Dopri5::set_atol_scale`] (for states that mix
+    /// units, e.g. metres and radians).
     pub atol: f64,
     /// Initial step (s); `None` selects it automatically (Hairer's `hinit`).
     pub h0: Option<f64>,
@@ -224,6 +234,23 @@ impl Dense {
     }
 }
 
+impl Dense {
+    /// As [`Dense::eval`], for the listed components of `out` only.
+    fn eval_components(&self, t: f64, out: &mut [f64], comps: &[usize]) {
+        let h = self.t1 - self.t0;
+        let th = (t - self.t0) / h;
+        let th1 = (self.t1 - t) / h;
+        for &i in comps {
+            let q = th * th1 * (self.r3[i] + th * (self.r4[i] + th1 * self.r5[i]));
+            out[i] = if th <= 0.5 {
+                self.y0[i] + th * self.r2[i] + q
+            } else {
+                self.y1[i] - th1 * self.r2[i] + q
+            };
+        }
+    }
+}
+
 /// Fixed-interval observer sampling driven from the dense output.
 struct Sampler {
     t0: f64,
@@ -265,6 +292,8 @@ pub struct Dopri5 {
     y_tmp: Vec<f64>,
     dense: Dense,
     loc: EventLocator,
+    /// Per-component multipliers of `Options::atol` (all 1 by default).
+    atol_scale: Vec<f64>,
 }
 
 fn all_finite(v: &[f64]) -> bool {
@@ -298,6 +327,23 @@ impl Dopri5 {
                 r5: z(),
             },
             loc: EventLocator::new(n_events),
+            atol_scale: vec![1.0; dim],
+        }
+    }
+
+    /// Sets the per-component scales of the absolute tolerance: component `i` is then
+    /// controlled with `atol * scale[i] + rtol * |y_i|` (units of `y_i`). `None` restores
+    /// all scales to 1. The setting persists across [`Dopri5::solve`] calls.
+    ///
+    /// # Panics
+    /// If `scale` does not have the dimension given to [`Dopri5::new`] (a programmer error).
+    pub fn set_atol_scale(&mut self, scale: Option<&[f64]>) {
+        match scale {
+            Some(s) => {
+                assert_eq!(s.len(), self.dim, "atol scale dimension mismatch");
+                self.atol_scale.copy_from_slice(s);
+            }
+            None => self.atol_scale.fill(1.0),
         }
     }
 
@@ -423,8 +469,12 @@ impl Dopri5 {
 
             let n_hits = if n_ev > 0 {
                 let (sr, dense, buf): (&S, _, _) = (sys, &self.dense, &mut self.y_tmp);
+                let inputs = sr.switching_inputs();
                 let mut eval = |ts: f64, g: &mut [f64]| {
-                    dense.eval(ts, buf);
+                    match inputs {
+                        Some(c) => dense.eval_components(ts, buf, c),
+                        None => dense.eval(ts, buf),
+                    }
                     sr.switching(ts, buf, g);
                 };
                 self.loc
@@ -478,14 +528,21 @@ impl Dopri5 {
     /// Leaves the 5th-order result in y_new, f(t+h, y_new) in k7; returns the RMS error norm.
     fn attempt<S: System>(&mut self, sys: &S, t: f64, h: f64, y: &[f64], opts: &Options) -> f64 {
         let n = self.dim;
-        let (k1, k2, k3, k4, k5) = (
-            &self.k1,
-            &mut self.k2,
-            &mut self.k3,
-            &mut self.k4,
-            &mut self.k5,
+        // Slices of exactly n elements, so that the loops below need no bounds checks.
+        let (y, k1, k2, k3, k4, k5) = (
+            &y[..n],
+            &self.k1[..n],
+            &mut self.k2[..n],
+            &mut self.k3[..n],
+            &mut self.k4[..n],
+            &mut self.k5[..n],
         );
-        let (k6, k7, ys, yn) = (&mut self.k6, &mut self.k7, &mut self.ys, &mut self.y_new);
+        let (k6, k7) = (&mut self.k6[..n], &mut self.k7[..n]);
+        let (ys, yn, ascale) = (
+            &mut self.ys[..n],
+            &mut self.y_new[..n],
+            &self.atol_scale[..n],
+        );
         for i in 0..n {
             ys[i] = y[i] + h * A21 * k1[i];
         }
@@ -516,7 +573,7 @@ impl Dopri5 {
         for i in 0..n {
             let e =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let sc = opts.atol + opts.rtol * y[i].abs().max(yn[i].abs());
+            let sc = opts.atol * ascale[i] + opts.rtol * y[i].abs().max(yn[i].abs());
             sum += (e / sc) * (e / sc);
         }
         (sum / n.max(1) as f64).sqrt()
@@ -524,19 +581,35 @@ impl Dopri5 {
 
     /// Dense-output coefficients (contd5) for the accepted step [t, t_new] of size h (s).
     fn build_dense(&mut self, t: f64, t_new: f64, h: f64, y: &[f64]) {
+        let n = self.dim;
         let d = &mut self.dense;
-        let (k1, k3, k4, k5, k6, k7) = (&self.k1, &self.k3, &self.k4, &self.k5, &self.k6, &self.k7);
+        let (k1, k3, k4, k5, k6, k7) = (
+            &self.k1[..n],
+            &self.k3[..n],
+            &self.k4[..n],
+            &self.k5[..n],
+            &self.k6[..n],
+            &self.k7[..n],
+        );
+        let (y, y_new) = (&y[..n], &self.y_new[..n]);
+        let (y0, y1, r2, r3) = (
+            &mut d.y0[..n],
+            &mut d.y1[..n],
+            &mut d.r2[..n],
+            &mut d.r3[..n],
+        );
+        let (r4, r5) = (&mut d.r4[..n], &mut d.r5[..n]);
         d.t0 = t;
         d.t1 = t_new;
-        for i in 0..self.dim {
-            let ydiff = self.y_new[i] - y[i];
+        for i in 0..n {
+            let ydiff = y_new[i] - y[i];
             let bspl = h * k1[i] - ydiff;
-            d.y0[i] = y[i];
-            d.y1[i] = self.y_new[i];
-            d.r2[i] = ydiff;
-            d.r3[i] = bspl;
-            d.r4[i] = ydiff - h * k7[i] - bspl;
-            d.r5[i] =
+            y0[i] = y[i];
+            y1[i] = y_new[i];
+            r2[i] = ydiff;
+            r3[i] = bspl;
+            r4[i] = ydiff - h * k7[i] - bspl;
+            r5[i] =
                 h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
         }
     }
@@ -554,7 +627,8 @@ impl Dopri5 {
     ) -> f64 {
         let n = self.dim;
         let inv_n = 1.0 / n.max(1) as f64;
-        let sk = |i: usize| opts.atol + opts.rtol * y[i].abs();
+        let scale = &self.atol_scale;
+        let sk = |i: usize| opts.atol * scale[i] + opts.rtol * y[i].abs();
         let (mut dnf, mut dny) = (0.0, 0.0);
         for i in 0..n {
             dnf += (self.k1[i] / sk(i)).powi(2) * inv_n;
@@ -844,6 +918,41 @@ mod tests {
         let (r, _, _) = run(&mut sqrt, &mut y, 1.0, &Options::default(), None);
         let ok = matches!(r.termination, Termination::NonFinite { t } if t <= 0.5);
         assert!(ok && y[0].is_finite(), "{r:?}");
+    }
+
+    #[test]
+    fn atol_scale_is_per_component() {
+        // y0 ~ 1 is controlled by atol = 1e-6; the faster y1 ~ 1e-9 sits far below atol
+        // and is uncontrolled, unless its atol is scaled down to 1e-18.
+        let sys = || {
+            fs(2, false, |_, y, d| {
+                d[0] = -y[0];
+                d[1] = -3.0 * y[1];
+            })
+        };
+        let o = Options {
+            rtol: 1e-14,
+            atol: 1e-6,
+            ..Options::default()
+        };
+        let mut solver = Dopri5::new(2, 0);
+        let run = |s: &mut Dopri5| {
+            let mut y = [1.0, 1e-9];
+            let (mut ev, mut obs) = (Vec::new(), |_: f64, _: &[f64]| {});
+            let r = s.solve(&mut sys(), 0.0, &mut y, 1.0, &o, &mut ev, None, &mut obs);
+            let e1 = ((y[1] - 1e-9 * (-3f64).exp()) / 1e-9).abs();
+            (r.stats.accepted, e1)
+        };
+        let (steps_plain, e1_plain) = run(&mut solver);
+        solver.set_atol_scale(Some(&[1.0, 1e-12]));
+        let (steps_scaled, e1) = run(&mut solver);
+        assert!(
+            steps_scaled > 2 * steps_plain,
+            "{steps_scaled} vs {steps_plain}"
+        );
+        assert!(e1 < 1e-8 && e1 < 1e-3 * e1_plain, "{e1} vs {e1_plain}");
+        solver.set_atol_scale(None);
+        assert_eq!(run(&mut solver), (steps_plain, e1_plain));
     }
 
     #[test]

@@ -11,11 +11,13 @@
 //! - [`integrate`] and [`events`]: an adaptive Dormand-Prince 5(4) integrator with
 //!   dense output and event location.
 
+pub mod boundary;
 pub mod charmat;
 pub mod events;
 pub mod galerkin;
 pub mod integrate;
 pub mod params;
+pub mod simulate;
 pub mod stability;
 pub mod system;
 

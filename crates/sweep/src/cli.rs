@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
 use drillsweep_model::params::validate_modes;
 use drillsweep_model::Params;
 
@@ -20,6 +21,9 @@ pub struct Cli {
 pub enum Command {
     /// Linear stability of the steady cutting state at one point.
     Stability(StabilityArgs),
+    /// Simulate one point from a perturbed steady state: bit-bounce, re-contact and
+    /// stick-slip onset, located on the dense output.
+    Simulate(SimulateArgs),
     /// Run a sweep spec over its grid and write a Parquet map.
     Run(RunArgs),
 }
@@ -121,4 +125,43 @@ pub struct StabilityArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `drillsweep simulate`.
+#[derive(Debug, Clone, Args)]
+pub struct SimulateArgs {
+    /// The point.
+    #[command(flatten)]
+    pub point: PointArgs,
+    /// Initial axial speed offset dv (m/s).
+    #[arg(long, value_name = "M_PER_S", allow_negative_numbers = true)]
+    pub dv: Option<f64>,
+    /// Initial bit speed offset dw (rad/s).
+    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    pub dw: Option<f64>,
+    /// Initial axial position offset dx (m, positive downward).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub dx: Option<f64>,
+    /// Start along the real part of the leading eigenvector instead, scaled so that
+    /// max(|dx|, a |dtheta|) = AMPLITUDE * c0 (-). Conflicts with --dx, --dv, --dw.
+    #[arg(long, value_name = "AMPLITUDE", allow_negative_numbers = true,
+          conflicts_with_all = ["dx", "dv", "dw"])]
+    pub eigenvector: Option<f64>,
+    /// End time of the run (s).
+    #[arg(long, default_value_t = 100.0, value_name = "S")]
+    pub horizon: f64,
+    /// Relative tolerance of the integrator (the absolute one, relative to the state
+    /// scales c0, V0, c0/a, V0/a, is the same number).
+    #[arg(long, default_value_t = 1e-8, value_name = "RTOL")]
+    pub rtol: f64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the trajectory (t, every state variable, phase, chip, bit_speed) to this
+    /// Parquet file.
+    #[arg(long, value_name = "PATH")]
+    pub trajectory: Option<PathBuf>,
+    /// Trajectory sampling interval (s); needs --trajectory. Default 0.01 s.
+    #[arg(long, value_name = "S")]
+    pub sample_dt: Option<f64>,
 }

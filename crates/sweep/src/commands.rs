@@ -1,9 +1,10 @@
 //! The commands behind the CLI. Each takes its parsed arguments and writes its output
 //! to a writer, so that it can be tested without a process.
 
-use crate::cli::{Cli, Command, RunArgs, StabilityArgs};
+use crate::cli::{Cli, Command, RunArgs, SimulateArgs, StabilityArgs};
 use crate::error::{Error, Result};
-use crate::report::StabilityReport;
+use crate::report::{params_map, SimulateReport, StabilityReport};
+use drillsweep_model::simulate::{Perturbation, SimError, SimOptions, Simulator, Trajectory};
 use drillsweep_model::stability::{StabilityOptions, Workspace};
 use drillsweep_model::Model;
 use std::io::Write;
@@ -12,6 +13,7 @@ use std::io::Write;
 pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
     match cli.command {
         Command::Stability(a) => stability(&a, out),
+        Command::Simulate(a) => simulate(&a, out),
         Command::Run(a) => run_sweep(&a, out),
     }
 }
@@ -100,4 +102,108 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     }
     msg.push('\n');
     write_out(out, &msg)
+}
+
+/// Default trajectory sampling interval (s) of `drillsweep simulate --trajectory`.
+pub const DEFAULT_SAMPLE_DT: f64 = 0.01;
+
+/// Maps a simulation setup error to the flag that caused it.
+fn sim_flag_error(e: SimError, a: &SimulateArgs) -> Error {
+    let flag = |field: &str| -> &'static str {
+        match field {
+            "horizon" => "--horizon",
+            "rtol" | "atol" => "--rtol",
+            "sample_dt" => "--sample-dt",
+            "dx" => "--dx",
+            "dv" => "--dv",
+            "dw" => "--dw",
+            "eigenvector" => "--eigenvector",
+            _ => "--modes",
+        }
+    };
+    let (f, value) = match &e {
+        SimError::Option { field, value, .. } | SimError::Perturbation { field, value, .. } => {
+            (flag(field), value.to_string())
+        }
+        SimError::NoInitialRotation { .. } => ("--dw", a.dw.unwrap_or(0.0).to_string()),
+        SimError::NoLeadingEigenvector { .. } => {
+            ("--eigenvector", a.eigenvector.unwrap_or(0.0).to_string())
+        }
+        SimError::ModesMismatch { .. } => ("--modes", a.point.modes.to_string()),
+    };
+    Error::Flag {
+        flag: f,
+        value,
+        rule: e.to_string(),
+    }
+}
+
+/// `drillsweep simulate`: one run from a perturbed steady state.
+pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
+    let (params, n) = a.point.resolve()?;
+    if let (Some(dt), None) = (a.sample_dt, &a.trajectory) {
+        return Err(Error::Flag {
+            flag: "--sample-dt",
+            value: dt.to_string(),
+            rule: "needs --trajectory PATH".to_string(),
+        });
+    }
+    let pert = match a.eigenvector {
+        Some(amplitude) => Perturbation::Eigenvector { amplitude },
+        None => Perturbation::Offsets {
+            dx: a.dx.unwrap_or(0.0),
+            dv: a.dv.unwrap_or(0.0),
+            dw: a.dw.unwrap_or(0.0),
+        },
+    };
+    let sample_dt = a
+        .trajectory
+        .as_ref()
+        .map(|_| a.sample_dt.unwrap_or(DEFAULT_SAMPLE_DT));
+    let opts = SimOptions {
+        horizon: a.horizon,
+        rtol: a.rtol,
+        sample_dt,
+        ..SimOptions::default()
+    };
+    opts.validate().map_err(|e| sim_flag_error(e, a))?;
+    pert.validate().map_err(|e| sim_flag_error(e, a))?;
+    let model = Model::with_modes(params, n)?;
+    let mut sim = Simulator::new(n);
+    let mut tr = Trajectory::default();
+    let r = sim
+        .run(&model, &pert, &opts, a.trajectory.as_ref().map(|_| &mut tr))
+        .map_err(|e| sim_flag_error(e, a))?;
+    let mut report = SimulateReport::new(&model, &pert, &opts, &r, sim.events());
+    if let Some(path) = &a.trajectory {
+        let mut meta: Vec<(String, String)> = vec![
+            (
+                "drillsweep.params".to_string(),
+                serde_json::to_string(&params_map(&params)).expect("params serialize"),
+            ),
+            ("drillsweep.modes".to_string(), n.to_string()),
+            (
+                "drillsweep.perturbation".to_string(),
+                serde_json::to_string(&report.perturbation).expect("perturbation serializes"),
+            ),
+            ("drillsweep.rtol".to_string(), opts.rtol.to_string()),
+            ("drillsweep.horizon".to_string(), opts.horizon.to_string()),
+            ("drillsweep.sample_dt".to_string(), sample_dt.unwrap_or(0.0).to_string()),
+            ("drillsweep.outcome".to_string(), report.outcome.to_string()),
+            ("drillsweep.termination".to_string(), report.termination.to_string()),
+        ];
+        for (name, value) in params.entries() {
+            meta.push((format!("param.{name}"), value.to_string()));
+        }
+        crate::trajectory::write_trajectory(path, &tr, n, &meta)?;
+        report.trajectory = Some(path.display().to_string());
+        report.samples = tr.len();
+    }
+    if a.json {
+        let mut j = serde_json::to_string(&report).expect("report serializes");
+        j.push('\n');
+        write_out(out, &j)
+    } else {
+        write_out(out, &report.table())
+    }
 }

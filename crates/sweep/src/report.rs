@@ -1,6 +1,9 @@
 //! Serializable reports of single-point commands (`stability`, `simulate`): the JSON
 //! contract and the human-readable tables.
 
+use drillsweep_model::simulate::{
+    Perturbation, SimEvent, SimOptions, SimResult, SimStats, SimTermination,
+};
 use drillsweep_model::stability::{Root, Stability, StabilityStatus};
 use drillsweep_model::{Derived, Model, Params};
 use serde::Serialize;
@@ -203,4 +206,182 @@ impl StabilityReport {
 /// Whether a status has a verdict.
 pub fn has_verdict(s: StabilityStatus) -> bool {
     s == StabilityStatus::Converged
+}
+
+/// One event, as reported.
+#[derive(Debug, Clone, Serialize)]
+pub struct EventEntry {
+    /// `bounce`, `recontact` or `stick`.
+    pub kind: &'static str,
+    /// Event time (s).
+    pub t: f64,
+}
+
+/// The initial perturbation, as reported.
+#[derive(Debug, Clone, Serialize)]
+pub struct PerturbationEntry {
+    /// `offsets` or `eigenvector`.
+    pub kind: &'static str,
+    /// Axial position offset (m); null for an eigenvector start.
+    pub dx: Option<f64>,
+    /// Axial speed offset (m/s); null for an eigenvector start.
+    pub dv: Option<f64>,
+    /// Bit speed offset (rad/s); null for an eigenvector start.
+    pub dw: Option<f64>,
+    /// Eigenvector amplitude relative to c0 (-); null for offsets.
+    pub eigenvector: Option<f64>,
+}
+
+impl From<&Perturbation> for PerturbationEntry {
+    fn from(p: &Perturbation) -> Self {
+        match *p {
+            Perturbation::Offsets { dx, dv, dw } => PerturbationEntry {
+                kind: "offsets",
+                dx: Some(dx),
+                dv: Some(dv),
+                dw: Some(dw),
+                eigenvector: None,
+            },
+            Perturbation::Eigenvector { amplitude } => PerturbationEntry {
+                kind: "eigenvector",
+                dx: None,
+                dv: None,
+                dw: None,
+                eigenvector: Some(amplitude),
+            },
+        }
+    }
+}
+
+/// The JSON object of `drillsweep simulate --json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulateReport {
+    /// Every parameter, resolved (SI).
+    pub params: BTreeMap<&'static str, f64>,
+    /// Number of Galerkin modes N.
+    pub modes: usize,
+    /// The steady state.
+    pub steady: Steady,
+    /// The initial perturbation.
+    pub perturbation: PerturbationEntry,
+    /// Horizon (s).
+    pub horizon: f64,
+    /// Relative tolerance (-).
+    pub rtol: f64,
+    /// Absolute tolerance relative to the state scales (-).
+    pub atol: f64,
+    /// `bounce_first`, `stick_first`, `none` or `failed`.
+    pub outcome: &'static str,
+    /// Time of the first bit-bounce (s), or null.
+    pub first_bounce: Option<f64>,
+    /// Time of the stick (s), or null.
+    pub first_stick: Option<f64>,
+    /// Every event in order.
+    pub events: Vec<EventEntry>,
+    /// `reached_horizon`, `stick`, `step_too_small`, `non_finite` or `max_steps`.
+    pub termination: &'static str,
+    /// Time the run ended (s).
+    pub t_end: f64,
+    /// For `step_too_small`, the rejected step (s); else null.
+    pub step_h: Option<f64>,
+    /// Phase at the end: `cutting` or `interrupted`.
+    pub final_phase: &'static str,
+    /// Work counters: accepted, rejected, rhs_calls, events.
+    pub stats: SimStats,
+    /// The trajectory file written, if any.
+    pub trajectory: Option<String>,
+    /// Number of trajectory samples written (0 without a file).
+    pub samples: usize,
+}
+
+impl SimulateReport {
+    /// Builds the report of one run.
+    pub fn new(
+        model: &Model,
+        pert: &Perturbation,
+        opts: &SimOptions,
+        r: &SimResult,
+        events: &[SimEvent],
+    ) -> Self {
+        SimulateReport {
+            params: params_map(&model.params),
+            modes: model.modes(),
+            steady: Steady::from(&model.derived),
+            perturbation: PerturbationEntry::from(pert),
+            horizon: opts.horizon,
+            rtol: opts.rtol,
+            atol: opts.atol_or_default(),
+            outcome: r.outcome.as_str(),
+            first_bounce: r.first_bounce,
+            first_stick: r.first_stick,
+            events: events
+                .iter()
+                .map(|e| EventEntry {
+                    kind: e.kind.as_str(),
+                    t: e.t,
+                })
+                .collect(),
+            termination: r.termination.as_str(),
+            t_end: r.termination.t(),
+            step_h: match r.termination {
+                SimTermination::StepTooSmall { h, .. } => Some(h),
+                _ => None,
+            },
+            final_phase: r.final_phase.as_str(),
+            stats: r.stats,
+            trajectory: None,
+            samples: 0,
+        }
+    }
+
+    /// The readable table of `drillsweep simulate`.
+    pub fn table(&self) -> String {
+        let mut o = String::new();
+        let p = &self.params;
+        let _ = writeln!(
+            o,
+            "W0 = {} N, Omega0 = {} rad/s, N = {} modes, horizon {} s, rtol {:e}",
+            p["w0"], p["omega0"], self.modes, self.horizon, self.rtol
+        );
+        let q = &self.perturbation;
+        let _ = match q.eigenvector {
+            Some(a) => writeln!(o, "start: leading eigenvector, amplitude {a:e} c0"),
+            None => writeln!(
+                o,
+                "start: steady state + dx = {:e} m, dv = {:e} m/s, dw = {:e} rad/s",
+                q.dx.unwrap_or(0.0),
+                q.dv.unwrap_or(0.0),
+                q.dw.unwrap_or(0.0)
+            ),
+        };
+        let fmt = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.9} s"));
+        let _ = writeln!(
+            o,
+            "outcome: {}; first bounce {}, first stick {}",
+            self.outcome,
+            fmt(self.first_bounce),
+            fmt(self.first_stick)
+        );
+        let _ = writeln!(
+            o,
+            "termination: {} at t = {:.9} s{}",
+            self.termination,
+            self.t_end,
+            self.step_h.map_or(String::new(), |h| format!(" (step {h:e} s)"))
+        );
+        let s = &self.stats;
+        let _ = writeln!(
+            o,
+            "work: {} accepted, {} rejected steps, {} rhs calls",
+            s.accepted, s.rejected, s.rhs_calls
+        );
+        let _ = writeln!(o, "{} events:", self.events.len());
+        for e in &self.events {
+            let _ = writeln!(o, "  {:<10} {:.9} s", e.kind, e.t);
+        }
+        if let Some(path) = &self.trajectory {
+            let _ = writeln!(o, "trajectory: {} samples -> {path}", self.samples);
+        }
+        o
+    }
 }

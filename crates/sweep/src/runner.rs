@@ -130,6 +130,19 @@ pub fn metadata(plan: &Plan, shard: Shard) -> Vec<(String, String)> {
     m
 }
 
+/// A rayon pool of `threads` workers (default: every core).
+pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Flag {
+            flag: "--threads",
+            value: threads.to_string(),
+            rule: format!("cannot start the thread pool: {e}"),
+        })
+}
+
 /// Per-thread buffers: one stability workspace per N.
 #[derive(Default)]
 struct Buffers {
@@ -211,15 +224,8 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary> {
     let checkpoints = Checkpoints::open(&output, &hash, opts.resume)?;
     let mut file = AtomicParquet::create(&output, layout.schema.clone(), &meta)?;
 
-    let threads = opts.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Flag {
-            flag: "--threads",
-            value: threads.to_string(),
-            rule: format!("cannot start the thread pool: {e}"),
-        })?;
+    let pool = pool(opts.threads)?;
+    let threads = pool.current_num_threads();
     let progress = Progress::new(total, opts.progress);
     let mut sum = RunSummary {
         output: output.clone(),

@@ -51,6 +51,49 @@ pub struct SweepSpec {
     pub simulation: Option<RawSimulation>,
     /// Output settings.
     pub output: Option<RawOutput>,
+    /// Boundary search settings (`drillsweep lobes`).
+    pub lobes: Option<RawLobes>,
+    /// Frontier search settings (`drillsweep frontier`).
+    pub frontier: Option<RawFrontier>,
+}
+
+/// `[lobes]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLobes {
+    /// The Omega0 values (rad/s): a list or `{ from, to, steps, spacing }`.
+    pub omega0: Spanned<Value>,
+    /// The W0 bracket searched (N): `{ from, to }`.
+    pub w0: Spanned<Value>,
+    /// Galerkin modes of the coarse scan.
+    pub modes: Option<Spanned<i64>>,
+    /// Coarse W0 scan points per Omega0.
+    pub scan: Option<Spanned<i64>>,
+    /// Real-part tolerance of the scan (1/s).
+    pub tolerance: Option<Spanned<f64>>,
+}
+
+/// `[frontier]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFrontier {
+    /// Bisection stops when the W0 bracket is narrower than this (N).
+    pub tolerance: Spanned<f64>,
+}
+
+/// Validated `[lobes]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LobesPlan {
+    /// The Omega0 values (rad/s).
+    pub omega0: Vec<f64>,
+    /// The W0 bracket (N).
+    pub w0_range: (f64, f64),
+    /// Galerkin modes of the scan.
+    pub modes: usize,
+    /// Coarse W0 points per Omega0.
+    pub scan: usize,
+    /// Real-part tolerance (1/s).
+    pub tolerance: f64,
 }
 
 /// `[stability]`.
@@ -148,6 +191,10 @@ pub struct Plan {
     pub row_group: usize,
     /// The spec's TOML text, stored in the output's metadata.
     pub source: String,
+    /// `[lobes]`, if present.
+    pub lobes: Option<LobesPlan>,
+    /// `[frontier].tolerance` (N), if present.
+    pub frontier_tolerance: Option<f64>,
 }
 
 /// 1-based (line, column) of a byte offset.
@@ -220,7 +267,7 @@ impl SweepSpec {
         let mut axes = Vec::new();
         let mut modes = vec![16usize];
         for (key, v) in &self.axes {
-            let values = axis_values(&cx, key, v)?;
+            let values = axis_values(&cx, &format!("axes.{key}"), v)?;
             if key == "modes" {
                 modes = values
                     .iter()
@@ -275,8 +322,21 @@ impl SweepSpec {
             .transpose()?;
 
         let simulation = self.simulation.as_ref().map(|s| simulation_plan(&cx, s)).transpose()?;
-        if stability.is_none() && simulation.is_none() {
-            return Err(cx.err(None, "nothing to compute: add a [stability] and/or a [simulation] table".into()));
+        let lobes = self.lobes.as_ref().map(|l| lobes_plan(&cx, l)).transpose()?;
+        let frontier_tolerance = self
+            .frontier
+            .as_ref()
+            .map(|f| {
+                let v = *f.tolerance.get_ref();
+                if v.is_finite() && v > 0.0 {
+                    Ok(v)
+                } else {
+                    Err(cx.err(Some(f.tolerance.span()), format!("`frontier.tolerance` = {v} must be finite and > 0 (N)")))
+                }
+            })
+            .transpose()?;
+        if stability.is_none() && simulation.is_none() && lobes.is_none() {
+            return Err(cx.err(None, "nothing to compute: add a [stability], [simulation] or [lobes] table".into()));
         }
 
         let out = self.output.clone().unwrap_or_default();
@@ -305,8 +365,60 @@ impl SweepSpec {
             output,
             row_group,
             source: src.to_string(),
+            lobes,
+            frontier_tolerance,
         })
     }
+}
+
+fn lobes_plan(cx: &Ctx, l: &RawLobes) -> Result<LobesPlan, SpecError> {
+    let omega0 = axis_values(cx, "lobes.omega0", &l.omega0)?;
+    if let Some(bad) = omega0.iter().find(|x| **x <= 0.0) {
+        return Err(cx.err(Some(l.omega0.span()), format!("`lobes.omega0` value {bad} must be > 0 (rad/s)")));
+    }
+    let w = match l.w0.get_ref() {
+        Value::Table(t) => {
+            for k in t.keys() {
+                if k != "from" && k != "to" {
+                    return Err(cx.err(Some(l.w0.span()), format!("`lobes.w0.{k}`: unknown key (expected from, to)")));
+                }
+            }
+            let g = |k: &str| t.get(k).and_then(as_f64);
+            match (g("from"), g("to")) {
+                (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => (a, b),
+                (a, b) => {
+                    return Err(cx.err(
+                        Some(l.w0.span()),
+                        format!("`lobes.w0` = {{ from = {a:?}, to = {b:?} }} must have 0 < from < to (N)"),
+                    ))
+                }
+            }
+        }
+        other => return Err(cx.err(Some(l.w0.span()), format!("`lobes.w0` = {other} must be a table {{ from, to }} (N)"))),
+    };
+    let modes = match &l.modes {
+        None => 16,
+        Some(m) => validate_modes(*m.get_ref() as f64).map_err(|_| {
+            cx.err(Some(m.span()), format!("`lobes.modes` = {} must be a whole number in 1..={MAX_MODES}", m.get_ref()))
+        })?,
+    };
+    let scan = match &l.scan {
+        None => 60,
+        Some(v) if (2..=100_000).contains(v.get_ref()) => *v.get_ref() as usize,
+        Some(v) => return Err(cx.err(Some(v.span()), format!("`lobes.scan` = {} must be in 2..=100000", v.get_ref()))),
+    };
+    let tolerance = match &l.tolerance {
+        None => 1e-9,
+        Some(t) if t.get_ref().is_finite() && *t.get_ref() >= 0.0 => *t.get_ref(),
+        Some(t) => return Err(cx.err(Some(t.span()), format!("`lobes.tolerance` = {} must be finite and >= 0 (1/s)", t.get_ref()))),
+    };
+    Ok(LobesPlan {
+        omega0,
+        w0_range: w,
+        modes,
+        scan,
+        tolerance,
+    })
 }
 
 fn simulation_plan(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, SpecError> {
@@ -375,12 +487,12 @@ fn axis_values(cx: &Ctx, key: &str, v: &Spanned<Value>) -> Result<Vec<f64>, Spec
     let values = match v.get_ref() {
         Value::Array(items) => {
             if items.is_empty() {
-                return Err(cx.err(span(), format!("`axes.{key}` is an empty list")));
+                return Err(cx.err(span(), format!("`{key}` is an empty list")));
             }
             items
                 .iter()
                 .map(|x| {
-                    as_f64(x).ok_or_else(|| cx.err(span(), format!("`axes.{key}`: list item {x} must be a number")))
+                    as_f64(x).ok_or_else(|| cx.err(span(), format!("`{key}`: list item {x} must be a number")))
                 })
                 .collect::<Result<Vec<_>, _>>()?
         }
@@ -388,44 +500,44 @@ fn axis_values(cx: &Ctx, key: &str, v: &Spanned<Value>) -> Result<Vec<f64>, Spec
         Value::Table(t) => {
             for k in t.keys() {
                 if !["from", "to", "steps", "spacing"].contains(&k.as_str()) {
-                    return Err(cx.err(span(), format!("`axes.{key}.{k}`: unknown key (expected from, to, steps, spacing)")));
+                    return Err(cx.err(span(), format!("`{key}.{k}`: unknown key (expected from, to, steps, spacing)")));
                 }
             }
             let num = |k: &str| -> Result<f64, SpecError> {
                 t.get(k)
                     .and_then(as_f64)
-                    .ok_or_else(|| cx.err(span(), format!("`axes.{key}.{k}` is missing or not a number")))
+                    .ok_or_else(|| cx.err(span(), format!("`{key}.{k}` is missing or not a number")))
             };
             let (from, to) = (num("from")?, num("to")?);
             let steps = match t.get("steps") {
                 Some(Value::Integer(s)) if *s >= 1 => *s as u64,
-                Some(s) => return Err(cx.err(span(), format!("`axes.{key}.steps` = {s} must be a whole number >= 1"))),
-                None => return Err(cx.err(span(), format!("`axes.{key}.steps` is missing"))),
+                Some(s) => return Err(cx.err(span(), format!("`{key}.steps` = {s} must be a whole number >= 1"))),
+                None => return Err(cx.err(span(), format!("`{key}.steps` is missing"))),
             };
             if steps > MAX_POINTS {
-                return Err(cx.err(span(), format!("`axes.{key}.steps` = {steps} is more than {MAX_POINTS}")));
+                return Err(cx.err(span(), format!("`{key}.steps` = {steps} is more than {MAX_POINTS}")));
             }
             let log = match t.get("spacing") {
                 None => false,
                 Some(Value::String(s)) if s == "linear" => false,
                 Some(Value::String(s)) if s == "log" => true,
-                Some(s) => return Err(cx.err(span(), format!("`axes.{key}.spacing` = {s} must be \"linear\" or \"log\""))),
+                Some(s) => return Err(cx.err(span(), format!("`{key}.spacing` = {s} must be \"linear\" or \"log\""))),
             };
             if !(from.is_finite() && to.is_finite()) {
-                return Err(cx.err(span(), format!("`axes.{key}`: from = {from} and to = {to} must be finite")));
+                return Err(cx.err(span(), format!("`{key}`: from = {from} and to = {to} must be finite")));
             }
             if steps == 1 && from != to {
-                return Err(cx.err(span(), format!("`axes.{key}`: steps = 1 needs from == to (got {from} and {to})")));
+                return Err(cx.err(span(), format!("`{key}`: steps = 1 needs from == to (got {from} and {to})")));
             }
             if log && !(from > 0.0 && to > 0.0) {
-                return Err(cx.err(span(), format!("`axes.{key}`: log spacing needs from > 0 and to > 0 (got {from} and {to})")));
+                return Err(cx.err(span(), format!("`{key}`: log spacing needs from > 0 and to > 0 (got {from} and {to})")));
             }
             crate::grid::range(from, to, steps as usize, log)
         }
-        other => return Err(cx.err(span(), format!("`axes.{key}` = {other} must be a list of numbers or a table {{ from, to, steps }}"))),
+        other => return Err(cx.err(span(), format!("`{key}` = {other} must be a list of numbers or a table {{ from, to, steps }}"))),
     };
     if let Some(bad) = values.iter().find(|x| !x.is_finite()) {
-        return Err(cx.err(span(), format!("`axes.{key}`: value {bad} must be finite")));
+        return Err(cx.err(span(), format!("`{key}`: value {bad} must be finite")));
     }
     Ok(values)
 }

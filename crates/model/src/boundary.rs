@@ -1,0 +1,297 @@
+//! Stability boundaries in the (Omega0, W0) plane: the weights on bit where a verified
+//! root crosses the imaginary axis (Hopf points), refined on the exact `det Delta`,
+//! and the double Hopf points where the critical root changes from one lobe to the next.
+//!
+//! The coarse part uses the Galerkin spectrum (it finds the crossings and labels the
+//! root); the refinement solves `det Delta(i omega; W0) = 0` by Newton in the two real
+//! unknowns `(omega, W0)`, so a boundary point is exact to round-off, not to N.
+
+use crate::charmat::{CharMatrix, C64};
+use crate::params::Params;
+use crate::stability::{RootKind, StabilityOptions, StabilityStatus, Workspace};
+use crate::system::Model;
+use crate::Galerkin;
+use nalgebra::{Matrix4, Vector4};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Which way the crossing root moves as W0 grows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Direction {
+    /// Into the right half-plane as W0 grows.
+    Destabilising,
+    /// Into the left half-plane as W0 grows.
+    Stabilising,
+    /// Not a single crossing (a double Hopf point).
+    None,
+}
+
+impl Direction {
+    /// The label in the Parquet column.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Direction::Destabilising => "destabilising",
+            Direction::Stabilising => "stabilising",
+            Direction::None => "none",
+        }
+    }
+}
+
+/// What kind of boundary point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PointKind {
+    /// A single pair on the axis; the crossing root's kind.
+    Hopf(RootKind),
+    /// Two pairs on the axis at once.
+    DoubleHopf,
+}
+
+impl PointKind {
+    /// The label in the `kind` column: `axial`, `torsional`, `surface`, `double_hopf`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PointKind::Hopf(k) => k.as_str(),
+            PointKind::DoubleHopf => "double_hopf",
+        }
+    }
+}
+
+/// One boundary point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoundaryPoint {
+    /// Top-drive speed (rad/s).
+    pub omega0: f64,
+    /// Weight on bit (N).
+    pub w0: f64,
+    /// Crossing frequency (rad/s), `> 0`.
+    pub omega: f64,
+    /// Second crossing frequency of a double Hopf point (rad/s), else NaN.
+    pub omega2: f64,
+    /// The crossing root's kind, or double Hopf.
+    pub kind: PointKind,
+    /// As W0 grows.
+    pub direction: Direction,
+    /// `|det Delta(i omega)|` relative to the sum of its terms' magnitudes (max of both
+    /// pairs for a double Hopf point).
+    pub residual: f64,
+    /// Newton iterations of the refinement.
+    pub iterations: u32,
+}
+
+/// Settings of a boundary search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundaryOptions {
+    /// The W0 bracket searched (N).
+    pub w0_range: (f64, f64),
+    /// Coarse W0 scan points per Omega0 (>= 2).
+    pub scan: usize,
+    /// Stability options of the coarse scan.
+    pub stability: StabilityOptions,
+    /// Newton stops when the relative residual is below this.
+    pub residual_tol: f64,
+}
+
+/// One coarse scan point: the verified roots with `im > 0` at one W0.
+struct ScanPoint {
+    w0: f64,
+    roots: Vec<(C64, RootKind)>,
+}
+
+fn with(base: &Params, omega0: f64, w0: f64) -> Params {
+    Params { omega0, w0, ..*base }
+}
+
+/// Solves `det Delta(i omega; W0) = 0` by Newton on `(omega, W0)` from a guess. Returns
+/// `(omega, W0, relative residual, iterations)` or `None` if it does not converge or
+/// leaves the valid region (`W0 <= F_f`).
+pub fn refine_hopf(base: &Params, omega0: f64, w0: f64, omega: f64, tol: f64) -> Option<(f64, f64, f64, u32)> {
+    let (mut w0, mut om) = (w0, omega);
+    let f_f = base.sigma * base.a * base.l;
+    for it in 1..=60 {
+        let p = with(base, omega0, w0);
+        let d = p.derived();
+        let cm = CharMatrix::from_params(&p, &d);
+        let l = C64::new(0.0, om);
+        let (f, df) = cm.det_and_derivative(l);
+        // d/d omega = i det'(l); d/d W0 through lead = d0 / 2pi.
+        let f_om = df * C64::new(0.0, 1.0);
+        let f_w = cm.det_lead_derivative(l) * (cm.lead() / (w0 - f_f));
+        // [Re f_om Re f_w; Im f_om Im f_w] [d_om; d_w] = -[Re f; Im f]
+        let det = f_om.re * f_w.im - f_w.re * f_om.im;
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let d_om = -(f.re * f_w.im - f_w.re * f.im) / det;
+        let d_w = -(f_om.re * f.im - f.re * f_om.im) / det;
+        om += d_om;
+        w0 += d_w;
+        if !(w0 > f_f && om > 0.0 && w0.is_finite() && om.is_finite()) {
+            return None;
+        }
+        let small = d_om.abs() <= 1e-14 * om.abs().max(1.0) && d_w.abs() <= 1e-14 * w0;
+        if small {
+            let p = with(base, omega0, w0);
+            let r = CharMatrix::from_params(&p, &p.derived()).relative_residual(C64::new(0.0, om));
+            return (r <= tol).then_some((om, w0, r, it));
+        }
+    }
+    None
+}
+
+/// All Hopf points of one Omega0 in the W0 bracket: a coarse Galerkin scan finds the
+/// intervals where a verified root changes the sign of its real part, and each is
+/// refined on `det Delta`. Sorted by W0.
+pub fn hopf_points(
+    base: &Params,
+    omega0: f64,
+    galerkin: &Arc<Galerkin>,
+    ws: &mut Workspace,
+    opts: &BoundaryOptions,
+) -> Vec<BoundaryPoint> {
+    let (lo, hi) = opts.w0_range;
+    let n = opts.scan.max(2);
+    let mut scan: Vec<ScanPoint> = Vec::with_capacity(n);
+    for k in 0..n {
+        let w0 = lo + (hi - lo) * k as f64 / (n - 1) as f64;
+        let Ok(m) = Model::new(with(base, omega0, w0), galerkin.clone()) else {
+            continue;
+        };
+        let s = ws.analyze(&m, &opts.stability);
+        if s.status != StabilityStatus::Converged {
+            continue;
+        }
+        let roots = ws
+            .roots()
+            .iter()
+            .filter(|r| r.verified && r.im > 0.0)
+            .map(|r| (C64::new(r.re, r.im), r.kind))
+            .collect();
+        scan.push(ScanPoint { w0, roots });
+    }
+    let mut out: Vec<BoundaryPoint> = Vec::new();
+    // Root chains of the delay equation are 2 pi / tau0 = n Omega0 apart.
+    let spacing = base.blades * omega0;
+    for pair in scan.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        for &(ra, kind) in &a.roots {
+            // The same root at the next scan point: the nearest verified one.
+            let Some(&(rb, _)) = a_nearest(&b.roots, ra) else { continue };
+            if (rb - ra).norm() > 0.25 * spacing.max(1.0) {
+                continue;
+            }
+            if (ra.re > 0.0) == (rb.re > 0.0) {
+                continue;
+            }
+            let t = ra.re / (ra.re - rb.re);
+            let w_guess = a.w0 + t * (b.w0 - a.w0);
+            let om_guess = ra.im + t * (rb.im - ra.im);
+            if let Some((om, w0, res, it)) = refine_hopf(base, omega0, w_guess, om_guess, opts.residual_tol) {
+                let dup = out
+                    .iter()
+                    .any(|p| (p.w0 - w0).abs() <= 1e-9 * w0 && (p.omega - om).abs() <= 1e-9 * om);
+                if !dup {
+                    out.push(BoundaryPoint {
+                        omega0,
+                        w0,
+                        omega: om,
+                        omega2: f64::NAN,
+                        kind: PointKind::Hopf(kind),
+                        direction: if rb.re > ra.re {
+                            Direction::Destabilising
+                        } else {
+                            Direction::Stabilising
+                        },
+                        residual: res,
+                        iterations: it,
+                    });
+                }
+            }
+        }
+    }
+    out.sort_by(|x, y| x.w0.total_cmp(&y.w0));
+    out
+}
+
+fn a_nearest(roots: &[(C64, RootKind)], z: C64) -> Option<&(C64, RootKind)> {
+    roots.iter().min_by(|x, y| (x.0 - z).norm().total_cmp(&(y.0 - z).norm()))
+}
+
+/// The stability boundary at one Omega0: its lowest destabilising Hopf point.
+pub fn critical(points: &[BoundaryPoint]) -> Option<&BoundaryPoint> {
+    points
+        .iter()
+        .filter(|p| p.direction == Direction::Destabilising && matches!(p.kind, PointKind::Hopf(_)))
+        .min_by(|a, b| a.w0.total_cmp(&b.w0))
+}
+
+/// Solves for a double Hopf point between two Omega0 whose critical roots are on
+/// different lobes: `det Delta(i omega_a) = det Delta(i omega_b) = 0` at one
+/// `(Omega0, W0)`, by Newton in four real unknowns with a finite-difference Jacobian.
+pub fn double_hopf(base: &Params, a: &BoundaryPoint, b: &BoundaryPoint, tol: f64) -> Option<BoundaryPoint> {
+    let f_f = base.sigma * base.a * base.l;
+    let eval = |x: &Vector4<f64>| -> Option<Vector4<f64>> {
+        let (om0, w0, oa, ob) = (x[0], x[1], x[2], x[3]);
+        if !(om0 > 0.0 && w0 > f_f && oa > 0.0 && ob > 0.0) {
+            return None;
+        }
+        let p = with(base, om0, w0);
+        let cm = CharMatrix::from_params(&p, &p.derived());
+        // Scale each determinant by the magnitude of its terms, so both equations
+        // weigh alike.
+        let fa = cm.det(C64::new(0.0, oa));
+        let fb = cm.det(C64::new(0.0, ob));
+        let sa = fa.norm() / cm.relative_residual(C64::new(0.0, oa)).max(1e-300);
+        let sb = fb.norm() / cm.relative_residual(C64::new(0.0, ob)).max(1e-300);
+        let (sa, sb) = (sa.max(1e-300), sb.max(1e-300));
+        Some(Vector4::new(fa.re / sa, fa.im / sa, fb.re / sb, fb.im / sb))
+    };
+    let mut x = Vector4::new(0.5 * (a.omega0 + b.omega0), 0.5 * (a.w0 + b.w0), a.omega, b.omega);
+    for it in 1..=60 {
+        let f = eval(&x)?;
+        let mut j = Matrix4::zeros();
+        for c in 0..4 {
+            let h = 1e-7 * x[c].abs().max(1e-3);
+            let mut xp = x;
+            let mut xm = x;
+            xp[c] += h;
+            xm[c] -= h;
+            let col = (eval(&xp)? - eval(&xm)?) / (2.0 * h);
+            j.set_column(c, &col);
+        }
+        let dx = j.lu().solve(&(-f))?;
+        x += dx;
+        let small = (0..4).all(|c| dx[c].abs() <= 1e-12 * x[c].abs().max(1.0));
+        if small {
+            let (om0, w0, oa, ob) = (x[0], x[1], x[2], x[3]);
+            let lo = a.omega0.min(b.omega0);
+            let hi = a.omega0.max(b.omega0);
+            if !(om0 >= lo && om0 <= hi) || (oa - ob).abs() < 1e-6 * oa.max(ob) {
+                return None;
+            }
+            let p = with(base, om0, w0);
+            let cm = CharMatrix::from_params(&p, &p.derived());
+            let res = cm
+                .relative_residual(C64::new(0.0, oa))
+                .max(cm.relative_residual(C64::new(0.0, ob)));
+            return (res <= tol).then_some(BoundaryPoint {
+                omega0: om0,
+                w0,
+                omega: oa,
+                omega2: ob,
+                kind: PointKind::DoubleHopf,
+                direction: Direction::None,
+                residual: res,
+                iterations: it,
+            });
+        }
+    }
+    None
+}
+
+/// Whether two critical points lie on different lobes (their crossing frequencies
+/// differ by more than 5 %, or their kinds differ).
+pub fn lobe_changes(a: &BoundaryPoint, b: &BoundaryPoint) -> bool {
+    a.kind != b.kind || (a.omega - b.omega).abs() > 0.05 * a.omega.max(b.omega)
+}

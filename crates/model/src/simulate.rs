@@ -1,0 +1,1097 @@
+//! Simulation of the switched drill-string system (MODEL.md sections 3, 5, 6): the
+//! Galerkin state of [`crate::system`] integrated by [`crate::integrate::Dopri5`], with
+//! the phase switching at located events.
+//!
+//! # Events
+//! Two switching functions are watched on every step, on the dense output:
+//! - contact, `g_c = a1 + x` (m). While cutting, `g_c` falling through 0 is a
+//!   [`EventKind::Bounce`] and the phase becomes [`Phase::Interrupted`]; while
+//!   interrupted, `g_c` rising through 0 is a [`EventKind::Recontact`] and cutting
+//!   resumes. The integrator sees the phase-oriented function `+g_c` (cutting) or
+//!   `-g_c` (interrupted), so that the event is always a falling crossing; `a0` is
+//!   continuous at both switches because `a0 = -x = a1` there, so the state is not
+//!   changed at an event.
+//! - bit speed, `g_s = Omega0 + w` (rad/s), falling through 0: [`EventKind::Stick`].
+//!   The model cannot go past it, so the run ends there with [`SimTermination::Stick`].
+//!
+//! # Tolerances
+//! The state mixes metres (`x`, `a1`, `b_k`, around `c0 ~ 1e-3 m`), m/s, radians
+//! (`theta ~ phi_s ~ 1..5 rad`) and rad/s. The error test of component `i` is
+//! `atol * scale_i + rtol * |u_i|` with the scales of [`state_scales`]: `c0` for `x`,
+//! `a1` and every `b_k`; `V0 = c0 / tau0` for `v`; `c0 / a` (the twist that moves the
+//! cutter by one chip at the bit radius) for `theta`; `V0 / a` for `w`. So `atol` is
+//! dimensionless, a fraction of the chip per blade; by default it equals `rtol`.
+//!
+//! # Cost
+//! [`Simulator`] is a per-thread workspace: after [`Simulator::new`], a run without a
+//! trajectory allocates nothing (the event list is reused; its capacity only grows).
+//! The right-hand side is evaluated by a column-oriented kernel (the transposed
+//! Galerkin matrices, so that the `O(N^2)` product vectorises) that is tested against
+//! [`Model::rhs`].
+
+use crate::galerkin::Galerkin;
+use crate::integrate::{self, Dopri5, EventAction, Options, System, Termination};
+use crate::stability::{StabilityOptions, StabilityStatus, Workspace};
+use crate::system::{Model, Phase, A1, B, THETA, V, W, X};
+use serde::{Deserialize, Serialize};
+use std::cell::Cell;
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+/// Index of the contact switching function.
+const EV_CONTACT: usize = 0;
+/// Index of the bit-speed switching function.
+const EV_STICK: usize = 1;
+
+/// Largest number of trajectory samples a run may request (`horizon / sample_dt`).
+pub const MAX_SAMPLES: f64 = 1e7;
+
+/// The initial perturbation of the steady cutting state (MODEL.md section 6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Perturbation {
+    /// State offsets added to the steady state.
+    Offsets {
+        /// Axial position offset `dx` (m, positive downward).
+        dx: f64,
+        /// Axial speed offset `dv` (m/s).
+        dv: f64,
+        /// Bit speed offset `dw` (rad/s); must keep `Omega0 + dw > 0`.
+        dw: f64,
+    },
+    /// The real part of the leading eigenvector (the rightmost verified root of the
+    /// stability analysis), with its phase fixed so that the larger of its `x` and
+    /// `a theta` components is real and positive, and scaled so that
+    /// `max(|dx|, a |dtheta|) = amplitude * c0`.
+    Eigenvector {
+        /// Amplitude relative to the chip per blade `c0` (-); may be negative.
+        amplitude: f64,
+    },
+}
+
+impl Perturbation {
+    /// Speed offsets only: `dv` (m/s) and `dw` (rad/s), no position jump.
+    pub fn speeds(dv: f64, dw: f64) -> Self {
+        Perturbation::Offsets { dx: 0.0, dv, dw }
+    }
+
+    /// Checks that the perturbation is finite (and nonzero amplitude for an
+    /// eigenvector); the error names the field, the value and the rule.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let check = |field: &'static str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(SimError::Perturbation {
+                    field,
+                    value: v,
+                    rule: "must be finite",
+                })
+            }
+        };
+        match *self {
+            Perturbation::Offsets { dx, dv, dw } => {
+                check("dx", dx)?;
+                check("dv", dv)?;
+                check("dw", dw)
+            }
+            Perturbation::Eigenvector { amplitude } => {
+                check("eigenvector", amplitude)?;
+                if amplitude == 0.0 {
+                    return Err(SimError::Perturbation {
+                        field: "eigenvector",
+                        value: amplitude,
+                        rule: "must be nonzero (use dx = dv = dw = 0 for the unperturbed state)",
+                    });
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Settings of one simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimOptions {
+    /// End time of the run (s), > 0; the run starts at t = 0.
+    pub horizon: f64,
+    /// Relative tolerance of the integrator (-), in `[1e-14, 0.1]`.
+    pub rtol: f64,
+    /// Absolute tolerance relative to the state scales of [`state_scales`] (-, a
+    /// fraction of the chip per blade `c0`); `None` uses `rtol`.
+    pub atol: Option<f64>,
+    /// Trajectory sampling interval (s) from the dense output; used when a trajectory
+    /// is requested, and required then.
+    pub sample_dt: Option<f64>,
+    /// Maximum number of attempted (accepted + rejected) steps, >= 1.
+    pub max_steps: u64,
+    /// Width of the final root bracket of an event (s), in `(0, 1e-6]`.
+    pub event_tol: f64,
+    /// Largest step as a fraction of the blade-passing delay `tau0` (-), in `(0, 1]`.
+    /// It keeps a contact that opens and closes within one step visible to the
+    /// probes of the event locator; the stability limit of the surface modes is
+    /// usually smaller.
+    pub h_max_tau0: f64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            horizon: 100.0,
+            rtol: 1e-8,
+            atol: None,
+            sample_dt: None,
+            max_steps: 10_000_000,
+            event_tol: 1e-12,
+            h_max_tau0: 0.25,
+        }
+    }
+}
+
+impl SimOptions {
+    /// Checks every field; the error names the field, the value and the rule.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |field: &'static str, value: f64, rule: &'static str| {
+            Err(SimError::Option { field, value, rule })
+        };
+        if !(self.horizon.is_finite() && self.horizon > 0.0) {
+            return bad("horizon", self.horizon, "must be finite and > 0 (s)");
+        }
+        if !(self.rtol.is_finite() && (1e-14..=0.1).contains(&self.rtol)) {
+            return bad("rtol", self.rtol, "must be in [1e-14, 0.1]");
+        }
+        if let Some(a) = self.atol {
+            if !(a.is_finite() && a > 0.0 && a <= 0.1) {
+                return bad(
+                    "atol",
+                    a,
+                    "must be in (0, 0.1] (relative to the state scales)",
+                );
+            }
+        }
+        if let Some(dt) = self.sample_dt {
+            if !(dt.is_finite() && dt > 0.0) {
+                return bad("sample_dt", dt, "must be finite and > 0 (s)");
+            }
+            if self.horizon / dt > MAX_SAMPLES {
+                return bad(
+                    "sample_dt",
+                    dt,
+                    "gives more than 1e7 samples over the horizon",
+                );
+            }
+        }
+        if self.max_steps == 0 {
+            return bad("max_steps", 0.0, "must be >= 1");
+        }
+        if !(self.event_tol.is_finite() && self.event_tol > 0.0 && self.event_tol <= 1e-6) {
+            return bad("event_tol", self.event_tol, "must be in (0, 1e-6] (s)");
+        }
+        if !(self.h_max_tau0.is_finite() && self.h_max_tau0 > 0.0 && self.h_max_tau0 <= 1.0) {
+            return bad("h_max_tau0", self.h_max_tau0, "must be in (0, 1]");
+        }
+        Ok(())
+    }
+
+    /// The absolute tolerance actually used (-).
+    pub fn atol_or_default(&self) -> f64 {
+        self.atol.unwrap_or(self.rtol)
+    }
+}
+
+/// Why a simulation could not be set up. Numerical failures during the run are not
+/// errors: they are [`Outcome::Failed`] with their [`SimTermination`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A field of [`SimOptions`] is out of range.
+    #[error("simulation option `{field}` = {value} {rule}")]
+    Option {
+        /// The field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The rule.
+        rule: &'static str,
+    },
+    /// The perturbation is invalid.
+    #[error("perturbation `{field}` = {value} {rule}")]
+    Perturbation {
+        /// `dx`, `dv`, `dw` or `eigenvector`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The rule.
+        rule: &'static str,
+    },
+    /// The perturbed state has no positive bit speed (`Omega0 + w <= 0`): a stick at t = 0.
+    #[error("perturbation `dw`: the initial bit speed Omega0 + w = {bit_speed} rad/s must be > 0")]
+    NoInitialRotation {
+        /// Initial bit speed (rad/s).
+        bit_speed: f64,
+    },
+    /// An eigenvector perturbation needs a verified rightmost root, and there is none.
+    #[error("no leading eigenvector: the stability analysis ended with `{status}`")]
+    NoLeadingEigenvector {
+        /// The stability status (`eigen_no_convergence` or `no_verified_root`).
+        status: &'static str,
+    },
+    /// The model's N differs from the simulator's.
+    #[error("simulator built for N = {simulator} modes, model has N = {model}")]
+    ModesMismatch {
+        /// The simulator's N.
+        simulator: usize,
+        /// The model's N.
+        model: usize,
+    },
+}
+
+/// The kind of a located event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// Contact lost: `g_c = a1 + x` fell through 0 while cutting.
+    Bounce,
+    /// Contact regained: `g_c` rose through 0 while interrupted.
+    Recontact,
+    /// Stick-slip onset: the bit speed `Omega0 + w` fell through 0. Ends the run.
+    Stick,
+}
+
+impl EventKind {
+    /// The label used in tables, JSON and Parquet.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EventKind::Bounce => "bounce",
+            EventKind::Recontact => "recontact",
+            EventKind::Stick => "stick",
+        }
+    }
+}
+
+/// One located event.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SimEvent {
+    /// What happened.
+    pub kind: EventKind,
+    /// When (s), within `event_tol` of the root, on its post-crossing side.
+    pub t: f64,
+}
+
+/// Which came first within the horizon.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// A bit-bounce happened, and no stick before it.
+    BounceFirst,
+    /// The bit stuck before any bounce.
+    StickFirst,
+    /// Neither happened within the horizon.
+    None,
+    /// The run failed numerically before either happened (see the termination).
+    Failed,
+}
+
+impl Outcome {
+    /// The label used in tables, JSON and Parquet.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Outcome::BounceFirst => "bounce_first",
+            Outcome::StickFirst => "stick_first",
+            Outcome::None => "none",
+            Outcome::Failed => "failed",
+        }
+    }
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum SimTermination {
+    /// The horizon was reached at `t` (s).
+    ReachedHorizon {
+        /// End time (s).
+        t: f64,
+    },
+    /// The bit stuck at `t` (s); the model cannot continue past it.
+    Stick {
+        /// Stick time (s).
+        t: f64,
+    },
+    /// The step `h` (s) needed at time `t` (s) fell below the integrator's minimum.
+    StepTooSmall {
+        /// Time of the last accepted state (s).
+        t: f64,
+        /// The rejected step (s).
+        h: f64,
+    },
+    /// A NaN or infinity appeared after the last good state at `t` (s).
+    NonFinite {
+        /// Time of the last finite state (s).
+        t: f64,
+    },
+    /// The step budget `max_steps` was used up at `t` (s).
+    MaxSteps {
+        /// Time reached (s).
+        t: f64,
+    },
+}
+
+impl SimTermination {
+    /// The label used in tables, JSON and Parquet.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SimTermination::ReachedHorizon { .. } => "reached_horizon",
+            SimTermination::Stick { .. } => "stick",
+            SimTermination::StepTooSmall { .. } => "step_too_small",
+            SimTermination::NonFinite { .. } => "non_finite",
+            SimTermination::MaxSteps { .. } => "max_steps",
+        }
+    }
+
+    /// The time the run ended (s).
+    pub fn t(&self) -> f64 {
+        match *self {
+            SimTermination::ReachedHorizon { t }
+            | SimTermination::Stick { t }
+            | SimTermination::StepTooSmall { t, .. }
+            | SimTermination::NonFinite { t }
+            | SimTermination::MaxSteps { t } => t,
+        }
+    }
+
+    /// True for the numerical failures (`step_too_small`, `non_finite`, `max_steps`).
+    pub fn is_failure(&self) -> bool {
+        !matches!(
+            self,
+            SimTermination::ReachedHorizon { .. } | SimTermination::Stick { .. }
+        )
+    }
+}
+
+/// Work counters of one run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct SimStats {
+    /// Accepted steps.
+    pub accepted: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+    /// Right-hand-side evaluations.
+    pub rhs_calls: u64,
+    /// Events located (bounces, re-contacts and stick).
+    pub events: u64,
+}
+
+impl From<integrate::Stats> for SimStats {
+    fn from(s: integrate::Stats) -> Self {
+        SimStats {
+            accepted: s.accepted,
+            rejected: s.rejected,
+            rhs_calls: s.rhs_calls,
+            events: s.events,
+        }
+    }
+}
+
+/// The summary of one run. The events themselves, in order, are in
+/// [`Simulator::events`] until the next run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SimResult {
+    /// Which came first.
+    pub outcome: Outcome,
+    /// Time of the first bit-bounce (s), if any.
+    pub first_bounce: Option<f64>,
+    /// Time of the stick (s), if any.
+    pub first_stick: Option<f64>,
+    /// Why the run ended.
+    pub termination: SimTermination,
+    /// Work counters.
+    pub stats: SimStats,
+    /// Phase at the end of the run.
+    pub final_phase: Phase,
+}
+
+/// A trajectory sampled at fixed times from the dense output.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectory {
+    /// State dimension N + 4 of the samples.
+    pub dim: usize,
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// States, row-major: sample `k` is `state[k * dim .. (k + 1) * dim]` (SI units, in
+    /// the order of [`state_names`]).
+    pub state: Vec<f64>,
+    /// The phase at each sample (the phase before an event at a sample that falls on it).
+    pub phase: Vec<Phase>,
+    /// Chip per blade `max(a1 + x, 0)` (m).
+    pub chip: Vec<f64>,
+    /// Bit speed `Omega0 + w` (rad/s).
+    pub bit_speed: Vec<f64>,
+}
+
+impl Trajectory {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// True without samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// The state of sample `k` (SI units).
+    pub fn sample(&self, k: usize) -> &[f64] {
+        &self.state[k * self.dim..(k + 1) * self.dim]
+    }
+
+    fn reset(&mut self, dim: usize) {
+        self.dim = dim;
+        self.t.clear();
+        self.state.clear();
+        self.phase.clear();
+        self.chip.clear();
+        self.bit_speed.clear();
+    }
+}
+
+/// The names of the state variables for `modes` Galerkin modes:
+/// `x, v, theta, w, a1, b1 .. b{N-1}` (units: m, m/s, rad, rad/s, m, m...).
+pub fn state_names(modes: usize) -> Vec<String> {
+    let mut v: Vec<String> = ["x", "v", "theta", "w", "a1"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    v.extend((1..modes).map(|k| format!("b{k}")));
+    v
+}
+
+/// The per-component scales of the absolute tolerance (units of each component):
+/// `c0` (m) for `x`, `a1`, `b_k`; `V0 = c0 / tau0` (m/s) for `v`; `c0 / a` (rad) for
+/// `theta`; `V0 / a` (rad/s) for `w`. Writes `model.dim()` values.
+pub fn state_scales(model: &Model, out: &mut [f64]) {
+    let d = &model.derived;
+    let a = model.params.a;
+    let c0 = d.c0;
+    let vs = c0 / d.tau0;
+    out.fill(c0);
+    out[V] = vs;
+    out[THETA] = c0 / a;
+    out[W] = vs / a;
+}
+
+/// The right-hand side with the Galerkin matrices stored column-major, so that the
+/// `N x (N-1)` products are `N - 1` vectorisable axpy's instead of `N` serial dot
+/// products. Same arithmetic as [`Model::rhs`] up to the order of summation.
+#[derive(Debug, Clone)]
+struct Kernel {
+    n: usize,
+    /// `M_c^-1 T`, column-major: column `k` is `cut_tc[k * n .. (k + 1) * n]`.
+    cut_tc: Vec<f64>,
+    /// `M_i^-1 T`, column-major.
+    int_tc: Vec<f64>,
+    cut_p: Vec<f64>,
+    cut_q: Vec<f64>,
+    int_q: Vec<f64>,
+    /// The matrices the transposes were taken from.
+    source: Option<Arc<Galerkin>>,
+    // Physics constants of the model last loaded.
+    w0: f64,
+    c_a: f64,
+    v0: f64,
+    ka: f64,
+    inv_mass: f64,
+    c_t: f64,
+    omega0: f64,
+    kt: f64,
+    inv_inertia: f64,
+    k_cut: f64,
+    f_f: f64,
+    k_torque: f64,
+    t_f: f64,
+    blades_2pi: f64,
+}
+
+impl Kernel {
+    fn new(n: usize) -> Self {
+        let nb = n - 1;
+        Kernel {
+            n,
+            cut_tc: vec![0.0; n * nb],
+            int_tc: vec![0.0; n * nb],
+            cut_p: vec![0.0; n],
+            cut_q: vec![0.0; n],
+            int_q: vec![0.0; n],
+            source: None,
+            w0: 0.0,
+            c_a: 0.0,
+            v0: 0.0,
+            ka: 0.0,
+            inv_mass: 0.0,
+            c_t: 0.0,
+            omega0: 0.0,
+            kt: 0.0,
+            inv_inertia: 0.0,
+            k_cut: 0.0,
+            f_f: 0.0,
+            k_torque: 0.0,
+            t_f: 0.0,
+            blades_2pi: 0.0,
+        }
+    }
+
+    /// Loads the constants of `model` (same N). Transposes the matrices only when the
+    /// model's `Galerkin` is another one than last time (a sweep shares one per N, so
+    /// this happens once per thread).
+    fn load(&mut self, model: &Model) {
+        let g = &*model.galerkin;
+        let n = self.n;
+        let nb = n - 1;
+        let same = self
+            .source
+            .as_ref()
+            .is_some_and(|src| Arc::ptr_eq(src, &model.galerkin));
+        if !same {
+            self.cut_p.copy_from_slice(&g.cut_p);
+            self.cut_q.copy_from_slice(&g.cut_q);
+            self.int_q.copy_from_slice(&g.int_q);
+            for j in 0..n {
+                for k in 0..nb {
+                    self.cut_tc[k * n + j] = g.cut_t[j * nb + k];
+                    self.int_tc[k * n + j] = g.int_t[j * nb + k];
+                }
+            }
+            self.source = Some(Arc::clone(&model.galerkin));
+        }
+        let p = &model.params;
+        let d = &model.derived;
+        self.w0 = p.w0;
+        self.c_a = d.c_a;
+        self.v0 = d.v0;
+        self.ka = p.ka;
+        self.inv_mass = 1.0 / p.mass;
+        self.c_t = d.c_t;
+        self.omega0 = p.omega0;
+        self.kt = p.kt;
+        self.inv_inertia = 1.0 / p.inertia;
+        self.k_cut = d.k_cut;
+        self.f_f = d.f_f;
+        self.k_torque = d.k_torque;
+        self.t_f = d.t_f;
+        self.blades_2pi = p.blades / (2.0 * PI);
+    }
+
+    #[inline]
+    fn rhs(&self, phase: Phase, u: &[f64], du: &mut [f64]) {
+        let n = self.n;
+        let (x, v, th, w, a1) = (u[X], u[V], u[THETA], u[W], u[A1]);
+        let omega = self.blades_2pi * (self.omega0 + w);
+        let (f_bit, t_bit) = match phase {
+            Phase::Cutting => {
+                let chip = (a1 + x).max(0.0);
+                (
+                    self.k_cut * chip + self.f_f,
+                    self.k_torque * chip + self.t_f,
+                )
+            }
+            Phase::Interrupted => (0.0, 0.0),
+        };
+        du[X] = v;
+        du[V] = (self.w0 - self.c_a * (v + self.v0) - self.ka * x - f_bit) * self.inv_mass;
+        du[THETA] = w;
+        du[W] = (-self.c_t * (w + self.omega0) - self.kt * th - t_bit) * self.inv_inertia;
+        let b = &u[B..B + n - 1];
+        let dq = &mut du[A1..A1 + n];
+        let tc = match phase {
+            Phase::Cutting => {
+                let cq = self.v0 - omega * (a1 + x);
+                for ((o, &p), &q) in dq.iter_mut().zip(&self.cut_p).zip(&self.cut_q) {
+                    *o = v * p + cq * q;
+                }
+                &self.cut_tc
+            }
+            Phase::Interrupted => {
+                for (o, &q) in dq.iter_mut().zip(&self.int_q) {
+                    *o = self.v0 * q;
+                }
+                &self.int_tc
+            }
+        };
+        for (col, &bk) in tc.chunks_exact(n).zip(b) {
+            let s = -omega * bk;
+            for (o, &c) in dq.iter_mut().zip(col) {
+                *o += s * c;
+            }
+        }
+    }
+}
+
+/// The switched system as the integrator sees it.
+struct Switched<'a> {
+    kernel: &'a Kernel,
+    omega0: f64,
+    phase: &'a Cell<Phase>,
+    events: &'a mut Vec<SimEvent>,
+}
+
+impl System for Switched<'_> {
+    fn dim(&self) -> usize {
+        self.kernel.n + 4
+    }
+
+    #[inline]
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        self.kernel.rhs(self.phase.get(), y, dy);
+    }
+
+    fn n_events(&self) -> usize {
+        2
+    }
+
+    #[inline]
+    fn switching(&self, _t: f64, y: &[f64], g: &mut [f64]) {
+        let gc = Model::contact(y);
+        g[EV_CONTACT] = match self.phase.get() {
+            Phase::Cutting => gc,
+            Phase::Interrupted => -gc,
+        };
+        g[EV_STICK] = self.omega0 + y[W];
+    }
+
+    fn event_direction(&self, _i: usize) -> i8 {
+        -1
+    }
+
+    fn switching_inputs(&self) -> Option<&[usize]> {
+        Some(&[X, W, A1])
+    }
+
+    fn on_event(&mut self, i: usize, _dir: i8, t: f64, _y: &mut [f64]) -> EventAction {
+        if i == EV_STICK {
+            self.events.push(SimEvent {
+                kind: EventKind::Stick,
+                t,
+            });
+            return EventAction::Stop;
+        }
+        let (kind, next) = match self.phase.get() {
+            Phase::Cutting => (EventKind::Bounce, Phase::Interrupted),
+            Phase::Interrupted => (EventKind::Recontact, Phase::Cutting),
+        };
+        self.events.push(SimEvent { kind, t });
+        self.phase.set(next);
+        EventAction::Continue
+    }
+}
+
+/// A reusable simulation workspace for one N (one per thread). After the first run,
+/// runs without a trajectory allocate nothing.
+pub struct Simulator {
+    modes: usize,
+    dopri: Dopri5,
+    kernel: Kernel,
+    y: Vec<f64>,
+    scale: Vec<f64>,
+    raw_events: Vec<integrate::Event>,
+    events: Vec<SimEvent>,
+    stability: Option<Box<Workspace>>,
+    ev_re: Vec<f64>,
+    ev_im: Vec<f64>,
+    phase: Phase,
+}
+
+impl std::fmt::Debug for Simulator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulator")
+            .field("modes", &self.modes)
+            .field("events", &self.events)
+            .field("phase", &self.phase)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Simulator {
+    /// A workspace for `modes` Galerkin modes (state dimension `modes + 4`).
+    ///
+    /// # Panics
+    /// If `modes == 0` (validate it first with [`crate::params::validate_modes`]).
+    pub fn new(modes: usize) -> Self {
+        assert!(modes >= 1, "Simulator needs at least one mode");
+        let dim = modes + 4;
+        Simulator {
+            modes,
+            dopri: Dopri5::new(dim, 2),
+            kernel: Kernel::new(modes),
+            y: vec![0.0; dim],
+            scale: vec![1.0; dim],
+            raw_events: Vec::with_capacity(64),
+            events: Vec::with_capacity(64),
+            stability: None,
+            ev_re: vec![0.0; dim],
+            ev_im: vec![0.0; dim],
+            phase: Phase::Cutting,
+        }
+    }
+
+    /// Number of Galerkin modes N.
+    pub fn modes(&self) -> usize {
+        self.modes
+    }
+
+    /// The events of the last run, in order.
+    pub fn events(&self) -> &[SimEvent] {
+        &self.events
+    }
+
+    /// The state at the end of the last run (SI units, [`state_names`] order); for a
+    /// non-finite failure, the last finite state.
+    pub fn state(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// The initial state of a run from the steady state of `model` with perturbation
+    /// `pert`, written into `u` (length N + 4).
+    pub fn initial_state(
+        &mut self,
+        model: &Model,
+        pert: &Perturbation,
+        u: &mut [f64],
+    ) -> Result<(), SimError> {
+        self.check_modes(model)?;
+        pert.validate()?;
+        model.steady_state_into(u);
+        match *pert {
+            Perturbation::Offsets { dx, dv, dw } => {
+                u[X] += dx;
+                u[V] += dv;
+                u[W] += dw;
+            }
+            Perturbation::Eigenvector { amplitude } => {
+                let ws = self
+                    .stability
+                    .get_or_insert_with(|| Box::new(Workspace::new(model.modes())));
+                let s = ws.analyze(model, &StabilityOptions::default());
+                let root = match (s.status, s.rightmost) {
+                    (StabilityStatus::Converged, Some(r)) => r,
+                    (status, _) => {
+                        return Err(SimError::NoLeadingEigenvector {
+                            status: status.as_str(),
+                        })
+                    }
+                };
+                if !ws.eigenvector(&root, &mut self.ev_re, &mut self.ev_im) {
+                    return Err(SimError::NoLeadingEigenvector {
+                        status: "no_verified_root",
+                    });
+                }
+                let a = model.params.a;
+                // Fix the phase: rotate so that the larger of x and a*theta is real > 0.
+                let zx = (self.ev_re[X], self.ev_im[X]);
+                let zt = (a * self.ev_re[THETA], a * self.ev_im[THETA]);
+                let mag = |z: (f64, f64)| z.0.hypot(z.1);
+                let z = if mag(zx) >= mag(zt) { zx } else { zt };
+                let m = mag(z);
+                if !(m > 0.0 && m.is_finite()) {
+                    return Err(SimError::NoLeadingEigenvector {
+                        status: "no_verified_root",
+                    });
+                }
+                let (cr, ci) = (z.0 / m, -z.1 / m); // conj(z) / |z|
+                let s = amplitude * model.derived.c0 / m;
+                for i in 0..u.len() {
+                    // Re((re + i im) * (cr + i ci)) = re cr - im ci.
+                    u[i] += s * (self.ev_re[i] * cr - self.ev_im[i] * ci);
+                }
+            }
+        }
+        let bit_speed = model.bit_speed(u);
+        if !(bit_speed > 0.0) {
+            return Err(SimError::NoInitialRotation { bit_speed });
+        }
+        Ok(())
+    }
+
+    fn check_modes(&self, model: &Model) -> Result<(), SimError> {
+        if model.modes() != self.modes {
+            return Err(SimError::ModesMismatch {
+                simulator: self.modes,
+                model: model.modes(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Runs `model` from its steady state plus `pert` up to `opts.horizon`. With
+    /// `trajectory`, samples every `opts.sample_dt` (required then) from the dense output
+    /// into it (cleared first). Setup problems are errors; numerical failures are a
+    /// [`Outcome::Failed`] result.
+    pub fn run(
+        &mut self,
+        model: &Model,
+        pert: &Perturbation,
+        opts: &SimOptions,
+        trajectory: Option<&mut Trajectory>,
+    ) -> Result<SimResult, SimError> {
+        opts.validate()?;
+        if trajectory.is_some() && opts.sample_dt.is_none() {
+            return Err(SimError::Option {
+                field: "sample_dt",
+                value: f64::NAN,
+                rule: "must be set when a trajectory is requested",
+            });
+        }
+        let mut y = std::mem::take(&mut self.y);
+        let init = self.initial_state(model, pert, &mut y);
+        self.y = y;
+        init?;
+        Ok(self.integrate(model, opts, trajectory))
+    }
+
+    /// Runs from the given initial state `u0` (length N + 4, SI units) instead of a
+    /// perturbation of the steady state; the phase starts as cutting if `a1 + x > 0`,
+    /// else interrupted. Used for checks against independent solutions.
+    pub fn run_from(
+        &mut self,
+        model: &Model,
+        u0: &[f64],
+        opts: &SimOptions,
+        trajectory: Option<&mut Trajectory>,
+    ) -> Result<SimResult, SimError> {
+        opts.validate()?;
+        self.check_modes(model)?;
+        if u0.len() != self.y.len() {
+            return Err(SimError::ModesMismatch {
+                simulator: self.modes,
+                model: u0.len().saturating_sub(4),
+            });
+        }
+        if trajectory.is_some() && opts.sample_dt.is_none() {
+            return Err(SimError::Option {
+                field: "sample_dt",
+                value: f64::NAN,
+                rule: "must be set when a trajectory is requested",
+            });
+        }
+        let bit_speed = model.bit_speed(u0);
+        if !(bit_speed > 0.0) && bit_speed.is_finite() {
+            return Err(SimError::NoInitialRotation { bit_speed });
+        }
+        self.y.copy_from_slice(u0);
+        Ok(self.integrate(model, opts, trajectory))
+    }
+
+    fn integrate(
+        &mut self,
+        model: &Model,
+        opts: &SimOptions,
+        trajectory: Option<&mut Trajectory>,
+    ) -> SimResult {
+        self.kernel.load(model);
+        state_scales(model, &mut self.scale);
+        self.dopri.set_atol_scale(Some(&self.scale));
+        self.events.clear();
+        let phase = Cell::new(if Model::contact(&self.y) > 0.0 {
+            Phase::Cutting
+        } else {
+            Phase::Interrupted
+        });
+        let io = Options {
+            rtol: opts.rtol,
+            atol: opts.atol_or_default(),
+            h_max: opts.h_max_tau0 * model.derived.tau0,
+            max_steps: opts.max_steps,
+            event_tol: opts.event_tol,
+            ..Options::default()
+        };
+        let mut sys = Switched {
+            kernel: &self.kernel,
+            omega0: model.params.omega0,
+            phase: &phase,
+            events: &mut self.events,
+        };
+        let omega0 = model.params.omega0;
+        let outcome = match trajectory {
+            Some(tr) => {
+                tr.reset(self.y.len());
+                let mut obs = |t: f64, y: &[f64]| {
+                    tr.t.push(t);
+                    tr.state.extend_from_slice(y);
+                    tr.phase.push(phase.get());
+                    tr.chip.push(Model::contact(y).max(0.0));
+                    tr.bit_speed.push(omega0 + y[W]);
+                };
+                self.dopri.solve(
+                    &mut sys,
+                    0.0,
+                    &mut self.y,
+                    opts.horizon,
+                    &io,
+                    &mut self.raw_events,
+                    opts.sample_dt,
+                    &mut obs,
+                )
+            }
+            None => self.dopri.solve(
+                &mut sys,
+                0.0,
+                &mut self.y,
+                opts.horizon,
+                &io,
+                &mut self.raw_events,
+                None,
+                &mut |_, _| {},
+            ),
+        };
+        self.phase = phase.get();
+        let termination = match outcome.termination {
+            Termination::ReachedEnd => SimTermination::ReachedHorizon { t: outcome.t },
+            Termination::Stopped => SimTermination::Stick { t: outcome.t },
+            Termination::StepTooSmall { t, h } => SimTermination::StepTooSmall { t, h },
+            Termination::NonFinite { t } => SimTermination::NonFinite { t },
+            Termination::MaxSteps { t } => SimTermination::MaxSteps { t },
+        };
+        let first = |k: EventKind| self.events.iter().find(|e| e.kind == k).map(|e| e.t);
+        let first_bounce = first(EventKind::Bounce);
+        let first_stick = first(EventKind::Stick);
+        let outcome_kind = match (first_bounce, first_stick) {
+            (Some(b), Some(s)) if s < b => Outcome::StickFirst,
+            (Some(_), _) => Outcome::BounceFirst,
+            (None, Some(_)) => Outcome::StickFirst,
+            (None, None) if termination.is_failure() => Outcome::Failed,
+            (None, None) => Outcome::None,
+        };
+        SimResult {
+            outcome: outcome_kind,
+            first_bounce,
+            first_stick,
+            termination,
+            stats: outcome.stats.into(),
+            final_phase: self.phase,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Params;
+
+    #[test]
+    fn kernel_matches_model_rhs() {
+        for &n in &[1usize, 2, 5, 16, 33] {
+            let p = Params {
+                w0: 30e3,
+                omega0: 4.0,
+                ..Params::default()
+            };
+            let m = Model::with_modes(p, n).unwrap();
+            let mut k = Kernel::new(n);
+            k.load(&m);
+            let dim = m.dim();
+            let mut u = m.steady_state();
+            for (i, ui) in u.iter_mut().enumerate() {
+                *ui += 1e-4 * ((i as f64 * 1.7).sin() + 0.3);
+            }
+            for phase in [Phase::Cutting, Phase::Interrupted] {
+                let (mut a, mut b) = (vec![0.0; dim], vec![0.0; dim]);
+                m.rhs(phase, &u, &mut a);
+                k.rhs(phase, &u, &mut b);
+                for i in 0..dim {
+                    let sc = a[i].abs().max(1e-300);
+                    assert!(
+                        (a[i] - b[i]).abs()
+                            <= 1e-12 * sc.max(a.iter().map(|v| v.abs()).fold(0.0, f64::max) * 1e-3),
+                        "N={n} {phase:?} [{i}]: {} vs {}",
+                        a[i],
+                        b[i]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn options_validation_names_field_value_rule() {
+        let bad = SimOptions {
+            rtol: 0.0,
+            ..SimOptions::default()
+        };
+        let e = bad.validate().unwrap_err();
+        assert!(e.to_string().contains("`rtol` = 0"), "{e}");
+        let bad = SimOptions {
+            horizon: f64::INFINITY,
+            ..SimOptions::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(SimError::Option {
+                field: "horizon",
+                ..
+            })
+        ));
+        let bad = SimOptions {
+            sample_dt: Some(1e-9),
+            ..SimOptions::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(SimError::Option {
+                field: "sample_dt",
+                ..
+            })
+        ));
+        let bad = SimOptions {
+            max_steps: 0,
+            ..SimOptions::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(SimError::Option {
+                field: "max_steps",
+                ..
+            })
+        ));
+        assert!(SimOptions::default().validate().is_ok());
+        let e = Perturbation::Offsets {
+            dx: 0.0,
+            dv: f64::NAN,
+            dw: 0.0,
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("`dv` = NaN"), "{e}");
+    }
+
+    #[test]
+    fn names_and_labels() {
+        assert_eq!(
+            state_names(3),
+            vec!["x", "v", "theta", "w", "a1", "b1", "b2"]
+        );
+        assert_eq!(
+            serde_json::to_string(&Outcome::BounceFirst).unwrap(),
+            "\"bounce_first\""
+        );
+        assert_eq!(
+            serde_json::to_string(&Outcome::StickFirst).unwrap(),
+            "\"stick_first\""
+        );
+        assert_eq!(serde_json::to_string(&Outcome::None).unwrap(), "\"none\"");
+        assert_eq!(
+            serde_json::to_string(&Outcome::Failed).unwrap(),
+            "\"failed\""
+        );
+        assert_eq!(
+            serde_json::to_string(&EventKind::Recontact).unwrap(),
+            "\"recontact\""
+        );
+        for (o, s) in [
+            (Outcome::BounceFirst, "bounce_first"),
+            (Outcome::StickFirst, "stick_first"),
+            (Outcome::None, "none"),
+            (Outcome::Failed, "failed"),
+        ] {
+            assert_eq!(o.as_str(), s);
+        }
+    }
+}

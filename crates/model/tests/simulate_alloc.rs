@@ -1,0 +1,56 @@
+//! Issue 3: the simulation hot path allocates nothing once the workspace is warm.
+
+use drillsweep_model::simulate::{Perturbation, SimOptions, Simulator};
+use drillsweep_model::{Model, Params};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn issue3_runs_without_trajectory_do_not_allocate() {
+    let m = Model::with_modes(
+        Params {
+            w0: 30e3,
+            omega0: 4.0,
+            ..Params::default()
+        },
+        16,
+    )
+    .unwrap();
+    let mut sim = Simulator::new(16);
+    let o = SimOptions {
+        horizon: 5.0,
+        ..SimOptions::default()
+    };
+    let perts = [
+        Perturbation::speeds(0.01, 0.0),
+        Perturbation::Eigenvector { amplitude: 1e-3 },
+    ];
+    for p in &perts {
+        sim.run(&m, p, &o, None).unwrap(); // warm-up: buffers, eigen workspace
+    }
+    let before = ALLOCS.load(Ordering::Relaxed);
+    let mut events = 0;
+    for _ in 0..5 {
+        for p in &perts {
+            let r = sim.run(&m, p, &o, None).unwrap();
+            events += r.stats.events;
+        }
+    }
+    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    assert!(events > 0);
+    assert_eq!(n, 0, "{n} allocations in 10 warm runs");
+}

@@ -1,0 +1,85 @@
+//! Sweep benchmarks (issue 4), on this machine's cores:
+//! - a 100 x 100 stability map at N = 16 on 1 and on 2 threads (target <= 1 s on 2
+//!   cores, speed-up >= 1.8);
+//! - with `--big`: a 10^6-point stability sweep, reporting the peak RSS of this process
+//!   (target < 300 MB).
+//!
+//! `cargo bench -p drillsweep-sweep --bench sweep [-- --big]`
+
+use drillsweep_sweep::runner::{run, RunOptions};
+use drillsweep_sweep::spec::plan_from_str;
+use std::path::PathBuf;
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse::<f64>().ok()))
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn main() {
+    let big = std::env::args().any(|a| a == "--big");
+    let out = std::env::temp_dir().join("drillsweep-bench");
+    std::fs::create_dir_all(&out).unwrap();
+    let map = r#"
+name = "bench-map"
+[axes]
+w0 = { from = 10e3, to = 100e3, steps = 100 }
+omega0 = { from = 1.0, to = 40.0, steps = 100 }
+modes = [16]
+[stability]
+"#;
+    let plan = plan_from_str(map).unwrap();
+    let mut times = Vec::new();
+    for threads in [1usize, 2] {
+        let mut best = f64::MAX;
+        for _ in 0..5 {
+            let s = run(
+                &plan,
+                &RunOptions {
+                    threads: Some(threads),
+                    output: Some(out.join(format!("map-{threads}.parquet"))),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            best = best.min(s.seconds);
+        }
+        println!("100 x 100 stability map, N = 16, {threads} thread(s): {best:.3} s (best of 5)");
+        times.push(best);
+    }
+    println!("speed-up 2 threads / 1 thread: {:.2}", times[0] / times[1]);
+
+    if big {
+        let spec = r#"
+name = "bench-million"
+[axes]
+w0 = { from = 10e3, to = 100e3, steps = 1000 }
+omega0 = { from = 1.0, to = 40.0, steps = 1000 }
+modes = [16]
+[stability]
+"#;
+        let plan = plan_from_str(spec).unwrap();
+        let path: PathBuf = out.join("million.parquet");
+        let s = run(
+            &plan,
+            &RunOptions {
+                output: Some(path.clone()),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        println!(
+            "10^6-point stability sweep, N = 16, {} threads: {:.1} s, file {:.1} MB, peak RSS {:.1} MB",
+            s.threads,
+            s.seconds,
+            size as f64 / 1e6,
+            peak_rss_mb()
+        );
+    }
+}

@@ -1,0 +1,36 @@
+//! The Parquet files are read by pyarrow (and DuckDB) as they are (issue 4).
+//!
+//! Needs `python3` with `pyarrow`. Where they are missing the test says so and passes,
+//! unless `DRILLSWEEP_REQUIRE_PYARROW=1` (set by `.ci/run`, which installs them), so
+//! CI can never pass it without really reading the file.
+
+mod common;
+use common::*;
+use std::process::Command;
+
+#[test]
+fn issue4_pyarrow_reads_the_sweep_file() {
+    let required = std::env::var("DRILLSWEEP_REQUIRE_PYARROW").is_ok_and(|v| v == "1");
+    let have = Command::new("python3")
+        .args(["-c", "import pyarrow"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !have {
+        assert!(!required, "DRILLSWEEP_REQUIRE_PYARROW=1 but python3 cannot import pyarrow");
+        eprintln!("skipped: python3 with pyarrow is not installed");
+        return;
+    }
+    let d = scratch("issue4_pyarrow");
+    let o = run_in(&d, &["run", "-q", "-o", "map.parquet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let script = root().join("tests/check_parquet.py");
+    let o = Command::new("python3")
+        .arg(&script)
+        .arg(d.join("map.parquet"))
+        .arg("3634")
+        .args(["point_id", "w0", "omega0", "modes", "status", "stable", "spectral_abscissa", "rightmost_kind"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}{}", stdout(&o), stderr(&o));
+    eprintln!("{}", stdout(&o));
+}

@@ -1,0 +1,222 @@
+//! Issue 3, end to end: `drillsweep simulate --json` at the reference point, the
+//! trajectory Parquet file read back with the parquet crate, and bad flags.
+
+use arrow_array::{Array, Float64Array, StringArray};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn drillsweep(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_drillsweep"))
+        .args(args)
+        .output()
+        .expect("runs the binary")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("drillsweep-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const REFERENCE: [&str; 9] = [
+    "simulate", "--w0", "30000", "--omega0", "4", "--modes", "16", "--dv", "0.01",
+];
+
+#[test]
+fn issue3_simulate_json_at_the_reference_point() {
+    let mut args = REFERENCE.to_vec();
+    args.extend(["--rtol", "1e-10", "--json"]);
+    let o = drillsweep(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(text.lines().count(), 1, "one JSON object: {text}");
+    let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(j["outcome"], "bounce_first");
+    assert_eq!(j["termination"], "stick");
+    assert_eq!(j["modes"], 16);
+    assert_eq!(j["params"]["w0"], 30000.0);
+    let fb = j["first_bounce"].as_f64().unwrap();
+    let fs = j["first_stick"].as_f64().unwrap();
+    assert!((fb - 0.858143).abs() <= 1e-6, "{fb}");
+    assert!((fs - 1.153636).abs() <= 1e-6, "{fs}");
+    let ev = j["events"].as_array().unwrap();
+    let kinds: Vec<&str> = ev.iter().map(|e| e["kind"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["bounce", "recontact", "stick"]);
+    assert!((ev[1]["t"].as_f64().unwrap() - 1.066475).abs() <= 1e-6);
+    assert_eq!(ev[0]["t"].as_f64(), Some(fb));
+    let s = &j["stats"];
+    assert_eq!(s["events"], 3);
+    assert!(s["accepted"].as_u64().unwrap() > 100);
+    assert!(s["rhs_calls"].as_u64().unwrap() > 6 * s["accepted"].as_u64().unwrap());
+    assert!(s["rejected"].is_u64());
+    assert_eq!(j["t_end"].as_f64(), Some(fs));
+    // A stable point: nothing happens within the horizon; first times are null.
+    let o = drillsweep(&[
+        "simulate",
+        "--w0",
+        "30000",
+        "--omega0",
+        "9.425",
+        "--dv",
+        "0.001",
+        "--horizon",
+        "5",
+        "--json",
+    ]);
+    assert!(o.status.success());
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["outcome"], "none");
+    assert_eq!(j["termination"], "reached_horizon");
+    assert!(j["first_bounce"].is_null() && j["first_stick"].is_null());
+    assert_eq!(j["events"].as_array().unwrap().len(), 0);
+}
+
+#[test]
+fn issue3_simulate_writes_a_trajectory_that_reads_back() {
+    let d = scratch("issue3_trajectory");
+    let path = d.join("out.parquet");
+    let mut args = REFERENCE.to_vec();
+    let p = path.to_str().unwrap();
+    args.extend(["--json", "--trajectory", p, "--sample-dt", "0.01"]);
+    let o = drillsweep(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let samples = j["samples"].as_u64().unwrap() as usize;
+    let t_stick = j["first_stick"].as_f64().unwrap();
+    let t_bounce = j["first_bounce"].as_f64().unwrap();
+    let t_recontact = j["events"][1]["t"].as_f64().unwrap();
+    assert_eq!(samples, (t_stick / 0.01).floor() as usize + 1);
+    // Only the file itself is left (the temporary sibling was renamed).
+    let names: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("out.parquet")]);
+
+    let file = std::fs::File::open(&path).unwrap();
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).unwrap();
+    let kv = builder
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .cloned()
+        .unwrap();
+    let meta = |k: &str| kv.iter().find(|e| e.key == k).and_then(|e| e.value.clone());
+    let params: serde_json::Value =
+        serde_json::from_str(&meta("drillsweep.params").unwrap()).unwrap();
+    assert_eq!(params["omega0"], 4.0);
+    assert_eq!(meta("drillsweep.modes").as_deref(), Some("16"));
+    assert_eq!(meta("param.w0").as_deref(), Some("30000"));
+    let schema = builder.schema().clone();
+    let mut expected = vec!["t".to_string()];
+    expected.extend(["x", "v", "theta", "w", "a1"].map(String::from));
+    expected.extend((1..16).map(|k| format!("b{k}")));
+    expected.extend(["phase", "chip", "bit_speed"].map(String::from));
+    let got: Vec<String> = schema.fields().iter().map(|f| f.name().clone()).collect();
+    assert_eq!(got, expected);
+
+    let (mut t, mut x, mut a1, mut chip, mut phase, mut w, mut bs) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    for batch in builder.build().unwrap() {
+        let b = batch.unwrap();
+        let col = |name: &str| {
+            b.column_by_name(name)
+                .unwrap()
+                .as_any()
+                .downcast_ref::<Float64Array>()
+                .unwrap()
+                .values()
+                .to_vec()
+        };
+        t.extend(col("t"));
+        x.extend(col("x"));
+        a1.extend(col("a1"));
+        chip.extend(col("chip"));
+        w.extend(col("w"));
+        bs.extend(col("bit_speed"));
+        let ph = b
+            .column_by_name("phase")
+            .unwrap()
+            .as_any()
+            .downcast_ref::<StringArray>()
+            .unwrap();
+        assert_eq!(ph.null_count(), 0);
+        phase.extend((0..ph.len()).map(|i| ph.value(i).to_string()));
+    }
+    assert_eq!(t.len(), samples);
+    let steady = &j["steady"];
+    let c0 = steady["d0"].as_f64().unwrap() / 6.0;
+    // (serde_json's default float parsing may differ from the f64 by an ulp.)
+    assert!(
+        x[0] == 0.0 && (a1[0] - c0).abs() <= 4.0 * f64::EPSILON * c0,
+        "{} {c0}",
+        a1[0]
+    );
+    for k in 0..samples {
+        assert_eq!(t[k], k as f64 * 0.01);
+        assert_eq!(chip[k], (a1[k] + x[k]).max(0.0));
+        assert_eq!(bs[k], 4.0 + w[k]);
+        let inside = t[k] > t_bounce && t[k] <= t_recontact;
+        assert_eq!(
+            phase[k],
+            if inside { "interrupted" } else { "cutting" },
+            "t = {}",
+            t[k]
+        );
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn issue3_simulate_bad_flags_exit_2_with_one_line() {
+    let cases: [&[&str]; 6] = [
+        &[
+            "simulate",
+            "--w0",
+            "30000",
+            "--eigenvector",
+            "1e-4",
+            "--dv",
+            "0.01",
+        ],
+        &["simulate", "--w0", "30000", "--rtol", "0"],
+        &["simulate", "--w0", "30000", "--horizon=-1"],
+        &["simulate", "--w0", "30000", "--sample-dt", "0.1"],
+        &["simulate", "--w0", "30000", "--dw", "-20"],
+        &["simulate", "--w0", "1000"],
+    ];
+    let expect = [
+        "--eigenvector",
+        "rtol",
+        "horizon",
+        "--trajectory",
+        "bit speed",
+        "w0",
+    ];
+    for (args, word) in cases.iter().zip(expect) {
+        let o = drillsweep(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8(o.stderr).unwrap();
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(word), "{args:?}: {err}");
+        assert!(o.stdout.is_empty());
+    }
+    // The eigenvector start itself works and reports its amplitude.
+    let o = drillsweep(&[
+        "simulate",
+        "--w0",
+        "30000",
+        "--omega0",
+        "4",
+        "--eigenvector",
+        "1e-4",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["perturbation"]["kind"], "eigenvector");
+    assert_eq!(j["perturbation"]["eigenvector"], 1e-4);
+    assert!(j["outcome"] == "bounce_first" || j["outcome"] == "stick_first");
+}

@@ -218,18 +218,63 @@ fn a_nearest(roots: &[(C64, RootKind)], z: C64) -> Option<&(C64, RootKind)> {
     roots.iter().min_by(|x, y| (x.0 - z).norm().total_cmp(&(y.0 - z).norm()))
 }
 
-/// The stability boundary at one Omega0: its lowest destabilising Hopf point.
-pub fn critical(points: &[BoundaryPoint]) -> Option<&BoundaryPoint> {
-    points
-        .iter()
-        .filter(|p| p.direction == Direction::Destabilising && matches!(p.kind, PointKind::Hopf(_)))
-        .min_by(|a, b| a.w0.total_cmp(&b.w0))
+/// A starting guess for a double Hopf point: `(Omega0, W0, omega_a, omega_b)` in
+/// (rad/s, N, rad/s, rad/s), and the Omega0 interval it must lie in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DoubleHopfGuess {
+    /// `(Omega0, W0, omega_a, omega_b)`.
+    pub x: [f64; 4],
+    /// The Omega0 bracket (rad/s).
+    pub omega0_range: (f64, f64),
 }
 
-/// Solves for a double Hopf point between two Omega0 whose critical roots are on
-/// different lobes: `det Delta(i omega_a) = det Delta(i omega_b) = 0` at one
-/// `(Omega0, W0)`, by Newton in four real unknowns with a finite-difference Jacobian.
-pub fn double_hopf(base: &Params, a: &BoundaryPoint, b: &BoundaryPoint, tol: f64) -> Option<BoundaryPoint> {
+/// Where two Hopf curves of different lobes cross between neighbouring Omega0 values:
+/// the curves are followed from `a` (at one Omega0) to `b` (at the next) by kind,
+/// direction and frequency (within 10 %); two curves whose frequencies differ by more
+/// than 5 % and whose order in W0 swaps have two pairs on the axis at once in between.
+pub fn crossings(a: &[BoundaryPoint], b: &[BoundaryPoint]) -> Vec<DoubleHopfGuess> {
+    let follow = |p: &BoundaryPoint| {
+        b.iter()
+            .filter(|q| q.kind == p.kind && q.direction == p.direction)
+            .filter(|q| (q.omega - p.omega).abs() <= 0.1 * q.omega.max(p.omega))
+            .min_by(|x, y| (x.w0 - p.w0).abs().total_cmp(&(y.w0 - p.w0).abs()))
+    };
+    let curves: Vec<(&BoundaryPoint, &BoundaryPoint)> = a
+        .iter()
+        .filter(|p| matches!(p.kind, PointKind::Hopf(_)))
+        .filter_map(|p| follow(p).map(|q| (p, q)))
+        .collect();
+    let mut out = Vec::new();
+    for (i, &(p1, q1)) in curves.iter().enumerate() {
+        for &(p2, q2) in &curves[i + 1..] {
+            if (p1.omega - p2.omega).abs() <= 0.05 * p1.omega.max(p2.omega) {
+                continue;
+            }
+            let (d0, d1) = (p1.w0 - p2.w0, q1.w0 - q2.w0);
+            if d0 * d1 >= 0.0 {
+                continue;
+            }
+            let t = d0 / (d0 - d1);
+            let lerp = |u: f64, v: f64| u + t * (v - u);
+            out.push(DoubleHopfGuess {
+                x: [
+                    lerp(p1.omega0, q1.omega0),
+                    lerp(p1.w0, q1.w0),
+                    lerp(p1.omega, q1.omega),
+                    lerp(p2.omega, q2.omega),
+                ],
+                omega0_range: (p1.omega0.min(q1.omega0), p1.omega0.max(q1.omega0)),
+            });
+        }
+    }
+    out
+}
+
+/// Solves for a double Hopf point, `det Delta(i omega_a) = det Delta(i omega_b) = 0` at
+/// one `(Omega0, W0)`, by Newton in four real unknowns with a finite-difference
+/// Jacobian, from `guess`. `None` if it does not converge inside the guess's Omega0
+/// bracket, to two distinct frequencies, with relative residuals below `tol`.
+pub fn double_hopf(base: &Params, guess: &DoubleHopfGuess, tol: f64) -> Option<BoundaryPoint> {
     let f_f = base.sigma * base.a * base.l;
     let eval = |x: &Vector4<f64>| -> Option<Vector4<f64>> {
         let (om0, w0, oa, ob) = (x[0], x[1], x[2], x[3]);
@@ -238,23 +283,25 @@ pub fn double_hopf(base: &Params, a: &BoundaryPoint, b: &BoundaryPoint, tol: f64
         }
         let p = with(base, om0, w0);
         let cm = CharMatrix::from_params(&p, &p.derived());
-        // Scale each determinant by the magnitude of its terms, so both equations
-        // weigh alike.
-        let fa = cm.det(C64::new(0.0, oa));
-        let fb = cm.det(C64::new(0.0, ob));
-        let sa = fa.norm() / cm.relative_residual(C64::new(0.0, oa)).max(1e-300);
-        let sb = fb.norm() / cm.relative_residual(C64::new(0.0, ob)).max(1e-300);
-        let (sa, sb) = (sa.max(1e-300), sb.max(1e-300));
-        Some(Vector4::new(fa.re / sa, fa.im / sa, fb.re / sb, fb.im / sb))
+        // Each determinant divided by the magnitude of its terms, so that both
+        // equations weigh alike whatever the frequency.
+        let scaled = |om: f64| {
+            let l = C64::new(0.0, om);
+            let f = cm.det(l);
+            let r = cm.relative_residual(l);
+            let size = if r > 0.0 { f.norm() / r } else { 1.0 };
+            f / size.max(1e-300)
+        };
+        let (fa, fb) = (scaled(oa), scaled(ob));
+        Some(Vector4::new(fa.re, fa.im, fb.re, fb.im))
     };
-    let mut x = Vector4::new(0.5 * (a.omega0 + b.omega0), 0.5 * (a.w0 + b.w0), a.omega, b.omega);
+    let mut x = Vector4::from(guess.x);
     for it in 1..=60 {
         let f = eval(&x)?;
         let mut j = Matrix4::zeros();
         for c in 0..4 {
             let h = 1e-7 * x[c].abs().max(1e-3);
-            let mut xp = x;
-            let mut xm = x;
+            let (mut xp, mut xm) = (x, x);
             xp[c] += h;
             xm[c] -= h;
             let col = (eval(&xp)? - eval(&xm)?) / (2.0 * h);
@@ -262,11 +309,9 @@ pub fn double_hopf(base: &Params, a: &BoundaryPoint, b: &BoundaryPoint, tol: f64
         }
         let dx = j.lu().solve(&(-f))?;
         x += dx;
-        let small = (0..4).all(|c| dx[c].abs() <= 1e-12 * x[c].abs().max(1.0));
-        if small {
+        if (0..4).all(|c| dx[c].abs() <= 1e-12 * x[c].abs().max(1.0)) {
             let (om0, w0, oa, ob) = (x[0], x[1], x[2], x[3]);
-            let lo = a.omega0.min(b.omega0);
-            let hi = a.omega0.max(b.omega0);
+            let (lo, hi) = guess.omega0_range;
             if !(om0 >= lo && om0 <= hi) || (oa - ob).abs() < 1e-6 * oa.max(ob) {
                 return None;
             }
@@ -288,10 +333,4 @@ pub fn double_hopf(base: &Params, a: &BoundaryPoint, b: &BoundaryPoint, tol: f64
         }
     }
     None
-}
-
-/// Whether two critical points lie on different lobes (their crossing frequencies
-/// differ by more than 5 %, or their kinds differ).
-pub fn lobe_changes(a: &BoundaryPoint, b: &BoundaryPoint) -> bool {
-    a.kind != b.kind || (a.omega - b.omega).abs() > 0.05 * a.omega.max(b.omega)
 }

@@ -26,6 +26,27 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Run a sweep spec over its grid and write a Parquet map.
     Run(RunArgs),
+    /// The stability boundary W0*(Omega0) of a spec's [lobes] table, refined on det Delta.
+    Lobes(SpecArgs),
+    /// The bounce-first / stick-first frontier of a sweep spec, refined by bisection.
+    Frontier(SpecArgs),
+}
+
+/// A command that reads one spec and writes one Parquet file (`lobes`, `frontier`).
+#[derive(Debug, Clone, Args)]
+pub struct SpecArgs {
+    /// The spec (TOML).
+    #[arg(value_name = "SPEC")]
+    pub spec: std::path::PathBuf,
+    /// Write here instead of `[output].path`.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<std::path::PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "K")]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
 }
 
 /// `drillsweep run`.

@@ -1,7 +1,7 @@
 //! The commands behind the CLI. Each takes its parsed arguments and writes its output
 //! to a writer, so that it can be tested without a process.
 
-use crate::cli::{Cli, Command, RunArgs, SimulateArgs, StabilityArgs};
+use crate::cli::{Cli, Command, RunArgs, SpecArgs, SimulateArgs, StabilityArgs};
 use crate::error::{Error, Result};
 use crate::report::{params_map, SimulateReport, StabilityReport};
 use drillsweep_model::simulate::{Perturbation, SimError, SimOptions, Simulator, Trajectory};
@@ -15,6 +15,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Stability(a) => stability(&a, out),
         Command::Simulate(a) => simulate(&a, out),
         Command::Run(a) => run_sweep(&a, out),
+        Command::Lobes(a) => lobes(&a, out),
+        Command::Frontier(a) => frontier(&a, out),
     }
 }
 
@@ -69,13 +71,7 @@ pub fn load_plan(path: Option<&std::path::Path>) -> Result<crate::spec::Plan> {
 
 /// `drillsweep run`: a whole sweep to one Parquet file.
 pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
-    if a.threads == Some(0) {
-        return Err(Error::Flag {
-            flag: "--threads",
-            value: "0".into(),
-            rule: "must be >= 1".into(),
-        });
-    }
+    check_threads(a.threads)?;
     let plan = load_plan(a.spec.as_deref())?;
     let opts = crate::runner::RunOptions {
         threads: a.threads,
@@ -206,4 +202,50 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
     } else {
         write_out(out, &report.table())
     }
+}
+
+fn check_threads(threads: Option<usize>) -> Result<()> {
+    if threads == Some(0) {
+        return Err(Error::Flag {
+            flag: "--threads",
+            value: "0".into(),
+            rule: "must be >= 1".into(),
+        });
+    }
+    Ok(())
+}
+
+/// `drillsweep lobes`: the stability boundary to Parquet.
+pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
+    check_threads(a.threads)?;
+    let plan = load_plan(Some(&a.spec))?;
+    let s = crate::lobes::run(&plan, a.output.clone(), a.threads, !a.quiet)?;
+    write_out(
+        out,
+        &format!(
+            "{}: {} Hopf points and {} double Hopf points over {} Omega0 values in {:.2} s\n",
+            s.output.display(),
+            s.hopf,
+            s.double_hopf,
+            s.omega0_values,
+            s.seconds
+        ),
+    )
+}
+
+/// `drillsweep frontier`: the first-event frontier to Parquet.
+pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
+    check_threads(a.threads)?;
+    let plan = load_plan(Some(&a.spec))?;
+    let s = crate::frontier::run(&plan, a.output.clone(), a.threads, !a.quiet)?;
+    write_out(
+        out,
+        &format!(
+            "{}: {} frontier points from {} grid points in {:.2} s\n",
+            s.output.display(),
+            s.points,
+            s.grid_points,
+            s.seconds
+        ),
+    )
 }

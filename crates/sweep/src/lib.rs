@@ -7,6 +7,7 @@
 pub mod cli;
 pub mod commands;
 pub mod error;
+pub mod frontier;
 pub mod grid;
 pub mod lobes;
 pub mod progress;

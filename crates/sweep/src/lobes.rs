@@ -8,7 +8,7 @@ use crate::sink::write_file;
 use crate::spec::Plan;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
-use drillsweep_model::boundary::{critical, double_hopf, hopf_points, lobe_changes, BoundaryOptions, BoundaryPoint};
+use drillsweep_model::boundary::{crossings, double_hopf, hopf_points, BoundaryOptions, BoundaryPoint};
 use drillsweep_model::stability::{StabilityOptions, Workspace};
 use drillsweep_model::Galerkin;
 use rayon::prelude::*;
@@ -35,7 +35,8 @@ pub struct LobesSummary {
 }
 
 /// Every boundary point of the plan's `[lobes]`, in Omega0 order (then W0), with the
-/// double Hopf points where the critical root changes lobe between neighbouring Omega0.
+/// double Hopf points where two Hopf curves of different lobes cross between
+/// neighbouring Omega0 values (there the critical root changes lobe).
 pub fn boundary(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<Vec<BoundaryPoint>> {
     let l = plan.lobes.as_ref().ok_or_else(|| Error::Spec {
         path: plan.name.clone(),
@@ -70,9 +71,9 @@ pub fn boundary(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<V
     let mut out = Vec::new();
     for (i, pts) in per.iter().enumerate() {
         out.extend_from_slice(pts);
-        if let (Some(a), Some(next)) = (critical(pts), per.get(i + 1).and_then(|n| critical(n))) {
-            if lobe_changes(a, next) {
-                if let Some(dh) = double_hopf(&plan.base, a, next, RESIDUAL_TOL) {
+        if let Some(next) = per.get(i + 1) {
+            for guess in crossings(pts, next) {
+                if let Some(dh) = double_hopf(&plan.base, &guess, RESIDUAL_TOL) {
                     out.push(dh);
                 }
             }

@@ -7,9 +7,10 @@
 
 use crate::error::{Error, Result};
 use crate::progress::Progress;
-use crate::row::{Layout, Row, StabilityCols, Status};
+use crate::row::{Layout, Row, SimulationCols, StabilityCols, Status};
 use crate::sink::{fingerprint, AtomicParquet, Checkpoints};
 use crate::spec::Plan;
+use drillsweep_model::simulate::{EventKind, Outcome, SimOptions, Simulator};
 use drillsweep_model::stability::{StabilityStatus, Workspace};
 use drillsweep_model::{Galerkin, Model};
 use rayon::prelude::*;
@@ -143,10 +144,11 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
         })
 }
 
-/// Per-thread buffers: one stability workspace per N.
+/// Per-thread buffers: one stability workspace and one simulator per N.
 #[derive(Default)]
 struct Buffers {
     stability: HashMap<usize, Workspace>,
+    simulators: HashMap<usize, Simulator>,
 }
 
 /// Computes one grid point.
@@ -198,6 +200,52 @@ fn compute(plan: &Plan, galerkin: &HashMap<usize, Arc<Galerkin>>, buf: &mut Buff
         if !verdict {
             row.status = Status::Failed;
             row.message = Some(format!("stability: {}", s.status.as_str()));
+        }
+    }
+    if let Some(sim) = &plan.simulation {
+        let simulator = buf
+            .simulators
+            .entry(gp.modes)
+            .or_insert_with(|| Simulator::new(gp.modes));
+        let opts = SimOptions {
+            horizon: sim.horizon,
+            rtol: sim.rtol,
+            ..SimOptions::default()
+        };
+        match simulator.run(&model, &sim.perturbation, &opts, None) {
+            Ok(r) => {
+                let ev = simulator.events();
+                row.simulation = Some(SimulationCols {
+                    outcome: r.outcome.as_str(),
+                    first_bounce: r.first_bounce,
+                    first_stick: r.first_stick,
+                    n_events: ev.len() as u32,
+                    n_bounces: ev.iter().filter(|e| e.kind == EventKind::Bounce).count() as u32,
+                    termination: r.termination.as_str(),
+                    steps: r.stats.accepted,
+                    rejected_steps: r.stats.rejected,
+                    rhs_calls: r.stats.rhs_calls,
+                    t_end: r.termination.t(),
+                });
+                if r.outcome == Outcome::Failed || r.termination.is_failure() {
+                    if row.status == Status::Ok {
+                        row.status = Status::Failed;
+                    }
+                    let m = format!("simulation: {} at t = {} s", r.termination.as_str(), r.termination.t());
+                    row.message = Some(match row.message.take() {
+                        Some(prev) => format!("{prev}; {m}"),
+                        None => m,
+                    });
+                }
+            }
+            Err(e) => {
+                row.status = Status::Failed;
+                let m = format!("simulation: {e}");
+                row.message = Some(match row.message.take() {
+                    Some(prev) => format!("{prev}; {m}"),
+                    None => m,
+                });
+            }
         }
     }
     row

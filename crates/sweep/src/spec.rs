@@ -7,6 +7,7 @@
 
 use crate::grid::{Axis, Grid};
 use drillsweep_model::params::{validate_modes, MAX_MODES};
+use drillsweep_model::simulate::Perturbation;
 use drillsweep_model::stability::StabilityOptions;
 use drillsweep_model::Params;
 use serde::Deserialize;
@@ -142,25 +143,6 @@ pub struct RawOutput {
     pub row_group: Option<Spanned<i64>>,
 }
 
-/// What a simulation point starts from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum PerturbationPlan {
-    /// State offsets from the steady state: dx (m), dv (m/s), dw (rad/s).
-    Offsets {
-        /// Axial position offset (m).
-        dx: f64,
-        /// Axial speed offset (m/s).
-        dv: f64,
-        /// Bit speed offset (rad/s).
-        dw: f64,
-    },
-    /// The real part of the leading eigenvector, `max(|dx|, a |dtheta|) = amplitude c0`.
-    Eigenvector {
-        /// Amplitude relative to the chip per blade (-).
-        amplitude: f64,
-    },
-}
-
 /// Validated `[simulation]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimulationPlan {
@@ -169,7 +151,7 @@ pub struct SimulationPlan {
     /// Relative tolerance.
     pub rtol: f64,
     /// The initial perturbation.
-    pub perturbation: PerturbationPlan,
+    pub perturbation: Perturbation,
 }
 
 /// A validated sweep: what to compute at which points, and where to write it.
@@ -439,7 +421,7 @@ fn simulation_plan(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, SpecEr
         }
     })?;
     let perturbation = match &s.perturbation {
-        None => PerturbationPlan::Offsets {
+        None => Perturbation::Offsets {
             dx: 0.0,
             dv: 0.01,
             dw: 0.0,
@@ -462,11 +444,11 @@ fn simulation_plan(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, SpecEr
                 (Some(a), false) if a <= 0.0 => {
                     return Err(cx.err(span(), format!("`simulation.perturbation.eigenvector` = {a} must be > 0")))
                 }
-                (Some(a), false) => PerturbationPlan::Eigenvector { amplitude: a },
+                (Some(a), false) => Perturbation::Eigenvector { amplitude: a },
                 (None, false) => {
                     return Err(cx.err(span(), "`simulation.perturbation` is empty: give dx/dv/dw or eigenvector".into()))
                 }
-                (None, true) => PerturbationPlan::Offsets {
+                (None, true) => Perturbation::Offsets {
                     dx: r.dx.unwrap_or(0.0),
                     dv: r.dv.unwrap_or(0.0),
                     dw: r.dw.unwrap_or(0.0),

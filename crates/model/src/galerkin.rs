@@ -44,6 +44,95 @@ pub struct Galerkin {
     pub int_q: Vec<f64>,
     /// `M_i^-1 T` (N x (N-1)), row-major.
     pub int_t: Vec<f64>,
+    /// The nonzero half of `T`, in register tiles for [`Galerkin::transport_into`].
+    /// `T_jk = 0` when `j + k` is even (for `j >= 1` by parity of the integrand about
+    /// `s = 1/2`; for `j = 0` since `T_0k ~ 1 - (-1)^k`), so an even row only meets the
+    /// odd columns and an odd row the even ones. Tile `t` covers the rows
+    /// `j = 2 TILE t .. 2 TILE (t + 1)` (zero padded past N); within it, for each column
+    /// pair `p` (`k = 2p + 1` and `k = 2p + 2`, the latter zero past N - 1) come TILE
+    /// entries `T_{2 TILE t + 2i, 2p+1}` then TILE entries `T_{2 TILE t + 2i + 1, 2p+2}`
+    /// (-). Length `tiles * pairs * 2 * TILE`.
+    pub transport_tiles: Vec<f64>,
+    /// Number of column pairs per tile, `ceil((N - 1) / 2)`.
+    pub tile_pairs: usize,
+    /// Number of row tiles, `ceil(N / (2 TILE))`.
+    pub tiles: usize,
+    /// The arrowhead form of `M_c` (first row and column dense, diagonal 1/2 below).
+    pub arrow_cut: Arrowhead,
+    /// The arrowhead form of `M_i`.
+    pub arrow_int: Arrowhead,
+}
+
+/// Rows of one parity per register tile of the structured transport product: a tile
+/// holds `2 TILE` consecutive rows, whose sixteen f64 accumulators fill eight of the
+/// sixteen SSE2 registers, and N = 16 is exactly one tile with no padding.
+pub const TILE: usize = 8;
+
+/// A mass matrix of arrowhead shape, `[[m00, r^T], [c, D]]` with `D = I / 2` (exact
+/// for both phases: the sines are orthogonal with norm 1/2), prepared for an `O(N)`
+/// solve by eliminating the border (the Schur complement of `D` is a scalar).
+///
+/// The solve of `M y = f` is `y_0 = schur_inv (f_0 - sum_k r2_k f_k)`,
+/// `y_k = 2 f_k - c2_k y_0` for `k >= 1`; index 0 of `r2` and `c2` is 0.
+#[derive(Debug, Clone)]
+pub struct Arrowhead {
+    /// `r_k / D_kk = 2 r_k` (N, entry 0 unused and 0) (-).
+    pub r2: Vec<f64>,
+    /// `c_k / D_kk = 2 c_k` (N, entry 0 unused and 0) (-).
+    pub c2: Vec<f64>,
+    /// `1 / (m00 - sum_k r_k c_k / D_kk)` (-). The complement tends to 0 like
+    /// `2 / (pi^2 N)` (the border nearly completes the sine series of `s`), so `M` has
+    /// condition ~N; the sum costs ~N ulp of it, far below the tolerances of any use.
+    pub schur_inv: f64,
+}
+
+impl Arrowhead {
+    /// Extracts the border of the dense `n x n` row-major `m`, whose block below the
+    /// first row and column must be `I / 2` (checked in debug builds).
+    fn new(m: &[f64], n: usize) -> Self {
+        let mut r2 = vec![0.0; n];
+        let mut c2 = vec![0.0; n];
+        let mut schur = m[0];
+        for k in 1..n {
+            for i in 1..n {
+                debug_assert_eq!(m[k * n + i], if i == k { 0.5 } else { 0.0 });
+            }
+            r2[k] = 2.0 * m[k];
+            c2[k] = 2.0 * m[k * n];
+            schur -= m[k] * c2[k];
+        }
+        Arrowhead {
+            r2,
+            c2,
+            schur_inv: 1.0 / schur,
+        }
+    }
+
+    /// Overwrites `f` (length N) with `M^-1 f`. Allocation-free, `O(N)`.
+    #[inline]
+    pub fn solve_in_place(&self, f: &mut [f64]) {
+        let n = f.len();
+        let (r2, c2) = (&self.r2[..n], &self.c2[..n]);
+        // Four partial sums (lane l takes k = l mod 4) break the serial dependency of
+        // one accumulator and vectorise; the order is fixed, so the result is
+        // deterministic. Entry 0 of r2 is 0 and adds an exact zero.
+        let mut acc = [0.0f64; 4];
+        let (fc, rc) = (f.chunks_exact(4), r2.chunks_exact(4));
+        let (f_tail, r_tail) = (fc.remainder(), rc.remainder());
+        for (fk, rk) in fc.zip(rc) {
+            for l in 0..4 {
+                acc[l] += rk[l] * fk[l];
+            }
+        }
+        for (l, (fk, rk)) in f_tail.iter().zip(r_tail).enumerate() {
+            acc[l] += rk * fk;
+        }
+        let y0 = self.schur_inv * (f[0] - ((acc[0] + acc[1]) + (acc[2] + acc[3])));
+        f[0] = y0;
+        for (fk, &ck) in f[1..].iter_mut().zip(&c2[1..]) {
+            *fk = 2.0 * *fk - ck * y0;
+        }
+    }
 }
 
 /// `(-1)^k` for an integer k.
@@ -125,6 +214,26 @@ impl Galerkin {
         let cut_t = matmul(&inv_c, &transport, n, n, nb);
         let int_q = matmul(&inv_i, &load_one, n, n, 1);
         let int_t = matmul(&inv_i, &transport, n, n, nb);
+        let tile_pairs = nb.div_ceil(2);
+        let tiles = n.div_ceil(2 * TILE);
+        let mut transport_tiles = vec![0.0; tiles * tile_pairs * 2 * TILE];
+        for t in 0..tiles {
+            for p in 0..tile_pairs {
+                let at = (t * tile_pairs + p) * 2 * TILE;
+                for i in 0..TILE {
+                    let (je, jo) = (2 * TILE * t + 2 * i, 2 * TILE * t + 2 * i + 1);
+                    let (ko, ke) = (2 * p + 1, 2 * p + 2);
+                    if je < n {
+                        transport_tiles[at + i] = transport_entry(je, ko);
+                    }
+                    if jo < n && ke <= nb {
+                        transport_tiles[at + TILE + i] = transport_entry(jo, ke);
+                    }
+                }
+            }
+        }
+        let arrow_cut = Arrowhead::new(&mass_cut, n);
+        let arrow_int = Arrowhead::new(&mass_int, n);
         Galerkin {
             n,
             mass_cut,
@@ -137,6 +246,72 @@ impl Galerkin {
             cut_t,
             int_q,
             int_t,
+            transport_tiles,
+            tile_pairs,
+            tiles,
+            arrow_cut,
+            arrow_int,
+        }
+    }
+
+    /// `out = -omega T b` (m/s): the transport term of the surface equations before
+    /// the mass solve, with `b = (b_1 .. b_{N-1})` (m) and `omega` (1/s); writes N
+    /// entries.
+    ///
+    /// Only the nonzero half of `T` is touched, in tiles of `2 TILE` rows held in
+    /// registers (see [`Galerkin::transport_tiles`]): per column pair, one broadcast of
+    /// `b_{2p+1}` and of `b_{2p+2}` and a vectorised multiply-add over each parity, with
+    /// one load per stored entry. Each row is summed in the order of k, as a dense
+    /// product would. Allocation-free.
+    #[inline]
+    pub fn transport_into(&self, omega: f64, b: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        let nb = n - 1;
+        let (b, out) = (&b[..nb], &mut out[..n]);
+        let width = self.tile_pairs * 2 * TILE;
+        if width == 0 {
+            // N = 1: no sine modes, no transport term.
+            out.fill(0.0);
+            return;
+        }
+        for (t, blk) in self.transport_tiles.chunks_exact(width).enumerate() {
+            let mut ae = [0.0f64; TILE];
+            let mut ao = [0.0f64; TILE];
+            let full = nb / 2;
+            for (col, bp) in blk.chunks_exact(2 * TILE).zip(b.chunks_exact(2)) {
+                let (ce, co) = col.split_at(TILE);
+                let (b_odd, b_even) = (bp[0], bp[1]);
+                for i in 0..TILE {
+                    ae[i] += ce[i] * b_odd;
+                    ao[i] += co[i] * b_even;
+                }
+            }
+            // An odd N - 1 leaves k = N - 1 (odd) without its even partner.
+            if nb % 2 == 1 {
+                let col = &blk[full * 2 * TILE..full * 2 * TILE + TILE];
+                let b_odd = b[nb - 1];
+                for i in 0..TILE {
+                    ae[i] += col[i] * b_odd;
+                }
+            }
+            let j0 = 2 * TILE * t;
+            if j0 + 2 * TILE <= n {
+                let o = &mut out[j0..j0 + 2 * TILE];
+                for i in 0..TILE {
+                    o[2 * i] = -omega * ae[i];
+                    o[2 * i + 1] = -omega * ao[i];
+                }
+            } else {
+                for i in 0..TILE {
+                    let j = j0 + 2 * i;
+                    if j < n {
+                        out[j] = -omega * ae[i];
+                    }
+                    if j + 1 < n {
+                        out[j + 1] = -omega * ao[i];
+                    }
+                }
+            }
         }
     }
 

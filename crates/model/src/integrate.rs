@@ -465,7 +465,19 @@ impl Dopri5 {
                 h_next = h_next.min(h);
             }
             reject = false;
-            self.build_dense(t, t_new, h, y);
+            // Without a sampler, the dense output is read only by the event scan, which
+            // needs just the switching inputs (3 of N + 4 components for the drill
+            // string); the rest is built only if an event truncates the step.
+            let partial = match (n_ev > 0 && sampler.is_none(), sys.switching_inputs()) {
+                (true, Some(c)) => {
+                    self.build_dense_components(t, t_new, h, y, c);
+                    true
+                }
+                _ => {
+                    self.build_dense(t, t_new, h, y);
+                    false
+                }
+            };
 
             let n_hits = if n_ev > 0 {
                 let (sr, dense, buf): (&S, _, _) = (sys, &self.dense, &mut self.y_tmp);
@@ -484,6 +496,10 @@ impl Dopri5 {
             };
             if n_hits > 0 {
                 let t_star = self.loc.hit(0).t;
+                if partial {
+                    // y still holds the step's initial state here.
+                    self.build_dense(t, t_new, h, y);
+                }
                 if let Some(s) = sampler.as_mut() {
                     s.emit(t_star, &self.dense, &mut self.y_tmp, observer);
                 }
@@ -611,6 +627,27 @@ impl Dopri5 {
             r4[i] = ydiff - h * k7[i] - bspl;
             r5[i] =
                 h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+        }
+    }
+
+    /// As [`Dopri5::build_dense`], for the listed components only (the others keep
+    /// stale values and must not be read until the next full build).
+    fn build_dense_components(&mut self, t: f64, t_new: f64, h: f64, y: &[f64], comps: &[usize]) {
+        let d = &mut self.dense;
+        d.t0 = t;
+        d.t1 = t_new;
+        for &i in comps {
+            let (k1, k3, k4, k5, k6, k7) = (
+                self.k1[i], self.k3[i], self.k4[i], self.k5[i], self.k6[i], self.k7[i],
+            );
+            let ydiff = self.y_new[i] - y[i];
+            let bspl = h * k1 - ydiff;
+            d.y0[i] = y[i];
+            d.y1[i] = self.y_new[i];
+            d.r2[i] = ydiff;
+            d.r3[i] = bspl;
+            d.r4[i] = ydiff - h * k7 - bspl;
+            d.r5[i] = h * (D1 * k1 + D3 * k3 + D4 * k4 + D5 * k5 + D6 * k6 + D7 * k7);
         }
     }
 

@@ -252,6 +252,14 @@ pub struct Derived {
     pub k_cut: f64,
     /// Torque per metre of chip per blade `eps a^2 n / 2` (N m/m).
     pub k_torque: f64,
+    /// `1 / M` (1/kg): the right-hand side multiplies instead of dividing, a division
+    /// being several times the latency of a multiplication.
+    pub inv_mass: f64,
+    /// `1 / I` (1/(kg m^2)), for the same reason.
+    pub inv_inertia: f64,
+    /// Blade passes per radian `n / (2 pi)` (1/rad): the transport speed of the surface
+    /// is `omega = n (Omega0 + w) / (2 pi)` (1/s, sectors per second).
+    pub blades_per_rad: f64,
 }
 
 impl Derived {
@@ -280,6 +288,9 @@ impl Derived {
             tau0,
             k_cut: p.zeta * p.eps * p.a * p.blades,
             k_torque: p.eps * p.a * p.a * p.blades / 2.0,
+            inv_mass: 1.0 / p.mass,
+            inv_inertia: 1.0 / p.inertia,
+            blades_per_rad: p.blades / (2.0 * PI),
         }
     }
 }

@@ -25,18 +25,15 @@
 //! # Cost
 //! [`Simulator`] is a per-thread workspace: after [`Simulator::new`], a run without a
 //! trajectory allocates nothing (the event list is reused; its capacity only grows).
-//! The right-hand side is evaluated by a column-oriented kernel (the transposed
-//! Galerkin matrices, so that the `O(N^2)` product vectorises) that is tested against
-//! [`Model::rhs`].
+//! The right-hand side is [`Model::rhs`] itself, the same vector field as the steady
+//! state, the Jacobian and the eigenvalues use; its cost is what makes it fast (see
+//! there).
 
-use crate::galerkin::Galerkin;
 use crate::integrate::{self, Dopri5, EventAction, Options, System, Termination};
 use crate::stability::{StabilityOptions, StabilityStatus, Workspace};
-use crate::system::{Model, Phase, A1, B, THETA, V, W, X};
+use crate::system::{Model, Phase, A1, THETA, V, W, X};
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
-use std::f64::consts::PI;
-use std::sync::Arc;
 
 /// Index of the contact switching function.
 const EV_CONTACT: usize = 0;
@@ -480,155 +477,9 @@ pub fn state_scales(model: &Model, out: &mut [f64]) {
     out[W] = vs / a;
 }
 
-/// The right-hand side with the Galerkin matrices stored column-major, so that the
-/// `N x (N-1)` products are `N - 1` vectorisable axpy's instead of `N` serial dot
-/// products. Same arithmetic as [`Model::rhs`] up to the order of summation.
-#[derive(Debug, Clone)]
-struct Kernel {
-    n: usize,
-    /// `M_c^-1 T`, column-major: column `k` is `cut_tc[k * n .. (k + 1) * n]`.
-    cut_tc: Vec<f64>,
-    /// `M_i^-1 T`, column-major.
-    int_tc: Vec<f64>,
-    cut_p: Vec<f64>,
-    cut_q: Vec<f64>,
-    int_q: Vec<f64>,
-    /// The matrices the transposes were taken from.
-    source: Option<Arc<Galerkin>>,
-    // Physics constants of the model last loaded.
-    w0: f64,
-    c_a: f64,
-    v0: f64,
-    ka: f64,
-    inv_mass: f64,
-    c_t: f64,
-    omega0: f64,
-    kt: f64,
-    inv_inertia: f64,
-    k_cut: f64,
-    f_f: f64,
-    k_torque: f64,
-    t_f: f64,
-    blades_2pi: f64,
-}
-
-impl Kernel {
-    fn new(n: usize) -> Self {
-        let nb = n - 1;
-        Kernel {
-            n,
-            cut_tc: vec![0.0; n * nb],
-            int_tc: vec![0.0; n * nb],
-            cut_p: vec![0.0; n],
-            cut_q: vec![0.0; n],
-            int_q: vec![0.0; n],
-            source: None,
-            w0: 0.0,
-            c_a: 0.0,
-            v0: 0.0,
-            ka: 0.0,
-            inv_mass: 0.0,
-            c_t: 0.0,
-            omega0: 0.0,
-            kt: 0.0,
-            inv_inertia: 0.0,
-            k_cut: 0.0,
-            f_f: 0.0,
-            k_torque: 0.0,
-            t_f: 0.0,
-            blades_2pi: 0.0,
-        }
-    }
-
-    /// Loads the constants of `model` (same N). Transposes the matrices only when the
-    /// model's `Galerkin` is another one than last time (a sweep shares one per N, so
-    /// this happens once per thread).
-    fn load(&mut self, model: &Model) {
-        let g = &*model.galerkin;
-        let n = self.n;
-        let nb = n - 1;
-        let same = self
-            .source
-            .as_ref()
-            .is_some_and(|src| Arc::ptr_eq(src, &model.galerkin));
-        if !same {
-            self.cut_p.copy_from_slice(&g.cut_p);
-            self.cut_q.copy_from_slice(&g.cut_q);
-            self.int_q.copy_from_slice(&g.int_q);
-            for j in 0..n {
-                for k in 0..nb {
-                    self.cut_tc[k * n + j] = g.cut_t[j * nb + k];
-                    self.int_tc[k * n + j] = g.int_t[j * nb + k];
-                }
-            }
-            self.source = Some(Arc::clone(&model.galerkin));
-        }
-        let p = &model.params;
-        let d = &model.derived;
-        self.w0 = p.w0;
-        self.c_a = d.c_a;
-        self.v0 = d.v0;
-        self.ka = p.ka;
-        self.inv_mass = 1.0 / p.mass;
-        self.c_t = d.c_t;
-        self.omega0 = p.omega0;
-        self.kt = p.kt;
-        self.inv_inertia = 1.0 / p.inertia;
-        self.k_cut = d.k_cut;
-        self.f_f = d.f_f;
-        self.k_torque = d.k_torque;
-        self.t_f = d.t_f;
-        self.blades_2pi = p.blades / (2.0 * PI);
-    }
-
-    #[inline]
-    fn rhs(&self, phase: Phase, u: &[f64], du: &mut [f64]) {
-        let n = self.n;
-        let (x, v, th, w, a1) = (u[X], u[V], u[THETA], u[W], u[A1]);
-        let omega = self.blades_2pi * (self.omega0 + w);
-        let (f_bit, t_bit) = match phase {
-            Phase::Cutting => {
-                let chip = (a1 + x).max(0.0);
-                (
-                    self.k_cut * chip + self.f_f,
-                    self.k_torque * chip + self.t_f,
-                )
-            }
-            Phase::Interrupted => (0.0, 0.0),
-        };
-        du[X] = v;
-        du[V] = (self.w0 - self.c_a * (v + self.v0) - self.ka * x - f_bit) * self.inv_mass;
-        du[THETA] = w;
-        du[W] = (-self.c_t * (w + self.omega0) - self.kt * th - t_bit) * self.inv_inertia;
-        let b = &u[B..B + n - 1];
-        let dq = &mut du[A1..A1 + n];
-        let tc = match phase {
-            Phase::Cutting => {
-                let cq = self.v0 - omega * (a1 + x);
-                for ((o, &p), &q) in dq.iter_mut().zip(&self.cut_p).zip(&self.cut_q) {
-                    *o = v * p + cq * q;
-                }
-                &self.cut_tc
-            }
-            Phase::Interrupted => {
-                for (o, &q) in dq.iter_mut().zip(&self.int_q) {
-                    *o = self.v0 * q;
-                }
-                &self.int_tc
-            }
-        };
-        for (col, &bk) in tc.chunks_exact(n).zip(b) {
-            let s = -omega * bk;
-            for (o, &c) in dq.iter_mut().zip(col) {
-                *o += s * c;
-            }
-        }
-    }
-}
-
 /// The switched system as the integrator sees it.
 struct Switched<'a> {
-    kernel: &'a Kernel,
+    model: &'a Model,
     omega0: f64,
     phase: &'a Cell<Phase>,
     events: &'a mut Vec<SimEvent>,
@@ -636,12 +487,12 @@ struct Switched<'a> {
 
 impl System for Switched<'_> {
     fn dim(&self) -> usize {
-        self.kernel.n + 4
+        self.model.dim()
     }
 
     #[inline]
     fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        self.kernel.rhs(self.phase.get(), y, dy);
+        self.model.rhs(self.phase.get(), y, dy);
     }
 
     fn n_events(&self) -> usize {
@@ -689,7 +540,6 @@ impl System for Switched<'_> {
 pub struct Simulator {
     modes: usize,
     dopri: Dopri5,
-    kernel: Kernel,
     y: Vec<f64>,
     scale: Vec<f64>,
     raw_events: Vec<integrate::Event>,
@@ -721,7 +571,6 @@ impl Simulator {
         Simulator {
             modes,
             dopri: Dopri5::new(dim, 2),
-            kernel: Kernel::new(modes),
             y: vec![0.0; dim],
             scale: vec![1.0; dim],
             raw_events: Vec::with_capacity(64),
@@ -886,7 +735,6 @@ impl Simulator {
         opts: &SimOptions,
         trajectory: Option<&mut Trajectory>,
     ) -> SimResult {
-        self.kernel.load(model);
         state_scales(model, &mut self.scale);
         self.dopri.set_atol_scale(Some(&self.scale));
         self.events.clear();
@@ -904,7 +752,7 @@ impl Simulator {
             ..Options::default()
         };
         let mut sys = Switched {
-            kernel: &self.kernel,
+            model,
             omega0: model.params.omega0,
             phase: &phase,
             events: &mut self.events,
@@ -975,40 +823,6 @@ impl Simulator {
 mod tests {
     use super::*;
     use crate::Params;
-
-    #[test]
-    fn kernel_matches_model_rhs() {
-        for &n in &[1usize, 2, 5, 16, 33] {
-            let p = Params {
-                w0: 30e3,
-                omega0: 4.0,
-                ..Params::default()
-            };
-            let m = Model::with_modes(p, n).unwrap();
-            let mut k = Kernel::new(n);
-            k.load(&m);
-            let dim = m.dim();
-            let mut u = m.steady_state();
-            for (i, ui) in u.iter_mut().enumerate() {
-                *ui += 1e-4 * ((i as f64 * 1.7).sin() + 0.3);
-            }
-            for phase in [Phase::Cutting, Phase::Interrupted] {
-                let (mut a, mut b) = (vec![0.0; dim], vec![0.0; dim]);
-                m.rhs(phase, &u, &mut a);
-                k.rhs(phase, &u, &mut b);
-                for i in 0..dim {
-                    let sc = a[i].abs().max(1e-300);
-                    assert!(
-                        (a[i] - b[i]).abs()
-                            <= 1e-12 * sc.max(a.iter().map(|v| v.abs()).fold(0.0, f64::max) * 1e-3),
-                        "N={n} {phase:?} [{i}]: {} vs {}",
-                        a[i],
-                        b[i]
-                    );
-                }
-            }
-        }
-    }
 
     #[test]
     fn options_validation_names_field_value_rule() {

@@ -5,7 +5,6 @@
 use crate::galerkin::Galerkin;
 use crate::params::{validate_modes, Derived, ParamError, Params};
 use serde::{Deserialize, Serialize};
-use std::f64::consts::PI;
 use std::sync::Arc;
 
 /// Index of the axial displacement `x` (m, positive downward) in the state.
@@ -109,15 +108,23 @@ impl Model {
     }
 
     /// The right-hand side `du = f_phase(u)` (SI units per second). Allocation-free.
+    ///
+    /// This is the one vector field of the crate: the integrator, the steady state, and
+    /// (through [`Model::jacobian`], its exact derivative) the eigenvalues all use it.
+    /// The surface equations `M_phase q' = r_phase` are evaluated from their structure
+    /// rather than through the dense `M^-1 T`: the transport product touches only the
+    /// nonzero half of `T` ([`Galerkin::transport_into`]), and the mass matrix, an
+    /// arrowhead, is solved in `O(N)` ([`crate::galerkin::Arrowhead`]).
+    #[inline]
     pub fn rhs(&self, phase: Phase, u: &[f64], du: &mut [f64]) {
         let p = &self.params;
         let d = &self.derived;
         let g = &*self.galerkin;
         let n = g.modes();
-        let nb = n - 1;
+        let (u, du) = (&u[..n + 4], &mut du[..n + 4]);
         let (x, v, th, w, a1) = (u[X], u[V], u[THETA], u[W], u[A1]);
-        let b = &u[B..B + nb];
-        let omega = p.blades * (p.omega0 + w) / (2.0 * PI);
+        let b = &u[B..];
+        let omega = d.blades_per_rad * (p.omega0 + w);
 
         let (f_bit, t_bit) = match phase {
             Phase::Cutting => {
@@ -127,24 +134,27 @@ impl Model {
             Phase::Interrupted => (0.0, 0.0),
         };
         du[X] = v;
-        du[V] = (p.w0 - d.c_a * (v + d.v0) - p.ka * x - f_bit) / p.mass;
+        du[V] = (p.w0 - d.c_a * (v + d.v0) - p.ka * x - f_bit) * d.inv_mass;
         du[THETA] = w;
-        du[W] = (-d.c_t * (w + p.omega0) - p.kt * th - t_bit) / p.inertia;
+        du[W] = (-d.c_t * (w + p.omega0) - p.kt * th - t_bit) * d.inv_inertia;
 
-        let dq = &mut du[A1..A1 + n];
+        let dq = &mut du[A1..];
+        g.transport_into(omega, b, dq);
         match phase {
             Phase::Cutting => {
+                // r_c = v P + (V0 - omega (a1 + x)) Q - omega T b.
                 let cq = d.v0 - omega * (a1 + x);
-                for j in 0..n {
-                    let row = &g.cut_t[j * nb..(j + 1) * nb];
-                    dq[j] = v * g.cut_p[j] + cq * g.cut_q[j] - omega * dot(row, b);
+                for ((r, &pj), &qj) in dq.iter_mut().zip(&g.load_a0).zip(&g.load_one) {
+                    *r += v * pj + cq * qj;
                 }
+                g.arrow_cut.solve_in_place(dq);
             }
             Phase::Interrupted => {
-                for j in 0..n {
-                    let row = &g.int_t[j * nb..(j + 1) * nb];
-                    dq[j] = d.v0 * g.int_q[j] - omega * dot(row, b);
+                // r_i = V0 Q - omega T b.
+                for (r, &qj) in dq.iter_mut().zip(&g.load_one) {
+                    *r += d.v0 * qj;
                 }
+                g.arrow_int.solve_in_place(dq);
             }
         }
     }
@@ -166,8 +176,8 @@ impl Model {
         }
         let (x, w, a1) = (u[X], u[W], u[A1]);
         let b = &u[B..B + nb];
-        let omega = p.blades * (p.omega0 + w) / (2.0 * PI);
-        let domega = p.blades / (2.0 * PI);
+        let omega = d.blades_per_rad * (p.omega0 + w);
+        let domega = d.blades_per_rad;
         let cutting = phase == Phase::Cutting;
         let (kc, kq) = if cutting {
             (d.k_cut, d.k_torque)
@@ -245,6 +255,80 @@ mod tests {
                     omega0,
                 }
             })
+    }
+
+    /// The surface part of [`Model::rhs`] against an independent evaluation from the raw
+    /// integrals: `M_phase q'` must reproduce `r_phase` of MODEL.md section 3, built from
+    /// `mass_cut`/`mass_int`, `transport`, `load_a0` and `load_one` by plain dense
+    /// products (none of the structured storage or the arrowhead solve is used), and
+    /// `q'` must agree with the dense `M^-1 T` products stored for the Jacobian.
+    #[test]
+    fn rhs_matches_the_raw_galerkin_integrals() {
+        for n in [1usize, 2, 3, 4, 5, 15, 16, 17, 31, 32, 33, 64] {
+            let p = Params {
+                w0: 30e3,
+                omega0: 4.0,
+                ..Params::default()
+            };
+            let m = Model::with_modes(p, n).unwrap();
+            let (g, d) = (&*m.galerkin, &m.derived);
+            let (dim, nb) = (m.dim(), n - 1);
+            let c0 = d.c0;
+            let mut u = m.steady_state();
+            for (i, ui) in u.iter_mut().enumerate() {
+                let s = match i {
+                    THETA => 0.1,
+                    V => c0 * p.omega0,
+                    W => 0.3,
+                    _ => c0,
+                };
+                *ui += 0.3 * s * ((i as f64 * 1.7).sin() + 0.3);
+            }
+            let (x, v, w, a1) = (u[X], u[V], u[W], u[A1]);
+            let b = &u[B..];
+            let omega = p.blades * (p.omega0 + w) / (2.0 * std::f64::consts::PI);
+            for phase in [Phase::Cutting, Phase::Interrupted] {
+                let mut du = vec![f64::NAN; dim];
+                m.rhs(phase, &u, &mut du);
+                let dq = &du[A1..];
+                let (mass, tinv, qinv) = match phase {
+                    Phase::Cutting => (&g.mass_cut, &g.cut_t, &g.cut_q),
+                    Phase::Interrupted => (&g.mass_int, &g.int_t, &g.int_q),
+                };
+                for j in 0..n {
+                    let tb: f64 = (0..nb).map(|k| g.transport[j * nb + k] * b[k]).sum();
+                    let r = match phase {
+                        Phase::Cutting => {
+                            v * g.load_a0[j] - omega * ((a1 + x) * g.load_one[j] + tb)
+                                + d.v0 * g.load_one[j]
+                        }
+                        Phase::Interrupted => -omega * tb + d.v0 * g.load_one[j],
+                    };
+                    let mq: f64 = (0..n).map(|i| mass[j * n + i] * dq[i]).sum();
+                    let scale = d.v0 + omega * c0 * n as f64;
+                    assert!(
+                        (mq - r).abs() <= 1e-13 * scale,
+                        "N={n} {phase:?} row {j}: M q' = {mq} vs r = {r}"
+                    );
+                    // The dense inverse products (used by the Jacobian) give the same q'.
+                    let dense = match phase {
+                        Phase::Cutting => {
+                            v * g.cut_p[j] + (d.v0 - omega * (a1 + x)) * qinv[j]
+                                - omega * (0..nb).map(|k| tinv[j * nb + k] * b[k]).sum::<f64>()
+                        }
+                        Phase::Interrupted => {
+                            d.v0 * qinv[j]
+                                - omega * (0..nb).map(|k| tinv[j * nb + k] * b[k]).sum::<f64>()
+                        }
+                    };
+                    assert!(
+                        (dense - dq[j]).abs() <= 1e-12 * scale,
+                        "N={n} {phase:?} q'_{j}: {} vs dense {dense}",
+                        dq[j]
+                    );
+                }
+            }
+        }
     }
 
     proptest! {

@@ -44,9 +44,16 @@ fn time(reps: usize, iters: usize, mut f: impl FnMut()) -> f64 {
 fn main() {
     // `cargo bench` passes `--bench`; ignore arguments.
     println!("one stability point (W0 = 30 kN, Omega0 = 9.425 rad/s), one core, median of 15");
-    println!("{:>4} {:>10} {:>12} {:>12} {:>8} {:>12}", "N", "point_us", "eigen_vec_us", "eigen_val_us", "share", "allocs/pt");
+    println!(
+        "{:>4} {:>10} {:>12} {:>12} {:>8} {:>12}",
+        "N", "point_us", "eigen_vec_us", "eigen_val_us", "share", "allocs/pt"
+    );
     for &n in &[4usize, 8, 16, 32, 64] {
-        let p = Params { w0: 30e3, omega0: 9.425, ..Params::default() };
+        let p = Params {
+            w0: 30e3,
+            omega0: 9.425,
+            ..Params::default()
+        };
         let m = Model::with_modes(p, n).unwrap();
         let opts = StabilityOptions::default();
         let mut ws = Workspace::new(n);
@@ -72,7 +79,11 @@ fn main() {
             let req = evd::evd_scratch::<f64>(
                 dim,
                 ComputeEigenvectors::No,
-                if vectors { ComputeEigenvectors::Yes } else { ComputeEigenvectors::No },
+                if vectors {
+                    ComputeEigenvectors::Yes
+                } else {
+                    ComputeEigenvectors::No
+                },
                 Par::Seq,
                 evd_params(),
             );

@@ -100,13 +100,23 @@ struct ScanPoint {
 }
 
 fn with(base: &Params, omega0: f64, w0: f64) -> Params {
-    Params { omega0, w0, ..*base }
+    Params {
+        omega0,
+        w0,
+        ..*base
+    }
 }
 
 /// Solves `det Delta(i omega; W0) = 0` by Newton on `(omega, W0)` from a guess. Returns
 /// `(omega, W0, relative residual, iterations)` or `None` if it does not converge or
 /// leaves the valid region (`W0 <= F_f`).
-pub fn refine_hopf(base: &Params, omega0: f64, w0: f64, omega: f64, tol: f64) -> Option<(f64, f64, f64, u32)> {
+pub fn refine_hopf(
+    base: &Params,
+    omega0: f64,
+    w0: f64,
+    omega: f64,
+    tol: f64,
+) -> Option<(f64, f64, f64, u32)> {
     let (mut w0, mut om) = (w0, omega);
     let f_f = base.sigma * base.a * base.l;
     for it in 1..=60 {
@@ -177,7 +187,9 @@ pub fn hopf_points(
         let (a, b) = (&pair[0], &pair[1]);
         for &(ra, kind) in &a.roots {
             // The same root at the next scan point: the nearest verified one.
-            let Some(&(rb, _)) = a_nearest(&b.roots, ra) else { continue };
+            let Some(&(rb, _)) = a_nearest(&b.roots, ra) else {
+                continue;
+            };
             if (rb - ra).norm() > 0.25 * spacing.max(1.0) {
                 continue;
             }
@@ -187,7 +199,9 @@ pub fn hopf_points(
             let t = ra.re / (ra.re - rb.re);
             let w_guess = a.w0 + t * (b.w0 - a.w0);
             let om_guess = ra.im + t * (rb.im - ra.im);
-            if let Some((om, w0, res, it)) = refine_hopf(base, omega0, w_guess, om_guess, opts.residual_tol) {
+            if let Some((om, w0, res, it)) =
+                refine_hopf(base, omega0, w_guess, om_guess, opts.residual_tol)
+            {
                 let dup = out
                     .iter()
                     .any(|p| (p.w0 - w0).abs() <= 1e-9 * w0 && (p.omega - om).abs() <= 1e-9 * om);
@@ -215,7 +229,9 @@ pub fn hopf_points(
 }
 
 fn a_nearest(roots: &[(C64, RootKind)], z: C64) -> Option<&(C64, RootKind)> {
-    roots.iter().min_by(|x, y| (x.0 - z).norm().total_cmp(&(y.0 - z).norm()))
+    roots
+        .iter()
+        .min_by(|x, y| (x.0 - z).norm().total_cmp(&(y.0 - z).norm()))
 }
 
 /// A starting guess for a double Hopf point: `(Omega0, W0, omega_a, omega_b)` in

@@ -235,10 +235,17 @@ mod tests {
     #[test]
     fn determinant_equals_matrix_determinant() {
         let c = cm(30e3, 9.425);
-        for l in [C64::new(-0.05, 2.18), C64::new(3.0, 19.0), C64::new(-10.0, 100.0)] {
+        for l in [
+            C64::new(-0.05, 2.18),
+            C64::new(3.0, 19.0),
+            C64::new(-10.0, 100.0),
+        ] {
             let d1 = c.det(l);
             let d2 = c.matrix(l).determinant();
-            assert!((d1 - d2).norm() <= 1e-9 * d1.norm().max(d2.norm()), "{d1} vs {d2}");
+            assert!(
+                (d1 - d2).norm() <= 1e-9 * d1.norm().max(d2.norm()),
+                "{d1} vs {d2}"
+            );
         }
     }
 
@@ -262,7 +269,11 @@ mod tests {
             let c = cm(w0, om);
             let r = c.newton(C64::new(re, im), 1e-15, 50, 1.0);
             assert!(r.converged);
-            assert!((r.root.re - re).abs() < 5e-7 && (r.root.im - im).abs() < 5e-7, "{}", r.root);
+            assert!(
+                (r.root.re - re).abs() < 5e-7 && (r.root.im - im).abs() < 5e-7,
+                "{}",
+                r.root
+            );
             assert!(r.residual < 1e-13);
             let (x, th) = c.null_vector(r.root);
             let m = c.matrix(r.root);

@@ -137,7 +137,7 @@ impl Arrowhead {
 
 /// `(-1)^k` for an integer k.
 fn alt(k: usize) -> f64 {
-    if k % 2 == 0 {
+    if k.is_multiple_of(2) {
         1.0
     } else {
         -1.0

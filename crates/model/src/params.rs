@@ -272,7 +272,8 @@ impl Derived {
         let d0 = (p.w0 - f_f) / (p.zeta * p.a * p.eps + c_a * p.omega0 / (2.0 * PI));
         let v0 = p.omega0 * d0 / (2.0 * PI);
         let c0 = d0 / p.blades;
-        let phi_s = -(p.a * p.a * p.eps * d0 + p.mu * p.gamma * p.a * p.a * p.sigma * p.l
+        let phi_s = -(p.a * p.a * p.eps * d0
+            + p.mu * p.gamma * p.a * p.a * p.sigma * p.l
             + 2.0 * c_t * p.omega0)
             / (2.0 * p.kt);
         let tau0 = 2.0 * PI / (p.blades * p.omega0);
@@ -317,9 +318,12 @@ mod tests {
 
     #[test]
     fn validation_names_field_value_and_rule() {
-        let mut p = Params::default();
-        p.w0 = 5000.0;
-        let e = p.validate().unwrap_err();
+        let with = |name: &str, v: f64| {
+            let mut p = Params::default();
+            p.set(name, v).unwrap();
+            p.validate()
+        };
+        let e = with("w0", 5000.0).unwrap_err();
         assert_eq!(
             e,
             ParamError::NoCuttingSteadyState {
@@ -328,18 +332,22 @@ mod tests {
             }
         );
         assert!(e.to_string().contains("7000"));
-        p = Params::default();
-        p.xi = -1.0;
-        assert!(p.validate().unwrap_err().to_string().contains("`xi` = -1"));
-        p = Params::default();
-        p.blades = 2.5;
-        assert!(matches!(p.validate(), Err(ParamError::BladesNotWhole { .. })));
-        p = Params::default();
-        p.gamma = 1.0;
-        assert!(matches!(p.validate(), Err(ParamError::GammaNotAboveOne { .. })));
-        p = Params::default();
-        p.kt = f64::NAN;
-        assert!(matches!(p.validate(), Err(ParamError::NotFinite { field: "kt", .. })));
+        assert!(with("xi", -1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("`xi` = -1"));
+        assert!(matches!(
+            with("blades", 2.5),
+            Err(ParamError::BladesNotWhole { .. })
+        ));
+        assert!(matches!(
+            with("gamma", 1.0),
+            Err(ParamError::GammaNotAboveOne { .. })
+        ));
+        assert!(matches!(
+            with("kt", f64::NAN),
+            Err(ParamError::NotFinite { field: "kt", .. })
+        ));
         assert!(Params::default().validate().is_ok());
     }
 
@@ -352,7 +360,10 @@ mod tests {
         for (i, n) in Params::NAMES.iter().enumerate() {
             assert_eq!(p.get(n), Some(i as f64 + 0.5));
         }
-        assert!(matches!(p.set("W0", 1.0), Err(ParamError::UnknownName { .. })));
+        assert!(matches!(
+            p.set("W0", 1.0),
+            Err(ParamError::UnknownName { .. })
+        ));
     }
 
     #[test]

@@ -822,7 +822,6 @@ impl Simulator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Params;
 
     #[test]
     fn options_validation_names_field_value_rule() {

@@ -49,13 +49,22 @@ impl StabilityOptions {
     /// Checks that every option is finite and in range; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
         if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
-            return Err(format!("`tolerance` = {} must be finite and >= 0", self.tolerance));
+            return Err(format!(
+                "`tolerance` = {} must be finite and >= 0",
+                self.tolerance
+            ));
         }
         if !(self.verify_radius.is_finite() && self.verify_radius > 0.0) {
-            return Err(format!("`verify_radius` = {} must be finite and > 0", self.verify_radius));
+            return Err(format!(
+                "`verify_radius` = {} must be finite and > 0",
+                self.verify_radius
+            ));
         }
         if !(self.newton_tol.is_finite() && self.newton_tol > 0.0) {
-            return Err(format!("`newton_tol` = {} must be finite and > 0", self.newton_tol));
+            return Err(format!(
+                "`newton_tol` = {} must be finite and > 0",
+                self.newton_tol
+            ));
         }
         if self.newton_max_iter == 0 {
             return Err("`newton_max_iter` must be >= 1".to_string());
@@ -224,12 +233,17 @@ impl Workspace {
         let mut k = 0;
         while k < n {
             let pair = self.s_im[k] != 0.0 && k + 1 < n;
-            let hit = |kk: usize| self.s_re[kk] == root.galerkin_re && self.s_im[kk] == root.galerkin_im;
+            let hit =
+                |kk: usize| self.s_re[kk] == root.galerkin_re && self.s_im[kk] == root.galerkin_im;
             if hit(k) || (pair && hit(k + 1)) {
                 let sign = if pair && hit(k + 1) { -1.0 } else { 1.0 };
                 for i in 0..n {
                     re[i] = self.vecs[(i, k)];
-                    im[i] = if pair { sign * self.vecs[(i, k + 1)] } else { 0.0 };
+                    im[i] = if pair {
+                        sign * self.vecs[(i, k + 1)]
+                    } else {
+                        0.0
+                    };
                 }
                 return true;
             }
@@ -304,7 +318,8 @@ impl Workspace {
             }
         }
         dedupe(&mut self.roots, &mut self.order);
-        self.roots.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
+        self.roots
+            .sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
 
         let mut n_unstable = 0;
         let mut n_verified = 0;
@@ -351,12 +366,20 @@ fn polish(cm: &CharMatrix, l0: C64, kind: RootKind, opts: &StabilityOptions) -> 
     let best = if verified { out.root } else { l0 };
     Root {
         re: best.re,
-        im: if verified && l0.im == 0.0 { 0.0 } else { best.im },
+        im: if verified && l0.im == 0.0 {
+            0.0
+        } else {
+            best.im
+        },
         galerkin_re: l0.re,
         galerkin_im: l0.im,
         verified,
         error: dist,
-        residual: if verified { out.residual } else { cm.relative_residual(l0) },
+        residual: if verified {
+            out.residual
+        } else {
+            cm.relative_residual(l0)
+        },
         kind,
     }
 }
@@ -420,7 +443,10 @@ fn classify(model: &Model, vecs: &Mat<f64>, k: usize, pair: bool, l: C64) -> Roo
     let (i0, i1) = if alpha.norm() < 1e-4 {
         (one + alpha / 2.0, C64::new(0.5, 0.0) + alpha / 3.0)
     } else {
-        ((ex - one) / alpha, (ex * (alpha - one) + one) / (alpha * alpha))
+        (
+            (ex - one) / alpha,
+            (ex * (alpha - one) + one) / (alpha * alpha),
+        )
     };
     let two_re = 2.0 * alpha.re;
     let i_abs = if two_re.abs() < 1e-4 {
@@ -482,12 +508,20 @@ mod tests {
             let l = C64::new(ws.s_re[k], ws.s_im[k]);
             let pair = l.im != 0.0;
             let v: Vec<C64> = (0..n)
-                .map(|i| C64::new(ws.vecs[(i, k)], if pair { ws.vecs[(i, k + 1)] } else { 0.0 }))
+                .map(|i| {
+                    C64::new(
+                        ws.vecs[(i, k)],
+                        if pair { ws.vecs[(i, k + 1)] } else { 0.0 },
+                    )
+                })
                 .collect();
             let vn: f64 = v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
             for i in 0..n {
                 let jv: C64 = (0..n).map(|j| v[j] * ws.jac[(i, j)]).sum();
-                assert!((jv - v[i] * l).norm() < 1e-8 * vn * l.norm().max(1.0), "row {i} of pair {k}");
+                assert!(
+                    (jv - v[i] * l).norm() < 1e-8 * vn * l.norm().max(1.0),
+                    "row {i} of pair {k}"
+                );
             }
             if pair {
                 assert_eq!(ws.s_im[k + 1], -l.im);

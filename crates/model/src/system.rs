@@ -234,27 +234,34 @@ mod tests {
             (0.1f64..0.9, 0.1f64..0.9, 0.005f64..0.2, 0.005f64..0.2),
             (1u32..=12, 1.1f64..4.0, 1.5f64..20.0, 0.5f64..60.0),
         )
-            .prop_map(|((ka, mass, kt, inertia), (a, l, eps, sigma), (mu, zeta, xi, kappa), (n, gamma, wf, omega0))| {
-                let f_f = sigma * a * l;
-                Params {
-                    ka,
-                    mass,
-                    kt,
-                    inertia,
-                    a,
-                    l,
-                    eps,
-                    sigma,
-                    mu,
-                    zeta,
-                    xi,
-                    kappa,
-                    blades: n as f64,
-                    gamma,
-                    w0: f_f * wf,
-                    omega0,
-                }
-            })
+            .prop_map(
+                |(
+                    (ka, mass, kt, inertia),
+                    (a, l, eps, sigma),
+                    (mu, zeta, xi, kappa),
+                    (n, gamma, wf, omega0),
+                )| {
+                    let f_f = sigma * a * l;
+                    Params {
+                        ka,
+                        mass,
+                        kt,
+                        inertia,
+                        a,
+                        l,
+                        eps,
+                        sigma,
+                        mu,
+                        zeta,
+                        xi,
+                        kappa,
+                        blades: n as f64,
+                        gamma,
+                        w0: f_f * wf,
+                        omega0,
+                    }
+                },
+            )
     }
 
     /// The surface part of [`Model::rhs`] against an independent evaluation from the raw

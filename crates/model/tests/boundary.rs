@@ -2,7 +2,9 @@
 //! agree with the Galerkin map to its resolution; double Hopf points have two pairs on
 //! the axis at once.
 
-use drillsweep_model::boundary::{crossings, double_hopf, hopf_points, BoundaryOptions, Direction, PointKind};
+use drillsweep_model::boundary::{
+    crossings, double_hopf, hopf_points, BoundaryOptions, Direction, PointKind,
+};
 use drillsweep_model::charmat::{CharMatrix, C64};
 use drillsweep_model::stability::{StabilityOptions, Workspace};
 use drillsweep_model::{Galerkin, Model, Params};
@@ -18,7 +20,11 @@ fn opts() -> BoundaryOptions {
 }
 
 fn residual(omega0: f64, w0: f64, omega: f64) -> f64 {
-    let p = Params { omega0, w0, ..Params::default() };
+    let p = Params {
+        omega0,
+        w0,
+        ..Params::default()
+    };
     CharMatrix::from_params(&p, &p.derived()).relative_residual(C64::new(0.0, omega))
 }
 
@@ -33,13 +39,24 @@ fn issue5_hopf_points_solve_det_delta_and_match_the_galerkin_map() {
             .find(|p| p.direction == Direction::Destabilising)
             .unwrap_or_else(|| panic!("a destabilising point at {omega0}: {pts:?}"));
         assert!(p.residual < 1e-12 && residual(omega0, p.w0, p.omega) < 1e-9);
-        assert_eq!(p.kind, PointKind::Hopf(drillsweep_model::stability::RootKind::Torsional));
+        assert_eq!(
+            p.kind,
+            PointKind::Hopf(drillsweep_model::stability::RootKind::Torsional)
+        );
         // The Galerkin map at N = 16 on a 100 N grid gains one unstable pair exactly
         // between the grid points around W0* (at Omega0 = 5 the regenerative pair is
         // unstable already), and that pair is at omega to the map's accuracy.
         let below = (p.w0 / 100.0).floor() * 100.0;
         let verdict = |w0: f64, ws: &mut Workspace| {
-            let m = Model::new(Params { omega0, w0, ..Params::default() }, g.clone()).unwrap();
+            let m = Model::new(
+                Params {
+                    omega0,
+                    w0,
+                    ..Params::default()
+                },
+                g.clone(),
+            )
+            .unwrap();
             ws.analyze(&m, &StabilityOptions::default())
         };
         let a = verdict(below, &mut ws);
@@ -77,7 +94,10 @@ fn issue5_double_hopf_point_between_two_lobes() {
     assert_eq!(dh.kind, PointKind::DoubleHopf);
     assert!(dh.omega0 > 8.7218 && dh.omega0 < 8.8195);
     let (lo, hi) = (dh.omega.min(dh.omega2), dh.omega.max(dh.omega2));
-    assert!((lo - 1.93).abs() < 0.05 && (hi - 26.3).abs() < 0.5, "{dh:?}");
+    assert!(
+        (lo - 1.93).abs() < 0.05 && (hi - 26.3).abs() < 0.5,
+        "{dh:?}"
+    );
     assert!(residual(dh.omega0, dh.w0, dh.omega) < 1e-9);
     assert!(residual(dh.omega0, dh.w0, dh.omega2) < 1e-9);
     // No crossing where the curves do not swap.

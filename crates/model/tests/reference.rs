@@ -3,7 +3,9 @@
 //! the rightmost root, spurious surface modes, and the smallest N.
 
 use drillsweep_model::charmat::{CharMatrix, C64};
-use drillsweep_model::stability::{RootKind, Stability, StabilityOptions, StabilityStatus, Workspace};
+use drillsweep_model::stability::{
+    RootKind, Stability, StabilityOptions, StabilityStatus, Workspace,
+};
 use drillsweep_model::{Model, Params};
 
 fn analyze(p: Params, n: usize) -> (Stability, Workspace, Model) {
@@ -60,8 +62,16 @@ fn issue2_reference_points_before_polishing() {
     for &(w0, om, re, im) in &REFERENCE[..2] {
         let (s, _, _) = analyze(point(w0, om), 16);
         let r = s.rightmost.unwrap();
-        assert!((r.galerkin_re - re).abs() < 1e-6 + 5e-7, "{}", r.galerkin_re);
-        assert!((r.galerkin_im - im).abs() < 1e-6 + 5e-7, "{}", r.galerkin_im);
+        assert!(
+            (r.galerkin_re - re).abs() < 1e-6 + 5e-7,
+            "{}",
+            r.galerkin_re
+        );
+        assert!(
+            (r.galerkin_im - im).abs() < 1e-6 + 5e-7,
+            "{}",
+            r.galerkin_im
+        );
         assert!(r.error < 1e-6, "error {}", r.error);
     }
     // The third point's root is a fast regenerative mode (|l tau0| ~ 5): at N = 16 the
@@ -122,7 +132,11 @@ fn issue2_spurious_roots_right_of_the_physical_do_not_set_the_abscissa() {
     let (s, ws, _) = analyze(p, 400);
     let first = ws.roots()[0];
     assert!(!first.verified && first.re > -0.3, "{first:?}");
-    assert!((s.spectral_abscissa - -0.381165).abs() < 1e-5, "{}", s.spectral_abscissa);
+    assert!(
+        (s.spectral_abscissa - -0.381165).abs() < 1e-5,
+        "{}",
+        s.spectral_abscissa
+    );
     assert!(s.stable);
 }
 

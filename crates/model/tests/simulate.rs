@@ -362,7 +362,7 @@ fn issue3_grazing_contact_does_not_hang_or_chatter() {
     for (r, ev) in [(&r_lo, &ev_lo), (&r_hi, &ev_hi)] {
         assert_eq!(r.termination, SimTermination::ReachedHorizon { t: 2.0 });
         // No chatter: at most one short excursion, and it is a bounce then a re-contact.
-        assert!(ev.len() == 0 || ev.len() == 2, "{ev:?}");
+        assert!(ev.is_empty() || ev.len() == 2, "{ev:?}");
         if ev.len() == 2 {
             assert_eq!(
                 (ev[0].kind, ev[1].kind),

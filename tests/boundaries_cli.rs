@@ -36,9 +36,18 @@ path = "lobes.parquet"
     }
     let kind = b.column_by_name("kind").unwrap().as_string::<i32>();
     let dir = b.column_by_name("direction").unwrap().as_string::<i32>();
-    let om0 = b.column_by_name("omega0").unwrap().as_primitive::<Float64Type>();
-    let w0 = b.column_by_name("w0").unwrap().as_primitive::<Float64Type>();
-    let res = b.column_by_name("residual").unwrap().as_primitive::<Float64Type>();
+    let om0 = b
+        .column_by_name("omega0")
+        .unwrap()
+        .as_primitive::<Float64Type>();
+    let w0 = b
+        .column_by_name("w0")
+        .unwrap()
+        .as_primitive::<Float64Type>();
+    let res = b
+        .column_by_name("residual")
+        .unwrap()
+        .as_primitive::<Float64Type>();
     let mut dh = 0;
     for i in 0..b.num_rows() {
         assert!(res.value(i) < 1e-9);
@@ -84,23 +93,56 @@ path = "f.parquet"
     assert!(o.status.success(), "{}", stderr(&o));
     let batches = read(&d.join("f.parquet"));
     let b = &batches[0];
-    for c in ["omega0", "w0_low", "w0_high", "outcome_low", "outcome_high", "modes"] {
+    for c in [
+        "omega0",
+        "w0_low",
+        "w0_high",
+        "outcome_low",
+        "outcome_high",
+        "modes",
+    ] {
         assert!(b.column_by_name(c).is_some(), "{c}");
     }
-    let lo = b.column_by_name("w0_low").unwrap().as_primitive::<Float64Type>();
-    let hi = b.column_by_name("w0_high").unwrap().as_primitive::<Float64Type>();
+    let lo = b
+        .column_by_name("w0_low")
+        .unwrap()
+        .as_primitive::<Float64Type>();
+    let hi = b
+        .column_by_name("w0_high")
+        .unwrap()
+        .as_primitive::<Float64Type>();
     let ol = b.column_by_name("outcome_low").unwrap().as_string::<i32>();
     let oh = b.column_by_name("outcome_high").unwrap().as_string::<i32>();
-    let om0 = b.column_by_name("omega0").unwrap().as_primitive::<Float64Type>();
-    assert!(b.num_rows() >= 1, "this grid has an outcome change along W0");
+    let om0 = b
+        .column_by_name("omega0")
+        .unwrap()
+        .as_primitive::<Float64Type>();
+    assert!(
+        b.num_rows() >= 1,
+        "this grid has an outcome change along W0"
+    );
     for i in 0..b.num_rows() {
         assert!(hi.value(i) - lo.value(i) <= 200.0 && hi.value(i) > lo.value(i));
         assert_ne!(ol.value(i), oh.value(i));
         // Re-simulating the bracket ends gives the recorded outcomes.
         for (w, want) in [(lo.value(i), ol.value(i)), (hi.value(i), oh.value(i))] {
             let o = bin()
-                .args(["simulate", "--modes", "8", "--dv", "0.01", "--horizon", "10", "--json"])
-                .args(["--w0", &w.to_string(), "--omega0", &om0.value(i).to_string()])
+                .args([
+                    "simulate",
+                    "--modes",
+                    "8",
+                    "--dv",
+                    "0.01",
+                    "--horizon",
+                    "10",
+                    "--json",
+                ])
+                .args([
+                    "--w0",
+                    &w.to_string(),
+                    "--omega0",
+                    &om0.value(i).to_string(),
+                ])
                 .output()
                 .unwrap();
             let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();

@@ -11,7 +11,10 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 fn issue4_ci_small_runs_end_to_end() {
     let d = scratch("issue4_ci_small");
     let spec = root().join("sweeps/ci-small.toml");
-    let o = run_in(&d, &["run", spec.to_str().unwrap(), "-q", "-o", "ci.parquet"]);
+    let o = run_in(
+        &d,
+        &["run", spec.to_str().unwrap(), "-q", "-o", "ci.parquet"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let f = std::fs::File::open(d.join("ci.parquet")).unwrap();
     let b = ParquetRecordBatchReaderBuilder::try_new(f).unwrap();

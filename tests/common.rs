@@ -19,7 +19,11 @@ pub fn scratch(name: &str) -> PathBuf {
 
 /// Runs the binary with `args` in `dir`.
 pub fn run_in(dir: &Path, args: &[&str]) -> Output {
-    bin().args(args).current_dir(dir).output().expect("binary runs")
+    bin()
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("binary runs")
 }
 
 /// The repository root (for the shipped specs).

@@ -16,7 +16,10 @@ fn issue4_pyarrow_reads_the_sweep_file() {
         .output()
         .is_ok_and(|o| o.status.success());
     if !have {
-        assert!(!required, "DRILLSWEEP_REQUIRE_PYARROW=1 but python3 cannot import pyarrow");
+        assert!(
+            !required,
+            "DRILLSWEEP_REQUIRE_PYARROW=1 but python3 cannot import pyarrow"
+        );
         eprintln!("skipped: python3 with pyarrow is not installed");
         return;
     }
@@ -28,7 +31,16 @@ fn issue4_pyarrow_reads_the_sweep_file() {
         .arg(&script)
         .arg(d.join("map.parquet"))
         .arg("3634")
-        .args(["point_id", "w0", "omega0", "modes", "status", "stable", "spectral_abscissa", "rightmost_kind"])
+        .args([
+            "point_id",
+            "w0",
+            "omega0",
+            "modes",
+            "status",
+            "stable",
+            "spectral_abscissa",
+            "rightmost_kind",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}{}", stdout(&o), stderr(&o));

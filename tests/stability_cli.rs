@@ -6,12 +6,30 @@ use common::*;
 #[test]
 fn issue2_stability_json_has_the_contract_fields() {
     let o = bin()
-        .args(["stability", "--w0", "30000", "--omega0", "9.425", "--modes", "16", "--json"])
+        .args([
+            "stability",
+            "--w0",
+            "30000",
+            "--omega0",
+            "9.425",
+            "--modes",
+            "16",
+            "--json",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
-    for k in ["params", "modes", "steady", "stable", "n_unstable", "spectral_abscissa", "rightmost", "eigenvalues"] {
+    for k in [
+        "params",
+        "modes",
+        "steady",
+        "stable",
+        "n_unstable",
+        "spectral_abscissa",
+        "rightmost",
+        "eigenvalues",
+    ] {
         assert!(v.get(k).is_some(), "missing {k}");
     }
     assert_eq!(v["modes"], 16);
@@ -37,13 +55,25 @@ fn issue2_stability_json_has_the_contract_fields() {
             assert!(e.get(k).is_some(), "eigenvalue field {k}");
         }
     }
-    assert!(eig.iter().any(|e| e["verified"] == false && e["kind"] == "surface"));
+    assert!(eig
+        .iter()
+        .any(|e| e["verified"] == false && e["kind"] == "surface"));
 }
 
 #[test]
 fn issue2_stability_set_overrides_and_table() {
     let o = bin()
-        .args(["stability", "--w0", "30000", "--omega0", "4", "--set", "xi=0.05", "--set", "kappa=0.04"])
+        .args([
+            "stability",
+            "--w0",
+            "30000",
+            "--omega0",
+            "4",
+            "--set",
+            "xi=0.05",
+            "--set",
+            "kappa=0.04",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success());
@@ -83,5 +113,8 @@ fn issue2_bad_input_exits_2_with_one_line() {
     }
     let o = bin().args(["stability", "--w0", "5000"]).output().unwrap();
     let e = stderr(&o);
-    assert!(e.contains("`w0` = 5000") && e.contains("F_f") && e.contains("7000"), "{e}");
+    assert!(
+        e.contains("`w0` = 5000") && e.contains("F_f") && e.contains("7000"),
+        "{e}"
+    );
 }

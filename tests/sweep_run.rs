@@ -2,8 +2,8 @@
 //! independence, invalid points as rows, spec errors, and kill + resume.
 
 mod common;
-use common::*;
 use arrow_array::Array;
+use common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -27,7 +27,8 @@ fn read(path: &Path) -> (Vec<arrow_array::RecordBatch>, Vec<(String, String)>) {
 }
 
 fn column<'a>(b: &'a arrow_array::RecordBatch, name: &str) -> &'a arrow_array::ArrayRef {
-    b.column_by_name(name).unwrap_or_else(|| panic!("column {name}"))
+    b.column_by_name(name)
+        .unwrap_or_else(|| panic!("column {name}"))
 }
 
 const SMALL: &str = r#"
@@ -53,19 +54,41 @@ fn issue4_run_without_spec_writes_the_embedded_map() {
     let rows: usize = batches.iter().map(|b| b.num_rows()).sum();
     assert_eq!(rows, 46 * 79);
     let keys: Vec<&str> = kv.iter().map(|(k, _)| k.as_str()).collect();
-    for k in ["drillsweep.spec", "drillsweep.params", "drillsweep.version", "drillsweep.spec_hash"] {
+    for k in [
+        "drillsweep.spec",
+        "drillsweep.params",
+        "drillsweep.version",
+        "drillsweep.spec_hash",
+    ] {
         assert!(keys.contains(&k), "metadata {k}: {keys:?}");
     }
     let b = &batches[0];
     for c in [
-        "point_id", "w0", "omega0", "modes", "status", "message", "d0", "phi_s", "tau0", "stable", "n_unstable",
-        "spectral_abscissa", "rightmost_re", "rightmost_im", "rightmost_kind", "rightmost_error",
+        "point_id",
+        "w0",
+        "omega0",
+        "modes",
+        "status",
+        "message",
+        "d0",
+        "phi_s",
+        "tau0",
+        "stable",
+        "n_unstable",
+        "spectral_abscissa",
+        "rightmost_re",
+        "rightmost_im",
+        "rightmost_kind",
+        "rightmost_error",
     ] {
         column(b, c);
     }
     assert!(stdout(&o).contains("3634 points"));
     // No temporary file or checkpoint is left behind.
-    let left: Vec<_> = std::fs::read_dir(d.join("results")).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let left: Vec<_> = std::fs::read_dir(d.join("results"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(left.len(), 1, "{left:?}");
 }
 
@@ -73,17 +96,28 @@ fn issue4_run_without_spec_writes_the_embedded_map() {
 fn issue4_same_rows_bit_for_bit_for_1_and_2_threads() {
     let d = scratch("issue4_threads");
     std::fs::write(d.join("s.toml"), SMALL).unwrap();
-    let a = run_in(&d, &["run", "s.toml", "--threads", "1", "-o", "one.parquet"]);
-    let b = run_in(&d, &["run", "s.toml", "--threads", "2", "-o", "two.parquet"]);
+    let a = run_in(
+        &d,
+        &["run", "s.toml", "--threads", "1", "-o", "one.parquet"],
+    );
+    let b = run_in(
+        &d,
+        &["run", "s.toml", "--threads", "2", "-o", "two.parquet"],
+    );
     assert!(a.status.success() && b.status.success(), "{}", stderr(&a));
-    let (x, y) = (std::fs::read(d.join("one.parquet")).unwrap(), std::fs::read(d.join("two.parquet")).unwrap());
+    let (x, y) = (
+        std::fs::read(d.join("one.parquet")).unwrap(),
+        std::fs::read(d.join("two.parquet")).unwrap(),
+    );
     assert_eq!(x, y, "files differ between 1 and 2 threads");
     let (batches, _) = read(&d.join("one.parquet"));
     // Row groups of 5 rows, in point order.
-    let meta = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(d.join("one.parquet")).unwrap())
-        .unwrap()
-        .metadata()
-        .clone();
+    let meta = ParquetRecordBatchReaderBuilder::try_new(
+        std::fs::File::open(d.join("one.parquet")).unwrap(),
+    )
+    .unwrap()
+    .metadata()
+    .clone();
     let groups: Vec<i64> = meta.row_groups().iter().map(|g| g.num_rows()).collect();
     assert_eq!(groups, vec![5, 5, 5, 5, 4]);
     let ids: Vec<u64> = batches
@@ -132,8 +166,14 @@ fn issue4_invalid_points_are_rows_not_aborts() {
 fn issue4_bad_specs_exit_2_and_write_nothing() {
     let d = scratch("issue4_badspec");
     let cases = [
-        ("name = \"x\"\n[stability]\ntolerance = 1e-9\nfoo = 1\n", "line 4"),
-        ("name = \"x\"\n[axes]\nw0 = { from = 1e4, to = 2e4, steps = 0 }\n[stability]\n", "axes.w0.steps"),
+        (
+            "name = \"x\"\n[stability]\ntolerance = 1e-9\nfoo = 1\n",
+            "line 4",
+        ),
+        (
+            "name = \"x\"\n[axes]\nw0 = { from = 1e4, to = 2e4, steps = 0 }\n[stability]\n",
+            "axes.w0.steps",
+        ),
         ("name = \"x\"\n[axes]\nw0 = [1e4, 2e4\n", "line"),
         ("name = \"x\"\n", "nothing to compute"),
     ];
@@ -178,7 +218,7 @@ row_group = 25
         .current_dir(&d)
         .spawn()
         .unwrap();
-    let parts = d.join("r.parquet.parts");
+    let parts = d.join(".r.parquet.parts");
     let t0 = Instant::now();
     let chunks = |p: &Path| {
         std::fs::read_dir(p)
@@ -194,14 +234,20 @@ row_group = 25
     };
     while chunks(&parts) < 3 {
         assert!(t0.elapsed() < Duration::from_secs(60), "no progress");
-        assert!(child.try_wait().unwrap().is_none(), "run finished before it could be killed");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "run finished before it could be killed"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
     child.kill().unwrap(); // SIGKILL: no chance to clean up
     child.wait().unwrap();
-    assert!(!d.join("r.parquet").exists(), "a killed run must not leave the target");
+    assert!(
+        !d.join("r.parquet").exists(),
+        "a killed run must not leave the target"
+    );
     let kept = chunks(&parts);
-    assert!(kept >= 3 && kept < 80, "{kept}");
+    assert!((3..80).contains(&kept), "{kept}");
 
     // Without --resume the finished work is not thrown away.
     let o = run_in(&d, &["run", "s.toml", "-q"]);
@@ -212,7 +258,10 @@ row_group = 25
     let o = run_in(&d, &["run", "s.toml", "-q", "--resume"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
-    assert!(out.contains(&format!("resumed: {kept} of 80 chunks reused")), "{out}");
+    assert!(
+        out.contains(&format!("resumed: {kept} of 80 chunks reused")),
+        "{out}"
+    );
     assert_eq!(
         std::fs::read(d.join("r.parquet")).unwrap(),
         std::fs::read(d.join("reference.parquet")).unwrap(),

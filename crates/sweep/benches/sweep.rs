@@ -1,10 +1,14 @@
 //! Sweep benchmarks (issue 4), on this machine's cores:
 //! - a 100 x 100 stability map at N = 16 on 1 and on 2 threads (target <= 1 s on 2
 //!   cores, speed-up >= 1.8);
+//! - the whole NW2013 boundary (`sweeps/nw2013-boundary.toml`: 400 Omega0 values,
+//!   N = 16, 60 scan points) on 2 threads (target <= 2 s);
+//! - with `--bvs`: the bounce-vs-stick map (`sweeps/bounce-vs-stick.toml`, 100 x 100,
+//!   N = 16, horizon 100 s) on 2 threads (target <= 3 min);
 //! - with `--big`: a 10^6-point stability sweep, reporting the peak RSS of this process
 //!   (target < 300 MB).
 //!
-//! `cargo bench -p drillsweep-sweep --bench sweep [-- --big]`
+//! `cargo bench -p drillsweep-sweep --bench sweep [-- --bvs --big]`
 
 use drillsweep_sweep::runner::{run, RunOptions};
 use drillsweep_sweep::spec::plan_from_str;
@@ -14,9 +18,11 @@ fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse::<f64>().ok()))
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|v| v.parse::<f64>().ok())
+            })
         })
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
@@ -53,6 +59,41 @@ modes = [16]
         times.push(best);
     }
     println!("speed-up 2 threads / 1 thread: {:.2}", times[0] / times[1]);
+
+    let lobes = plan_from_str(include_str!("../../../sweeps/nw2013-boundary.toml")).unwrap();
+    for threads in [1usize, 2] {
+        let mut best = f64::MAX;
+        let mut found = 0;
+        for _ in 0..3 {
+            let s = drillsweep_sweep::lobes::run(
+                &lobes,
+                Some(out.join("lobes.parquet")),
+                Some(threads),
+                false,
+            )
+            .unwrap();
+            best = best.min(s.seconds);
+            found = s.hopf + s.double_hopf;
+        }
+        println!("NW2013 boundary, 400 Omega0 values, N = 16, {threads} thread(s): {best:.3} s (best of 3), {found} points");
+    }
+
+    if std::env::args().any(|a| a == "--bvs") {
+        let plan = plan_from_str(include_str!("../../../sweeps/bounce-vs-stick.toml")).unwrap();
+        let s = run(
+            &plan,
+            &RunOptions {
+                threads: Some(2),
+                output: Some(out.join("bvs.parquet")),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        println!(
+            "bounce-vs-stick map, 100 x 100, N = 16, horizon 100 s, 2 threads: {:.1} s",
+            s.seconds
+        );
+    }
 
     if big {
         let spec = r#"

@@ -3,9 +3,9 @@
 
 use crate::error::{Error, Result};
 use clap::{Args, Parser, Subcommand};
-use std::path::PathBuf;
 use drillsweep_model::params::validate_modes;
 use drillsweep_model::Params;
+use std::path::PathBuf;
 
 /// drillsweep: bifurcation and parameter-sweep engine for drill-string vibrations.
 #[derive(Debug, Parser)]
@@ -30,6 +30,14 @@ pub enum Command {
     Lobes(SpecArgs),
     /// The bounce-first / stick-first frontier of a sweep spec, refined by bisection.
     Frontier(SpecArgs),
+    /// Merge a directory of shard files (part-K-of-N.parquet) into the file a
+    /// single-process run writes.
+    Merge(MergeArgs),
+    /// Write (and with --submit, submit) a SLURM job array that runs a sweep in shards,
+    /// plus a merge job that depends on it.
+    Slurm(SlurmArgs),
+    /// Draw a chart of a sweep, lobes or convergence file (SVG or PNG).
+    Plot(crate::plot::PlotArgs),
 }
 
 /// A command that reads one spec and writes one Parquet file (`lobes`, `frontier`).
@@ -67,6 +75,44 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    /// Run only shard K of N (0 <= K < N): the points with id % N == K, written to
+    /// `<[output].path without extension>/part-K-of-N.parquet`.
+    #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
+    pub shard: Option<String>,
+}
+
+/// `drillsweep merge`.
+#[derive(Debug, Clone, Args)]
+pub struct MergeArgs {
+    /// The directory of shard files (part-K-of-N.parquet).
+    #[arg(value_name = "DIR")]
+    pub dir: PathBuf,
+    /// Write here instead of `<DIR>.parquet`.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+/// `drillsweep slurm`.
+#[derive(Debug, Clone, Args)]
+pub struct SlurmArgs {
+    /// The sweep spec (TOML).
+    #[arg(value_name = "SPEC")]
+    pub spec: PathBuf,
+    /// Number of shards (array tasks).
+    #[arg(long, value_name = "N")]
+    pub shards: u64,
+    /// SLURM partition.
+    #[arg(long, value_name = "P")]
+    pub partition: Option<String>,
+    /// Time limit of each task (HH:MM:SS).
+    #[arg(long, value_name = "HH:MM:SS")]
+    pub time: Option<String>,
+    /// CPUs per task (each task runs that many threads).
+    #[arg(long, default_value_t = 1, value_name = "C")]
+    pub cpus: u32,
+    /// Submit both jobs with sbatch and print their ids.
+    #[arg(long)]
+    pub submit: bool,
 }
 
 /// The parameters of one point: W0, Omega0, N and any override by name.

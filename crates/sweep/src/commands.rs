@@ -1,7 +1,9 @@
 //! The commands behind the CLI. Each takes its parsed arguments and writes its output
 //! to a writer, so that it can be tested without a process.
 
-use crate::cli::{Cli, Command, RunArgs, SpecArgs, SimulateArgs, StabilityArgs};
+use crate::cli::{
+    Cli, Command, MergeArgs, RunArgs, SimulateArgs, SlurmArgs, SpecArgs, StabilityArgs,
+};
 use crate::error::{Error, Result};
 use crate::report::{params_map, SimulateReport, StabilityReport};
 use drillsweep_model::simulate::{Perturbation, SimError, SimOptions, Simulator, Trajectory};
@@ -17,6 +19,9 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Run(a) => run_sweep(&a, out),
         Command::Lobes(a) => lobes(&a, out),
         Command::Frontier(a) => frontier(&a, out),
+        Command::Merge(a) => merge(&a, out),
+        Command::Slurm(a) => slurm(&a, out),
+        Command::Plot(a) => plot(&a, out),
     }
 }
 
@@ -72,13 +77,23 @@ pub fn load_plan(path: Option<&std::path::Path>) -> Result<crate::spec::Plan> {
 /// `drillsweep run`: a whole sweep to one Parquet file.
 pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     check_threads(a.threads)?;
+    let shard = a
+        .shard
+        .as_deref()
+        .map(crate::merge::parse_shard)
+        .transpose()?;
     let plan = load_plan(a.spec.as_deref())?;
+    // A shard goes to `<output stem>/part-K-of-N.parquet` unless --output says otherwise.
+    let output = match (&a.output, shard) {
+        (None, Some(s)) => Some(crate::runner::shard_output(&plan.output, s)),
+        (o, _) => o.clone(),
+    };
     let opts = crate::runner::RunOptions {
         threads: a.threads,
         resume: a.resume,
         progress: !a.quiet,
-        output: a.output.clone(),
-        ..Default::default()
+        output,
+        shard: shard.unwrap_or(crate::runner::Shard::WHOLE),
     };
     let s = crate::runner::run(&plan, &opts)?;
     let mut msg = format!(
@@ -93,8 +108,20 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
         msg.push_str(&format!(", {} stable", s.stable));
     }
     msg.push_str(&format!(") in {:.2} s on {} threads", s.seconds, s.threads));
+    if let Some(sh) = shard {
+        msg.push_str(&format!(
+            "; shard {}/{} of {} points",
+            sh.index,
+            sh.count,
+            plan.grid.len()
+        ));
+    }
     if s.reused_chunks > 0 {
-        msg.push_str(&format!("; resumed: {} of {} chunks reused", s.reused_chunks, s.reused_chunks + s.computed_chunks));
+        msg.push_str(&format!(
+            "; resumed: {} of {} chunks reused",
+            s.reused_chunks,
+            s.reused_chunks + s.computed_chunks
+        ));
     }
     msg.push('\n');
     write_out(out, &msg)
@@ -184,9 +211,15 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
             ),
             ("drillsweep.rtol".to_string(), opts.rtol.to_string()),
             ("drillsweep.horizon".to_string(), opts.horizon.to_string()),
-            ("drillsweep.sample_dt".to_string(), sample_dt.unwrap_or(0.0).to_string()),
+            (
+                "drillsweep.sample_dt".to_string(),
+                sample_dt.unwrap_or(0.0).to_string(),
+            ),
             ("drillsweep.outcome".to_string(), report.outcome.to_string()),
-            ("drillsweep.termination".to_string(), report.termination.to_string()),
+            (
+                "drillsweep.termination".to_string(),
+                report.termination.to_string(),
+            ),
         ];
         for (name, value) in params.entries() {
             meta.push((format!("param.{name}"), value.to_string()));
@@ -248,4 +281,87 @@ pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
             s.seconds
         ),
     )
+}
+
+/// `drillsweep merge`: a directory of shard files into one file, identical to a
+/// single-process run's.
+pub fn merge(a: &MergeArgs, out: &mut dyn Write) -> Result<()> {
+    let s = crate::merge::merge(&a.dir, a.output.as_deref())?;
+    write_out(
+        out,
+        &format!(
+            "{}: {} points from {} shard(s) in {}, {} row group(s), in {:.2} s\n",
+            s.output.display(),
+            s.points,
+            s.shards,
+            a.dir.display(),
+            s.row_groups,
+            s.seconds
+        ),
+    )
+}
+
+/// `drillsweep slurm`: the sbatch scripts of a sharded run (and, with --submit, the jobs).
+pub fn slurm(a: &SlurmArgs, out: &mut dyn Write) -> Result<()> {
+    let plan = load_plan(Some(&a.spec))?;
+    let options = crate::slurm::SlurmOptions {
+        shards: a.shards,
+        partition: a.partition.clone(),
+        time: a.time.clone(),
+        cpus: a.cpus,
+    };
+    let cwd = std::env::current_dir().map_err(|e| Error::io(".", e))?;
+    let exe = std::env::current_exe().map_err(|e| Error::io("<current executable>", e))?;
+    let job = crate::slurm::job(&plan, &a.spec, &exe, &cwd, options)?;
+    let scripts = crate::slurm::scripts(&job)?;
+    crate::slurm::write(&scripts)?;
+    let mut msg = format!(
+        "wrote {} (array job: {} shard(s) of {} points) and {} (merge job)\n",
+        scripts.array_path.display(),
+        a.shards,
+        job.points,
+        scripts.merge_path.display()
+    );
+    if a.submit {
+        let (array, merge) = crate::slurm::submit(&scripts)?;
+        msg.push_str(&format!(
+            "submitted array job {array} (tasks 0-{}) and merge job {merge} (--dependency=afterok:{array})\n",
+            a.shards - 1
+        ));
+    } else {
+        msg.push_str(&format!(
+            "submit with:\n  {}\n",
+            crate::slurm::submit_command(&scripts.array_path, &scripts.merge_path)
+        ));
+    }
+    msg.push_str(&format!(
+        "shards go to {}/, the merged file to {}\n",
+        scripts.dataset.display(),
+        scripts.merged.display()
+    ));
+    write_out(out, &msg)
+}
+
+/// `drillsweep plot`: one chart (SVG or PNG) of a Parquet file.
+pub fn plot(a: &crate::plot::PlotArgs, out: &mut dyn Write) -> Result<()> {
+    let s = crate::plot::plot(a)?;
+    let how = if s.detected {
+        "picked from the columns"
+    } else {
+        "--kind"
+    };
+    let mut msg = format!(
+        "{}: {} ({how}) of {}, {}x{} px, in {:.2} s\n",
+        s.output.display(),
+        s.kind.describe(),
+        a.input.display(),
+        s.size.0,
+        s.size.1,
+        s.seconds
+    );
+    msg.push_str(&format!("  title: {}\n", s.title));
+    for n in &s.notes {
+        msg.push_str(&format!("  note: {n}\n"));
+    }
+    write_out(out, &msg)
 }

@@ -63,7 +63,12 @@ struct Ctx<'a> {
 impl Ctx<'_> {
     /// The outcome at `params` (`invalid_params` when they are not valid, `error` when
     /// the run cannot start).
-    fn outcome(&self, sims: &mut HashMap<usize, Simulator>, modes: usize, params: Params) -> &'static str {
+    fn outcome(
+        &self,
+        sims: &mut HashMap<usize, Simulator>,
+        modes: usize,
+        params: Params,
+    ) -> &'static str {
         let Ok(m) = Model::new(params, self.galerkin[&modes].clone()) else {
             return "invalid_params";
         };
@@ -95,12 +100,18 @@ pub fn frontier(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<V
     let Some(w_axis) = w_axis.filter(|&i| plan.grid.axes[i].values.len() >= 2) else {
         return Err(Error::Spec {
             path: plan.name.clone(),
-            message: "`drillsweep frontier` needs a `w0` axis with at least 2 values in [axes]".into(),
+            message: "`drillsweep frontier` needs a `w0` axis with at least 2 values in [axes]"
+                .into(),
         });
     };
     let cx = Ctx {
         plan,
-        galerkin: plan.grid.modes.iter().map(|&n| (n, Arc::new(Galerkin::new(n)))).collect(),
+        galerkin: plan
+            .grid
+            .modes
+            .iter()
+            .map(|&n| (n, Arc::new(Galerkin::new(n))))
+            .collect(),
         opts: SimOptions {
             horizon: sim.horizon,
             rtol: sim.rtol,
@@ -123,7 +134,10 @@ pub fn frontier(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<V
     });
     bar.finish();
     // 2. Neighbours along W0: ids differ by the product of the faster axes' lengths.
-    let stride: u64 = plan.grid.axes[w_axis + 1..].iter().map(|a| a.values.len() as u64).product();
+    let stride: u64 = plan.grid.axes[w_axis + 1..]
+        .iter()
+        .map(|a| a.values.len() as u64)
+        .product();
     let nw = plan.grid.axes[w_axis].values.len() as u64;
     let mut brackets = Vec::new();
     for id in 0..total {
@@ -149,7 +163,14 @@ pub fn frontier(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<V
                 let mut n = 0;
                 while (wh - wl).abs() > tol && n < 200 {
                     let wm = 0.5 * (wl + wh);
-                    let om = cx.outcome(sims, lo.modes, Params { w0: wm, ..lo.params });
+                    let om = cx.outcome(
+                        sims,
+                        lo.modes,
+                        Params {
+                            w0: wm,
+                            ..lo.params
+                        },
+                    );
                     n += 1;
                     if !comparable(om) {
                         // The midpoint cannot be simulated: stop with the bracket so far.
@@ -164,7 +185,10 @@ pub fn frontier(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<V
                 }
                 FrontierPoint {
                     modes: lo.modes,
-                    params: Params { w0: wl, ..lo.params },
+                    params: Params {
+                        w0: wl,
+                        ..lo.params
+                    },
                     w0_low: wl,
                     w0_high: wh,
                     outcome_low: ol,
@@ -204,24 +228,43 @@ pub fn batch(plan: &Plan, points: &[FrontierPoint], meta: &[(String, String)]) -
         meta.iter().cloned().collect::<HashMap<_, _>>(),
     ));
     let mut cols: Vec<ArrayRef> = vec![
-        Arc::new(Float64Array::from_iter_values(points.iter().map(|p| p.params.omega0))),
-        Arc::new(Float64Array::from_iter_values(points.iter().map(|p| p.w0_low))),
-        Arc::new(Float64Array::from_iter_values(points.iter().map(|p| p.w0_high))),
-        Arc::new(StringArray::from_iter_values(points.iter().map(|p| p.outcome_low))),
-        Arc::new(StringArray::from_iter_values(points.iter().map(|p| p.outcome_high))),
-        Arc::new(UInt32Array::from_iter_values(points.iter().map(|p| p.modes as u32))),
+        Arc::new(Float64Array::from_iter_values(
+            points.iter().map(|p| p.params.omega0),
+        )),
+        Arc::new(Float64Array::from_iter_values(
+            points.iter().map(|p| p.w0_low),
+        )),
+        Arc::new(Float64Array::from_iter_values(
+            points.iter().map(|p| p.w0_high),
+        )),
+        Arc::new(StringArray::from_iter_values(
+            points.iter().map(|p| p.outcome_low),
+        )),
+        Arc::new(StringArray::from_iter_values(
+            points.iter().map(|p| p.outcome_high),
+        )),
+        Arc::new(UInt32Array::from_iter_values(
+            points.iter().map(|p| p.modes as u32),
+        )),
     ];
     for o in &others {
         cols.push(Arc::new(Float64Array::from_iter_values(
             points.iter().map(|p| p.params.get(o).unwrap_or(f64::NAN)),
         )));
     }
-    cols.push(Arc::new(UInt32Array::from_iter_values(points.iter().map(|p| p.simulations))));
+    cols.push(Arc::new(UInt32Array::from_iter_values(
+        points.iter().map(|p| p.simulations),
+    )));
     RecordBatch::try_new(schema, cols).expect("columns match the schema")
 }
 
 /// Runs the frontier search and writes it to `output` (default: the plan's path).
-pub fn run(plan: &Plan, output: Option<PathBuf>, threads: Option<usize>, progress: bool) -> Result<FrontierSummary> {
+pub fn run(
+    plan: &Plan,
+    output: Option<PathBuf>,
+    threads: Option<usize>,
+    progress: bool,
+) -> Result<FrontierSummary> {
     let t = Instant::now();
     let pts = frontier(plan, threads, progress)?;
     let output = output.unwrap_or_else(|| plan.output.clone());

@@ -67,9 +67,9 @@ impl Grid {
 
     /// Number of points (saturating at `u64::MAX`).
     pub fn len(&self) -> u64 {
-        self.axes
-            .iter()
-            .fold(self.modes.len() as u64, |acc, a| acc.saturating_mul(a.values.len() as u64))
+        self.axes.iter().fold(self.modes.len() as u64, |acc, a| {
+            acc.saturating_mul(a.values.len() as u64)
+        })
     }
 
     /// Whether the grid has no point.
@@ -111,8 +111,14 @@ mod tests {
         let g = Grid::new(
             vec![8, 16],
             vec![
-                Axis { name: "w0", values: vec![1e4, 2e4, 3e4] },
-                Axis { name: "omega0", values: vec![1.0, 2.0] },
+                Axis {
+                    name: "w0",
+                    values: vec![1e4, 2e4, 3e4],
+                },
+                Axis {
+                    name: "omega0",
+                    values: vec![1.0, 2.0],
+                },
             ],
         );
         assert_eq!(g.len(), 12);

@@ -10,12 +10,15 @@ pub mod error;
 pub mod frontier;
 pub mod grid;
 pub mod lobes;
+pub mod merge;
+pub mod plot;
 pub mod progress;
 pub mod report;
-pub mod trajectory;
 pub mod row;
 pub mod runner;
 pub mod sink;
+pub mod slurm;
 pub mod spec;
+pub mod trajectory;
 
 pub use error::{Error, Result};

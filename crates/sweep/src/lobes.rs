@@ -8,7 +8,9 @@ use crate::sink::write_file;
 use crate::spec::Plan;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
-use drillsweep_model::boundary::{crossings, double_hopf, hopf_points, BoundaryOptions, BoundaryPoint};
+use drillsweep_model::boundary::{
+    crossings, double_hopf, hopf_points, BoundaryOptions, BoundaryPoint,
+};
 use drillsweep_model::stability::{StabilityOptions, Workspace};
 use drillsweep_model::Galerkin;
 use rayon::prelude::*;
@@ -99,24 +101,50 @@ pub fn batch(points: &[BoundaryPoint], modes: usize, meta: &[(String, String)]) 
             f("iterations", DataType::UInt32, false),
             f("modes", DataType::UInt32, false),
         ],
-        meta.iter().cloned().collect::<std::collections::HashMap<_, _>>(),
+        meta.iter()
+            .cloned()
+            .collect::<std::collections::HashMap<_, _>>(),
     ));
     let cols: Vec<ArrayRef> = vec![
-        Arc::new(Float64Array::from_iter_values(points.iter().map(|p| p.omega0))),
+        Arc::new(Float64Array::from_iter_values(
+            points.iter().map(|p| p.omega0),
+        )),
         Arc::new(Float64Array::from_iter_values(points.iter().map(|p| p.w0))),
-        Arc::new(Float64Array::from_iter_values(points.iter().map(|p| p.omega))),
-        Arc::new(points.iter().map(|p| (!p.omega2.is_nan()).then_some(p.omega2)).collect::<Float64Array>()),
-        Arc::new(StringArray::from_iter_values(points.iter().map(|p| p.kind.as_str()))),
-        Arc::new(StringArray::from_iter_values(points.iter().map(|p| p.direction.as_str()))),
-        Arc::new(Float64Array::from_iter_values(points.iter().map(|p| p.residual))),
-        Arc::new(UInt32Array::from_iter_values(points.iter().map(|p| p.iterations))),
-        Arc::new(UInt32Array::from_iter_values(points.iter().map(|_| modes as u32))),
+        Arc::new(Float64Array::from_iter_values(
+            points.iter().map(|p| p.omega),
+        )),
+        Arc::new(
+            points
+                .iter()
+                .map(|p| (!p.omega2.is_nan()).then_some(p.omega2))
+                .collect::<Float64Array>(),
+        ),
+        Arc::new(StringArray::from_iter_values(
+            points.iter().map(|p| p.kind.as_str()),
+        )),
+        Arc::new(StringArray::from_iter_values(
+            points.iter().map(|p| p.direction.as_str()),
+        )),
+        Arc::new(Float64Array::from_iter_values(
+            points.iter().map(|p| p.residual),
+        )),
+        Arc::new(UInt32Array::from_iter_values(
+            points.iter().map(|p| p.iterations),
+        )),
+        Arc::new(UInt32Array::from_iter_values(
+            points.iter().map(|_| modes as u32),
+        )),
     ];
     RecordBatch::try_new(schema, cols).expect("columns match the schema")
 }
 
 /// Runs `[lobes]` and writes the boundary to `output` (default: the plan's path).
-pub fn run(plan: &Plan, output: Option<PathBuf>, threads: Option<usize>, progress: bool) -> Result<LobesSummary> {
+pub fn run(
+    plan: &Plan,
+    output: Option<PathBuf>,
+    threads: Option<usize>,
+    progress: bool,
+) -> Result<LobesSummary> {
     let t = Instant::now();
     let pts = boundary(plan, threads, progress)?;
     let l = plan.lobes.as_ref().expect("checked by boundary");
@@ -124,7 +152,10 @@ pub fn run(plan: &Plan, output: Option<PathBuf>, threads: Option<usize>, progres
     let meta = metadata(plan, Shard::WHOLE);
     let b = batch(&pts, l.modes, &meta);
     write_file(&output, b.schema(), &meta, &[b])?;
-    let dh = pts.iter().filter(|p| p.kind.as_str() == "double_hopf").count();
+    let dh = pts
+        .iter()
+        .filter(|p| p.kind.as_str() == "double_hopf")
+        .count();
     Ok(LobesSummary {
         output,
         omega0_values: l.omega0.len(),

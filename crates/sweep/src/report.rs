@@ -367,7 +367,8 @@ impl SimulateReport {
             "termination: {} at t = {:.9} s{}",
             self.termination,
             self.t_end,
-            self.step_h.map_or(String::new(), |h| format!(" (step {h:e} s)"))
+            self.step_h
+                .map_or(String::new(), |h| format!(" (step {h:e} s)"))
         );
         let s = &self.stats;
         let _ = writeln!(

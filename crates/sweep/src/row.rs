@@ -10,7 +10,9 @@
 
 use crate::grid::Grid;
 use crate::spec::Plan;
-use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
+use arrow_array::{
+    ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
+};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -126,7 +128,10 @@ impl Layout {
         }
         params.sort_by_key(|n| drillsweep_model::Params::NAMES.iter().position(|x| x == n));
         let f = |n: &str, t: DataType, null: bool| Field::new(n, t, null);
-        let mut fields = vec![f("point_id", DataType::UInt64, false), f("modes", DataType::UInt32, false)];
+        let mut fields = vec![
+            f("point_id", DataType::UInt64, false),
+            f("modes", DataType::UInt32, false),
+        ];
         for p in &params {
             fields.push(f(p, DataType::Float64, false));
         }
@@ -178,16 +183,31 @@ impl Layout {
     /// An Arrow batch of `rows` (in order), with axis values from `grid` and `plan`.
     pub fn batch(&self, rows: &[Row], grid: &Grid, plan: &Plan) -> RecordBatch {
         let mut cols: Vec<ArrayRef> = Vec::with_capacity(self.schema.fields().len());
-        let points: Vec<_> = rows.iter().map(|r| grid.point(r.point_id, &plan.base)).collect();
-        cols.push(Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.point_id))));
-        cols.push(Arc::new(UInt32Array::from_iter_values(points.iter().map(|p| p.modes as u32))));
+        let points: Vec<_> = rows
+            .iter()
+            .map(|r| grid.point(r.point_id, &plan.base))
+            .collect();
+        cols.push(Arc::new(UInt64Array::from_iter_values(
+            rows.iter().map(|r| r.point_id),
+        )));
+        cols.push(Arc::new(UInt32Array::from_iter_values(
+            points.iter().map(|p| p.modes as u32),
+        )));
         for name in &self.params {
             cols.push(Arc::new(Float64Array::from_iter_values(
-                points.iter().map(|p| p.params.get(name).unwrap_or(f64::NAN)),
+                points
+                    .iter()
+                    .map(|p| p.params.get(name).unwrap_or(f64::NAN)),
             )));
         }
-        cols.push(Arc::new(StringArray::from_iter_values(rows.iter().map(|r| r.status.as_str()))));
-        cols.push(Arc::new(rows.iter().map(|r| r.message.as_deref()).collect::<StringArray>()));
+        cols.push(Arc::new(StringArray::from_iter_values(
+            rows.iter().map(|r| r.status.as_str()),
+        )));
+        cols.push(Arc::new(
+            rows.iter()
+                .map(|r| r.message.as_deref())
+                .collect::<StringArray>(),
+        ));
         for k in 0..3 {
             cols.push(Arc::new(
                 rows.iter()
@@ -197,33 +217,105 @@ impl Layout {
         }
         if self.stability {
             let s = |r: &Row| r.stability;
-            cols.push(Arc::new(rows.iter().map(|r| s(r).and_then(|s| s.stable)).collect::<BooleanArray>()));
-            cols.push(Arc::new(rows.iter().map(|r| s(r).and_then(|s| s.n_unstable)).collect::<UInt32Array>()));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| s(r).and_then(|s| s.stable))
+                    .collect::<BooleanArray>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| s(r).and_then(|s| s.n_unstable))
+                    .collect::<UInt32Array>(),
+            ));
             for get in [
                 |s: StabilityCols| s.spectral_abscissa,
                 |s: StabilityCols| s.rightmost_re,
                 |s: StabilityCols| s.rightmost_im,
             ] {
-                cols.push(Arc::new(rows.iter().map(|r| s(r).and_then(get)).collect::<Float64Array>()));
+                cols.push(Arc::new(
+                    rows.iter()
+                        .map(|r| s(r).and_then(get))
+                        .collect::<Float64Array>(),
+                ));
             }
-            cols.push(Arc::new(rows.iter().map(|r| s(r).and_then(|s| s.rightmost_kind)).collect::<StringArray>()));
-            cols.push(Arc::new(rows.iter().map(|r| s(r).and_then(|s| s.rightmost_error)).collect::<Float64Array>()));
-            cols.push(Arc::new(rows.iter().map(|r| s(r).map(|s| s.status)).collect::<StringArray>()));
-            cols.push(Arc::new(rows.iter().map(|r| s(r).map(|s| s.n_verified)).collect::<UInt32Array>()));
-            cols.push(Arc::new(rows.iter().map(|r| s(r).map(|s| s.n_spurious)).collect::<UInt32Array>()));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| s(r).and_then(|s| s.rightmost_kind))
+                    .collect::<StringArray>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| s(r).and_then(|s| s.rightmost_error))
+                    .collect::<Float64Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| s(r).map(|s| s.status))
+                    .collect::<StringArray>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| s(r).map(|s| s.n_verified))
+                    .collect::<UInt32Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| s(r).map(|s| s.n_spurious))
+                    .collect::<UInt32Array>(),
+            ));
         }
         if self.simulation {
             let m = |r: &Row| r.simulation;
-            cols.push(Arc::new(rows.iter().map(|r| m(r).map(|s| s.outcome)).collect::<StringArray>()));
-            cols.push(Arc::new(rows.iter().map(|r| m(r).and_then(|s| s.first_bounce)).collect::<Float64Array>()));
-            cols.push(Arc::new(rows.iter().map(|r| m(r).and_then(|s| s.first_stick)).collect::<Float64Array>()));
-            cols.push(Arc::new(rows.iter().map(|r| m(r).map(|s| s.n_events)).collect::<UInt32Array>()));
-            cols.push(Arc::new(rows.iter().map(|r| m(r).map(|s| s.n_bounces)).collect::<UInt32Array>()));
-            cols.push(Arc::new(rows.iter().map(|r| m(r).map(|s| s.termination)).collect::<StringArray>()));
-            cols.push(Arc::new(rows.iter().map(|r| m(r).map(|s| s.steps)).collect::<UInt64Array>()));
-            cols.push(Arc::new(rows.iter().map(|r| m(r).map(|s| s.rejected_steps)).collect::<UInt64Array>()));
-            cols.push(Arc::new(rows.iter().map(|r| m(r).map(|s| s.rhs_calls)).collect::<UInt64Array>()));
-            cols.push(Arc::new(rows.iter().map(|r| m(r).map(|s| s.t_end)).collect::<Float64Array>()));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| m(r).map(|s| s.outcome))
+                    .collect::<StringArray>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| m(r).and_then(|s| s.first_bounce))
+                    .collect::<Float64Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| m(r).and_then(|s| s.first_stick))
+                    .collect::<Float64Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| m(r).map(|s| s.n_events))
+                    .collect::<UInt32Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| m(r).map(|s| s.n_bounces))
+                    .collect::<UInt32Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| m(r).map(|s| s.termination))
+                    .collect::<StringArray>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| m(r).map(|s| s.steps))
+                    .collect::<UInt64Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| m(r).map(|s| s.rejected_steps))
+                    .collect::<UInt64Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| m(r).map(|s| s.rhs_calls))
+                    .collect::<UInt64Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| m(r).map(|s| s.t_end))
+                    .collect::<Float64Array>(),
+            ));
         }
         RecordBatch::try_new(self.schema.clone(), cols).expect("columns match the layout's schema")
     }

@@ -15,7 +15,7 @@ use drillsweep_model::stability::{StabilityStatus, Workspace};
 use drillsweep_model::{Galerkin, Model};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -51,6 +51,23 @@ impl Shard {
     pub fn point_id(&self, i: u64) -> u64 {
         self.index + i * self.count
     }
+}
+
+/// The file name of a shard inside its dataset directory: `part-K-of-N.parquet`.
+pub fn part_file_name(shard: Shard) -> String {
+    format!("part-{}-of-{}.parquet", shard.index, shard.count)
+}
+
+/// The dataset directory of a sharded run whose whole-run file is `output`: the path
+/// without its extension (`results/ci-small.parquet` -> `results/ci-small/`).
+pub fn shard_dir(output: &Path) -> PathBuf {
+    output.with_extension("")
+}
+
+/// Where a shard of a run whose whole-run file is `output` is written:
+/// `<shard_dir>/part-K-of-N.parquet`.
+pub fn shard_output(output: &Path, shard: Shard) -> PathBuf {
+    shard_dir(output).join(part_file_name(shard))
 }
 
 /// How to run.
@@ -113,12 +130,18 @@ pub fn metadata(plan: &Plan, shard: Shard) -> Vec<(String, String)> {
     let mut m = vec![
         ("drillsweep.name".to_string(), plan.name.clone()),
         ("drillsweep.spec".to_string(), plan.source.clone()),
-        ("drillsweep.spec_hash".to_string(), fingerprint(&plan.source)),
+        (
+            "drillsweep.spec_hash".to_string(),
+            fingerprint(&plan.source),
+        ),
         (
             "drillsweep.params".to_string(),
             serde_json::to_string(&params).unwrap_or_default(),
         ),
-        ("drillsweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        (
+            "drillsweep.version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
         ("drillsweep.points".to_string(), plan.grid.len().to_string()),
     ];
     let rev = env!("DRILLSWEEP_GIT_REV");
@@ -126,14 +149,18 @@ pub fn metadata(plan: &Plan, shard: Shard) -> Vec<(String, String)> {
         m.push(("drillsweep.git_revision".to_string(), rev.to_string()));
     }
     if shard != Shard::WHOLE {
-        m.push(("drillsweep.shard".to_string(), format!("{}/{}", shard.index, shard.count)));
+        m.push((
+            "drillsweep.shard".to_string(),
+            format!("{}/{}", shard.index, shard.count),
+        ));
     }
     m
 }
 
 /// A rayon pool of `threads` workers (default: every core).
 pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -152,7 +179,12 @@ struct Buffers {
 }
 
 /// Computes one grid point.
-fn compute(plan: &Plan, galerkin: &HashMap<usize, Arc<Galerkin>>, buf: &mut Buffers, id: u64) -> Row {
+fn compute(
+    plan: &Plan,
+    galerkin: &HashMap<usize, Arc<Galerkin>>,
+    buf: &mut Buffers,
+    id: u64,
+) -> Row {
     let gp = plan.grid.point(id, &plan.base);
     let g = galerkin[&gp.modes].clone();
     let model = match Model::new(gp.params, g) {
@@ -231,7 +263,11 @@ fn compute(plan: &Plan, galerkin: &HashMap<usize, Arc<Galerkin>>, buf: &mut Buff
                     if row.status == Status::Ok {
                         row.status = Status::Failed;
                     }
-                    let m = format!("simulation: {} at t = {} s", r.termination.as_str(), r.termination.t());
+                    let m = format!(
+                        "simulation: {} at t = {} s",
+                        r.termination.as_str(),
+                        r.termination.t()
+                    );
                     row.message = Some(match row.message.take() {
                         Some(prev) => format!("{prev}; {m}"),
                         None => m,
@@ -293,18 +329,19 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary> {
         let batch = match checkpoints.load(c, (hi - lo) as usize) {
             Some(b) => {
                 sum.reused_chunks += 1;
-                arrow_array::RecordBatch::try_new(layout.schema.clone(), b.columns().to_vec()).map_err(|e| {
-                    Error::Parquet {
+                arrow_array::RecordBatch::try_new(layout.schema.clone(), b.columns().to_vec())
+                    .map_err(|e| Error::Parquet {
                         path: output.clone(),
                         message: format!("checkpoint {c} does not match this spec's columns: {e}"),
-                    }
-                })?
+                    })?
             }
             None => {
                 let rows: Vec<Row> = pool.install(|| {
                     (lo..hi)
                         .into_par_iter()
-                        .map_init(Buffers::default, |buf, i| compute(plan, &galerkin, buf, shard.point_id(i)))
+                        .map_init(Buffers::default, |buf, i| {
+                            compute(plan, &galerkin, buf, shard.point_id(i))
+                        })
                         .collect()
                 });
                 let b = layout.batch(&rows, &plan.grid, plan);

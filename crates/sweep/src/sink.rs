@@ -3,7 +3,8 @@
 //!
 //! A file is written to `.<name>.tmp` beside its target and renamed when complete, so
 //! a target path only ever holds a finished file. A sweep also stores every finished
-//! chunk (one row group) as its own small file in `<output>.parts/`, each written
+//! chunk (one row group) as its own small file in `.<name>.parts/` beside the output
+//! (hidden, so that readers of a directory of outputs skip it), each written
 //! atomically in the same way; a killed run keeps them, `--resume` reuses them, and a
 //! successful run deletes them. The final file is always assembled from the same
 //! batches in the same order, so a resumed run's file is byte-identical to an
@@ -61,7 +62,8 @@ impl AtomicParquet {
             .set_key_value_metadata(Some(kv))
             .set_max_row_group_row_count(None)
             .build();
-        let writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| pq_err(&tmp, e))?;
+        let writer =
+            ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| pq_err(&tmp, e))?;
         Ok(AtomicParquet {
             tmp,
             target: target.to_path_buf(),
@@ -96,7 +98,12 @@ impl Drop for AtomicParquet {
 }
 
 /// Writes one whole file atomically.
-pub fn write_file(target: &Path, schema: SchemaRef, metadata: &[(String, String)], batches: &[RecordBatch]) -> Result<()> {
+pub fn write_file(
+    target: &Path,
+    schema: SchemaRef,
+    metadata: &[(String, String)],
+    batches: &[RecordBatch],
+) -> Result<()> {
     let mut w = AtomicParquet::create(target, schema, metadata)?;
     for b in batches {
         w.write_row_group(b)?;
@@ -142,7 +149,12 @@ pub fn read_file(path: &Path) -> Result<ReadBack> {
     };
     let b = open()?;
     let metadata = kv_of(&b);
-    let sizes: Vec<usize> = b.metadata().row_groups().iter().map(|g| g.num_rows() as usize).collect();
+    let sizes: Vec<usize> = b
+        .metadata()
+        .row_groups()
+        .iter()
+        .map(|g| g.num_rows() as usize)
+        .collect();
     let mut batches = Vec::with_capacity(sizes.len());
     let mut rows = 0;
     for (g, &n) in sizes.iter().enumerate() {
@@ -158,14 +170,21 @@ pub fn read_file(path: &Path) -> Result<ReadBack> {
             batches.push(batch);
         }
     }
-    Ok(ReadBack { batches, metadata, rows })
+    Ok(ReadBack {
+        batches,
+        metadata,
+        rows,
+    })
 }
 
-/// The checkpoint directory of an output: `<output>.parts`.
+/// The checkpoint directory of an output: `.<name>.parts` beside it. Hidden, because
+/// dataset readers (pyarrow.dataset, DuckDB globs) skip dot-files.
 pub fn parts_dir(output: &Path) -> PathBuf {
-    let mut s = output.as_os_str().to_owned();
-    s.push(".parts");
-    PathBuf::from(s)
+    let name = output
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".into());
+    output.with_file_name(format!(".{name}.parts"))
 }
 
 /// Finished chunks of a sweep, stored beside its output.
@@ -199,7 +218,7 @@ impl Checkpoints {
                     flag: "--resume",
                     value: dir.display().to_string(),
                     rule: format!(
-                        "the finished chunks there are from another spec (hash {}, this spec {hash}): delete the directory to start over",
+                        "the finished chunks there are from another spec or shard (hash {}, this run {hash}): delete the directory to start over",
                         found.trim()
                     ),
                 });
@@ -235,12 +254,19 @@ impl Checkpoints {
             return None;
         }
         let back = read_file(&p).ok()?;
-        (back.rows == rows && back.batches.len() == 1).then(|| back.batches.into_iter().next()).flatten()
+        (back.rows == rows && back.batches.len() == 1)
+            .then(|| back.batches.into_iter().next())
+            .flatten()
     }
 
     /// Stores `batch` as `chunk`, atomically.
     pub fn store(&self, chunk: u64, batch: &RecordBatch) -> Result<()> {
-        write_file(&self.path(chunk), batch.schema(), &[], std::slice::from_ref(batch))
+        write_file(
+            &self.path(chunk),
+            batch.schema(),
+            &[],
+            std::slice::from_ref(batch),
+        )
     }
 
     /// Deletes the checkpoints (after the final file is in place).

@@ -240,7 +240,13 @@ impl SweepSpec {
                 ));
             }
             let x = as_f64(v.get_ref()).ok_or_else(|| {
-                cx.err(Some(v.span()), format!("`model.{key}` = {} must be a number (SI units)", v.get_ref()))
+                cx.err(
+                    Some(v.span()),
+                    format!(
+                        "`model.{key}` = {} must be a number (SI units)",
+                        v.get_ref()
+                    ),
+                )
             })?;
             base.set(key, x)
                 .map_err(|e| cx.err(Some(v.span()), format!("`model.{key}`: {e}")))?;
@@ -263,23 +269,35 @@ impl SweepSpec {
                     })
                     .collect::<Result<_, _>>()?;
             } else {
-                let pname = Params::NAMES.iter().find(|n| **n == key.as_str()).ok_or_else(|| {
-                    cx.err(
-                        Some(v.span()),
-                        format!(
-                            "`axes.{key}`: unknown axis (known: modes, {})",
-                            Params::NAMES.join(", ")
-                        ),
-                    )
-                })?;
-                axes.push(Axis { name: pname, values });
+                let pname = Params::NAMES
+                    .iter()
+                    .find(|n| **n == key.as_str())
+                    .ok_or_else(|| {
+                        cx.err(
+                            Some(v.span()),
+                            format!(
+                                "`axes.{key}`: unknown axis (known: modes, {})",
+                                Params::NAMES.join(", ")
+                            ),
+                        )
+                    })?;
+                axes.push(Axis {
+                    name: pname,
+                    values,
+                });
             }
         }
         // Canonical order: parameter axes in the order of Params::NAMES.
         axes.sort_by_key(|a| Params::NAMES.iter().position(|n| *n == a.name));
         let grid = Grid::new(modes, axes);
         if grid.len() > MAX_POINTS {
-            return Err(cx.err(None, format!("the grid has {} points, more than the limit {MAX_POINTS}", grid.len())));
+            return Err(cx.err(
+                None,
+                format!(
+                    "the grid has {} points, more than the limit {MAX_POINTS}",
+                    grid.len()
+                ),
+            ));
         }
 
         let stability = self
@@ -290,21 +308,44 @@ impl SweepSpec {
                 if let Some(t) = &s.tolerance {
                     o.tolerance = *t.get_ref();
                     if !(o.tolerance.is_finite() && o.tolerance >= 0.0) {
-                        return Err(cx.err(Some(t.span()), format!("`stability.tolerance` = {} must be finite and >= 0 (1/s)", o.tolerance)));
+                        return Err(cx.err(
+                            Some(t.span()),
+                            format!(
+                                "`stability.tolerance` = {} must be finite and >= 0 (1/s)",
+                                o.tolerance
+                            ),
+                        ));
                     }
                 }
                 if let Some(r) = &s.verify_radius {
                     o.verify_radius = *r.get_ref();
-                    if !(o.verify_radius.is_finite() && o.verify_radius > 0.0 && o.verify_radius <= 1.0) {
-                        return Err(cx.err(Some(r.span()), format!("`stability.verify_radius` = {} must be in (0, 1]", o.verify_radius)));
+                    if !(o.verify_radius.is_finite()
+                        && o.verify_radius > 0.0
+                        && o.verify_radius <= 1.0)
+                    {
+                        return Err(cx.err(
+                            Some(r.span()),
+                            format!(
+                                "`stability.verify_radius` = {} must be in (0, 1]",
+                                o.verify_radius
+                            ),
+                        ));
                     }
                 }
                 Ok(o)
             })
             .transpose()?;
 
-        let simulation = self.simulation.as_ref().map(|s| simulation_plan(&cx, s)).transpose()?;
-        let lobes = self.lobes.as_ref().map(|l| lobes_plan(&cx, l)).transpose()?;
+        let simulation = self
+            .simulation
+            .as_ref()
+            .map(|s| simulation_plan(&cx, s))
+            .transpose()?;
+        let lobes = self
+            .lobes
+            .as_ref()
+            .map(|l| lobes_plan(&cx, l))
+            .transpose()?;
         let frontier_tolerance = self
             .frontier
             .as_ref()
@@ -313,12 +354,18 @@ impl SweepSpec {
                 if v.is_finite() && v > 0.0 {
                     Ok(v)
                 } else {
-                    Err(cx.err(Some(f.tolerance.span()), format!("`frontier.tolerance` = {v} must be finite and > 0 (N)")))
+                    Err(cx.err(
+                        Some(f.tolerance.span()),
+                        format!("`frontier.tolerance` = {v} must be finite and > 0 (N)"),
+                    ))
                 }
             })
             .transpose()?;
         if stability.is_none() && simulation.is_none() && lobes.is_none() {
-            return Err(cx.err(None, "nothing to compute: add a [stability], [simulation] or [lobes] table".into()));
+            return Err(cx.err(
+                None,
+                "nothing to compute: add a [stability], [simulation] or [lobes] table".into(),
+            ));
         }
 
         let out = self.output.clone().unwrap_or_default();
@@ -332,7 +379,13 @@ impl SweepSpec {
         let default_rg = if simulation.is_some() { 256 } else { 4096 };
         let row_group = match &out.row_group {
             Some(r) if *r.get_ref() < 1 || *r.get_ref() > 1 << 20 => {
-                return Err(cx.err(Some(r.span()), format!("`output.row_group` = {} must be in 1..=1048576", r.get_ref())))
+                return Err(cx.err(
+                    Some(r.span()),
+                    format!(
+                        "`output.row_group` = {} must be in 1..=1048576",
+                        r.get_ref()
+                    ),
+                ))
             }
             Some(r) => *r.get_ref() as usize,
             None => default_rg,
@@ -356,43 +409,73 @@ impl SweepSpec {
 fn lobes_plan(cx: &Ctx, l: &RawLobes) -> Result<LobesPlan, SpecError> {
     let omega0 = axis_values(cx, "lobes.omega0", &l.omega0)?;
     if let Some(bad) = omega0.iter().find(|x| **x <= 0.0) {
-        return Err(cx.err(Some(l.omega0.span()), format!("`lobes.omega0` value {bad} must be > 0 (rad/s)")));
+        return Err(cx.err(
+            Some(l.omega0.span()),
+            format!("`lobes.omega0` value {bad} must be > 0 (rad/s)"),
+        ));
     }
     let w = match l.w0.get_ref() {
         Value::Table(t) => {
             for k in t.keys() {
                 if k != "from" && k != "to" {
-                    return Err(cx.err(Some(l.w0.span()), format!("`lobes.w0.{k}`: unknown key (expected from, to)")));
+                    return Err(cx.err(
+                        Some(l.w0.span()),
+                        format!("`lobes.w0.{k}`: unknown key (expected from, to)"),
+                    ));
                 }
             }
             let g = |k: &str| t.get(k).and_then(as_f64);
             match (g("from"), g("to")) {
                 (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => (a, b),
-                (a, b) => {
-                    return Err(cx.err(
-                        Some(l.w0.span()),
-                        format!("`lobes.w0` = {{ from = {a:?}, to = {b:?} }} must have 0 < from < to (N)"),
-                    ))
-                }
+                (a, b) => return Err(cx.err(
+                    Some(l.w0.span()),
+                    format!(
+                        "`lobes.w0` = {{ from = {a:?}, to = {b:?} }} must have 0 < from < to (N)"
+                    ),
+                )),
             }
         }
-        other => return Err(cx.err(Some(l.w0.span()), format!("`lobes.w0` = {other} must be a table {{ from, to }} (N)"))),
+        other => {
+            return Err(cx.err(
+                Some(l.w0.span()),
+                format!("`lobes.w0` = {other} must be a table {{ from, to }} (N)"),
+            ))
+        }
     };
     let modes = match &l.modes {
         None => 16,
         Some(m) => validate_modes(*m.get_ref() as f64).map_err(|_| {
-            cx.err(Some(m.span()), format!("`lobes.modes` = {} must be a whole number in 1..={MAX_MODES}", m.get_ref()))
+            cx.err(
+                Some(m.span()),
+                format!(
+                    "`lobes.modes` = {} must be a whole number in 1..={MAX_MODES}",
+                    m.get_ref()
+                ),
+            )
         })?,
     };
     let scan = match &l.scan {
         None => 60,
         Some(v) if (2..=100_000).contains(v.get_ref()) => *v.get_ref() as usize,
-        Some(v) => return Err(cx.err(Some(v.span()), format!("`lobes.scan` = {} must be in 2..=100000", v.get_ref()))),
+        Some(v) => {
+            return Err(cx.err(
+                Some(v.span()),
+                format!("`lobes.scan` = {} must be in 2..=100000", v.get_ref()),
+            ))
+        }
     };
     let tolerance = match &l.tolerance {
         None => 1e-9,
         Some(t) if t.get_ref().is_finite() && *t.get_ref() >= 0.0 => *t.get_ref(),
-        Some(t) => return Err(cx.err(Some(t.span()), format!("`lobes.tolerance` = {} must be finite and >= 0 (1/s)", t.get_ref()))),
+        Some(t) => {
+            return Err(cx.err(
+                Some(t.span()),
+                format!(
+                    "`lobes.tolerance` = {} must be finite and >= 0 (1/s)",
+                    t.get_ref()
+                ),
+            ))
+        }
     };
     Ok(LobesPlan {
         omega0,
@@ -409,7 +492,10 @@ fn simulation_plan(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, SpecEr
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
-            Err(cx.err(Some(h.span()), format!("`simulation.horizon` = {v} must be finite and > 0 (s)")))
+            Err(cx.err(
+                Some(h.span()),
+                format!("`simulation.horizon` = {v} must be finite and > 0 (s)"),
+            ))
         }
     })?;
     let rtol = s.rtol.as_ref().map_or(Ok(1e-8), |r| {
@@ -417,7 +503,10 @@ fn simulation_plan(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, SpecEr
         if v.is_finite() && (1e-14..=1e-2).contains(&v) {
             Ok(v)
         } else {
-            Err(cx.err(Some(r.span()), format!("`simulation.rtol` = {v} must be in [1e-14, 1e-2]")))
+            Err(cx.err(
+                Some(r.span()),
+                format!("`simulation.rtol` = {v} must be in [1e-14, 1e-2]"),
+            ))
         }
     })?;
     let perturbation = match &s.perturbation {
@@ -430,23 +519,39 @@ fn simulation_plan(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, SpecEr
             let r = p.get_ref();
             let span = || Some(p.span());
             let any_offset = r.dx.is_some() || r.dv.is_some() || r.dw.is_some();
-            for (k, v) in [("dx", r.dx), ("dv", r.dv), ("dw", r.dw), ("eigenvector", r.eigenvector)] {
+            for (k, v) in [
+                ("dx", r.dx),
+                ("dv", r.dv),
+                ("dw", r.dw),
+                ("eigenvector", r.eigenvector),
+            ] {
                 if let Some(v) = v {
                     if !v.is_finite() {
-                        return Err(cx.err(span(), format!("`simulation.perturbation.{k}` = {v} must be finite")));
+                        return Err(cx.err(
+                            span(),
+                            format!("`simulation.perturbation.{k}` = {v} must be finite"),
+                        ));
                     }
                 }
             }
             match (r.eigenvector, any_offset) {
-                (Some(_), true) => {
-                    return Err(cx.err(span(), "`simulation.perturbation`: give either `eigenvector` or dx/dv/dw, not both".into()))
-                }
+                (Some(_), true) => return Err(cx.err(
+                    span(),
+                    "`simulation.perturbation`: give either `eigenvector` or dx/dv/dw, not both"
+                        .into(),
+                )),
                 (Some(a), false) if a <= 0.0 => {
-                    return Err(cx.err(span(), format!("`simulation.perturbation.eigenvector` = {a} must be > 0")))
+                    return Err(cx.err(
+                        span(),
+                        format!("`simulation.perturbation.eigenvector` = {a} must be > 0"),
+                    ))
                 }
                 (Some(a), false) => Perturbation::Eigenvector { amplitude: a },
                 (None, false) => {
-                    return Err(cx.err(span(), "`simulation.perturbation` is empty: give dx/dv/dw or eigenvector".into()))
+                    return Err(cx.err(
+                        span(),
+                        "`simulation.perturbation` is empty: give dx/dv/dw or eigenvector".into(),
+                    ))
                 }
                 (None, true) => Perturbation::Offsets {
                     dx: r.dx.unwrap_or(0.0),
@@ -474,7 +579,9 @@ fn axis_values(cx: &Ctx, key: &str, v: &Spanned<Value>) -> Result<Vec<f64>, Spec
             items
                 .iter()
                 .map(|x| {
-                    as_f64(x).ok_or_else(|| cx.err(span(), format!("`{key}`: list item {x} must be a number")))
+                    as_f64(x).ok_or_else(|| {
+                        cx.err(span(), format!("`{key}`: list item {x} must be a number"))
+                    })
                 })
                 .collect::<Result<Vec<_>, _>>()?
         }
@@ -482,41 +589,73 @@ fn axis_values(cx: &Ctx, key: &str, v: &Spanned<Value>) -> Result<Vec<f64>, Spec
         Value::Table(t) => {
             for k in t.keys() {
                 if !["from", "to", "steps", "spacing"].contains(&k.as_str()) {
-                    return Err(cx.err(span(), format!("`{key}.{k}`: unknown key (expected from, to, steps, spacing)")));
+                    return Err(cx.err(
+                        span(),
+                        format!("`{key}.{k}`: unknown key (expected from, to, steps, spacing)"),
+                    ));
                 }
             }
             let num = |k: &str| -> Result<f64, SpecError> {
-                t.get(k)
-                    .and_then(as_f64)
-                    .ok_or_else(|| cx.err(span(), format!("`{key}.{k}` is missing or not a number")))
+                t.get(k).and_then(as_f64).ok_or_else(|| {
+                    cx.err(span(), format!("`{key}.{k}` is missing or not a number"))
+                })
             };
             let (from, to) = (num("from")?, num("to")?);
             let steps = match t.get("steps") {
                 Some(Value::Integer(s)) if *s >= 1 => *s as u64,
-                Some(s) => return Err(cx.err(span(), format!("`{key}.steps` = {s} must be a whole number >= 1"))),
+                Some(s) => {
+                    return Err(cx.err(
+                        span(),
+                        format!("`{key}.steps` = {s} must be a whole number >= 1"),
+                    ))
+                }
                 None => return Err(cx.err(span(), format!("`{key}.steps` is missing"))),
             };
             if steps > MAX_POINTS {
-                return Err(cx.err(span(), format!("`{key}.steps` = {steps} is more than {MAX_POINTS}")));
+                return Err(cx.err(
+                    span(),
+                    format!("`{key}.steps` = {steps} is more than {MAX_POINTS}"),
+                ));
             }
             let log = match t.get("spacing") {
                 None => false,
                 Some(Value::String(s)) if s == "linear" => false,
                 Some(Value::String(s)) if s == "log" => true,
-                Some(s) => return Err(cx.err(span(), format!("`{key}.spacing` = {s} must be \"linear\" or \"log\""))),
+                Some(s) => {
+                    return Err(cx.err(
+                        span(),
+                        format!("`{key}.spacing` = {s} must be \"linear\" or \"log\""),
+                    ))
+                }
             };
             if !(from.is_finite() && to.is_finite()) {
-                return Err(cx.err(span(), format!("`{key}`: from = {from} and to = {to} must be finite")));
+                return Err(cx.err(
+                    span(),
+                    format!("`{key}`: from = {from} and to = {to} must be finite"),
+                ));
             }
             if steps == 1 && from != to {
-                return Err(cx.err(span(), format!("`{key}`: steps = 1 needs from == to (got {from} and {to})")));
+                return Err(cx.err(
+                    span(),
+                    format!("`{key}`: steps = 1 needs from == to (got {from} and {to})"),
+                ));
             }
             if log && !(from > 0.0 && to > 0.0) {
-                return Err(cx.err(span(), format!("`{key}`: log spacing needs from > 0 and to > 0 (got {from} and {to})")));
+                return Err(cx.err(
+                    span(),
+                    format!("`{key}`: log spacing needs from > 0 and to > 0 (got {from} and {to})"),
+                ));
             }
             crate::grid::range(from, to, steps as usize, log)
         }
-        other => return Err(cx.err(span(), format!("`{key}` = {other} must be a list of numbers or a table {{ from, to, steps }}"))),
+        other => {
+            return Err(cx.err(
+                span(),
+                format!(
+                    "`{key}` = {other} must be a list of numbers or a table {{ from, to, steps }}"
+                ),
+            ))
+        }
     };
     if let Some(bad) = values.iter().find(|x| !x.is_finite()) {
         return Err(cx.err(span(), format!("`{key}`: value {bad} must be finite")));
@@ -569,7 +708,10 @@ tolerance = 1e-9
     #[test]
     fn bad_values_name_field_value_and_rule() {
         let e = err("name = \"t\"\n[axes]\nw0 = { from = 1, to = 2, steps = 0 }\n[stability]\n");
-        assert!(e.contains("line 3") && e.contains("`axes.w0.steps` = 0"), "{e}");
+        assert!(
+            e.contains("line 3") && e.contains("`axes.w0.steps` = 0"),
+            "{e}"
+        );
         let e = err("name = \"t\"\n[axes]\nspeed = [1]\n[stability]\n");
         assert!(e.contains("`axes.speed`: unknown axis"), "{e}");
         let e = err("name = \"t\"\n[model]\nxi = \"a\"\n[stability]\n");
@@ -582,7 +724,8 @@ tolerance = 1e-9
         assert!(e.contains("log spacing"), "{e}");
         let e = err("name = \"t\"\n");
         assert!(e.contains("nothing to compute"), "{e}");
-        let e = err("name = \"t\"\n[simulation]\nperturbation = { dv = 0.01, eigenvector = 1e-4 }\n");
+        let e =
+            err("name = \"t\"\n[simulation]\nperturbation = { dv = 0.01, eigenvector = 1e-4 }\n");
         assert!(e.contains("not both"), "{e}");
         let e = err("name = \"t\"\n[simulation]\nrtol = 0.5\n");
         assert!(e.contains("`simulation.rtol` = 0.5"), "{e}");

@@ -176,6 +176,10 @@ fn issue4_bad_specs_exit_2_and_write_nothing() {
         ),
         ("name = \"x\"\n[axes]\nw0 = [1e4, 2e4\n", "line"),
         ("name = \"x\"\n", "nothing to compute"),
+        (
+            "name = \"x\"\n[lobes]\nomega0 = [1.0]\nw0 = { from = 1e4, to = 2e4 }\n",
+            "nothing for `drillsweep run`",
+        ),
     ];
     for (i, (spec, needle)) in cases.iter().enumerate() {
         let f = format!("bad{i}.toml");

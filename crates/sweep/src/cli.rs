@@ -9,7 +9,12 @@ use std::path::PathBuf;
 
 /// drillsweep: bifurcation and parameter-sweep engine for drill-string vibrations.
 #[derive(Debug, Parser)]
-#[command(name = "drillsweep", version, about, long_about = None)]
+#[command(
+    name = "drillsweep",
+    version,
+    about = "drillsweep: bifurcation and parameter-sweep engine for drill-string vibrations",
+    long_about = None
+)]
 pub struct Cli {
     /// The command to run.
     #[command(subcommand)]

@@ -83,6 +83,12 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
         .map(crate::merge::parse_shard)
         .transpose()?;
     let plan = load_plan(a.spec.as_deref())?;
+    if plan.stability.is_none() && plan.simulation.is_none() {
+        return Err(Error::Spec {
+            path: a.spec.as_ref().map_or(crate::spec::DEFAULT_SPEC_PATH.into(), |p| p.display().to_string()),
+            message: "nothing for `drillsweep run` to compute: add a [stability] and/or a [simulation] table".into(),
+        });
+    }
     // A shard goes to `<output stem>/part-K-of-N.parquet` unless --output says otherwise.
     let output = match (&a.output, shard) {
         (None, Some(s)) => Some(crate::runner::shard_output(&plan.output, s)),
@@ -252,6 +258,12 @@ fn check_threads(threads: Option<usize>) -> Result<()> {
 pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
     check_threads(a.threads)?;
     let plan = load_plan(Some(&a.spec))?;
+    if plan.lobes.is_none() {
+        return Err(Error::Spec {
+            path: a.spec.display().to_string(),
+            message: "no [lobes] table: `drillsweep lobes` needs one (see the README)".into(),
+        });
+    }
     let s = crate::lobes::run(&plan, a.output.clone(), a.threads, !a.quiet)?;
     write_out(
         out,
@@ -270,6 +282,12 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
 pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
     check_threads(a.threads)?;
     let plan = load_plan(Some(&a.spec))?;
+    if plan.simulation.is_none() || plan.frontier_tolerance.is_none() {
+        return Err(Error::Spec {
+            path: a.spec.display().to_string(),
+            message: "`drillsweep frontier` needs a [simulation] table and a [frontier] table with `tolerance` (N)".into(),
+        });
+    }
     let s = crate::frontier::run(&plan, a.output.clone(), a.threads, !a.quiet)?;
     write_out(
         out,

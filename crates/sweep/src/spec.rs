@@ -427,12 +427,14 @@ fn lobes_plan(cx: &Ctx, l: &RawLobes) -> Result<LobesPlan, SpecError> {
             let g = |k: &str| t.get(k).and_then(as_f64);
             match (g("from"), g("to")) {
                 (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => (a, b),
-                (a, b) => return Err(cx.err(
-                    Some(l.w0.span()),
-                    format!(
+                (a, b) => {
+                    return Err(cx.err(
+                        Some(l.w0.span()),
+                        format!(
                         "`lobes.w0` = {{ from = {a:?}, to = {b:?} }} must have 0 < from < to (N)"
                     ),
-                )),
+                    ))
+                }
             }
         }
         other => {

@@ -40,3 +40,56 @@ pub fn stderr(o: &Output) -> String {
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
+
+/// Number of finished checkpoint chunks in a `.<name>.parts` directory (0 if absent).
+pub fn checkpoint_chunks(dir: &Path) -> usize {
+    std::fs::read_dir(dir)
+        .map(|it| {
+            it.filter(|e| {
+                let n = e.as_ref().unwrap().file_name();
+                let n = n.to_string_lossy();
+                n.starts_with("chunk-") && n.ends_with(".parquet")
+            })
+            .count()
+        })
+        .unwrap_or(0)
+}
+
+/// SIGKILLs `child` as soon as `parts` holds `n` finished chunks (panics if the run
+/// ends first or makes no progress in 60 s), and returns how many chunks it kept.
+pub fn kill_after_chunks(child: &mut std::process::Child, parts: &Path, n: usize) -> usize {
+    let t0 = std::time::Instant::now();
+    while checkpoint_chunks(parts) < n {
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(60),
+            "no progress"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run finished before it could be killed"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL: no chance to clean up
+    child.wait().unwrap();
+    checkpoint_chunks(parts)
+}
+
+/// Whether `python3` can import `module`. With `DRILLSWEEP_REQUIRE_PYARROW=1` (set by
+/// `.ci/run`, which installs pyarrow and duckdb) a missing module is a failure, so CI
+/// can never pass a reader test without really reading.
+pub fn python_can_import(module: &str) -> bool {
+    let required = std::env::var("DRILLSWEEP_REQUIRE_PYARROW").is_ok_and(|v| v == "1");
+    let have = Command::new("python3")
+        .args(["-c", &format!("import {module}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        have || !required,
+        "DRILLSWEEP_REQUIRE_PYARROW=1 but python3 cannot import {module}"
+    );
+    if !have {
+        eprintln!("skipped: python3 cannot import {module}");
+    }
+    have
+}

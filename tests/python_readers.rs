@@ -10,17 +10,7 @@ use std::process::Command;
 
 #[test]
 fn issue4_pyarrow_reads_the_sweep_file() {
-    let required = std::env::var("DRILLSWEEP_REQUIRE_PYARROW").is_ok_and(|v| v == "1");
-    let have = Command::new("python3")
-        .args(["-c", "import pyarrow"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !have {
-        assert!(
-            !required,
-            "DRILLSWEEP_REQUIRE_PYARROW=1 but python3 cannot import pyarrow"
-        );
-        eprintln!("skipped: python3 with pyarrow is not installed");
+    if !python_can_import("pyarrow") {
         return;
     }
     let d = scratch("issue4_pyarrow");

@@ -8,7 +8,6 @@ use common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::Path;
 use std::process::Command;
-use std::time::{Duration, Instant};
 
 /// 25 points (not a multiple of 2 or 3), invalid rows (nulls), stability and
 /// simulation columns (every column type), row groups of 4 (not dividing the shares).
@@ -395,34 +394,7 @@ row_group = 10
         .spawn()
         .unwrap();
     let parts = d.join("r/.part-1-of-2.parquet.parts");
-    let chunks = |p: &Path| {
-        std::fs::read_dir(p)
-            .map(|it| {
-                it.filter(|e| {
-                    let n = e.as_ref().unwrap().file_name();
-                    let n = n.to_string_lossy();
-                    n.starts_with("chunk-") && n.ends_with(".parquet")
-                })
-                .count()
-            })
-            .unwrap_or(0)
-    };
-    let t0 = Instant::now();
-    while chunks(&parts) < 3 {
-        assert!(t0.elapsed() < Duration::from_secs(60), "no progress");
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "shard finished before it could be killed"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    assert!(
-        !d.join("r/part-1-of-2.parquet").exists(),
-        "a killed shard must not leave its file"
-    );
-    let kept = chunks(&parts);
+    let kept = kill_after_chunks(&mut child, &parts, 3);
     assert!((3..50).contains(&kept), "{kept}");
 
     // The other shard runs meanwhile, unaffected by shard 1's checkpoints.
@@ -437,7 +409,7 @@ row_group = 10
     // Without --resume the finished chunks are kept, not thrown away.
     let e = one_line_error(&run_in(&d, &["run", "s.toml", "-q", "--shard", "1/2"]), 2);
     assert!(e.contains("--resume"), "{e}");
-    assert_eq!(chunks(&parts), kept);
+    assert_eq!(checkpoint_chunks(&parts), kept);
     // The checkpoints are per shard: another shard's resume does not take them.
     let o = run_in(
         &d,
@@ -476,17 +448,7 @@ row_group = 10
 
 #[test]
 fn issue6_pyarrow_and_duckdb_read_the_shard_directory_as_one_dataset() {
-    let required = std::env::var("DRILLSWEEP_REQUIRE_PYARROW").is_ok_and(|v| v == "1");
-    let have = Command::new("python3")
-        .args(["-c", "import pyarrow.dataset"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !have {
-        assert!(
-            !required,
-            "DRILLSWEEP_REQUIRE_PYARROW=1 but python3 cannot import pyarrow"
-        );
-        eprintln!("skipped: python3 with pyarrow is not installed");
+    if !python_can_import("pyarrow.dataset") {
         return;
     }
     let d = scratch("issue6_dataset");

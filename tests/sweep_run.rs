@@ -6,7 +6,6 @@ use arrow_array::Array;
 use common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::Path;
-use std::time::{Duration, Instant};
 
 fn read(path: &Path) -> (Vec<arrow_array::RecordBatch>, Vec<(String, String)>) {
     let f = std::fs::File::open(path).unwrap();
@@ -223,41 +222,14 @@ row_group = 25
         .spawn()
         .unwrap();
     let parts = d.join(".r.parquet.parts");
-    let t0 = Instant::now();
-    let chunks = |p: &Path| {
-        std::fs::read_dir(p)
-            .map(|it| {
-                it.filter(|e| {
-                    let n = e.as_ref().unwrap().file_name();
-                    let n = n.to_string_lossy();
-                    n.starts_with("chunk-") && n.ends_with(".parquet")
-                })
-                .count()
-            })
-            .unwrap_or(0)
-    };
-    while chunks(&parts) < 3 {
-        assert!(t0.elapsed() < Duration::from_secs(60), "no progress");
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "run finished before it could be killed"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().unwrap(); // SIGKILL: no chance to clean up
-    child.wait().unwrap();
-    assert!(
-        !d.join("r.parquet").exists(),
-        "a killed run must not leave the target"
-    );
-    let kept = chunks(&parts);
+    let kept = kill_after_chunks(&mut child, &parts, 3);
     assert!((3..80).contains(&kept), "{kept}");
 
     // Without --resume the finished work is not thrown away.
     let o = run_in(&d, &["run", "s.toml", "-q"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
-    assert_eq!(chunks(&parts), kept);
+    assert_eq!(checkpoint_chunks(&parts), kept);
 
     let o = run_in(&d, &["run", "s.toml", "-q", "--resume"]);
     assert!(o.status.success(), "{}", stderr(&o));

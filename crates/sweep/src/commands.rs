@@ -113,7 +113,11 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     if plan.stability.is_some() {
         msg.push_str(&format!(", {} stable", s.stable));
     }
-    msg.push_str(&format!(") in {:.2} s on {} threads", s.seconds, s.threads));
+    let plural = if s.threads == 1 { "" } else { "s" };
+    msg.push_str(&format!(
+        ") in {:.2} s on {} thread{plural}",
+        s.seconds, s.threads
+    ));
     if let Some(sh) = shard {
         msg.push_str(&format!(
             "; shard {}/{} of {} points",

@@ -178,6 +178,12 @@ struct Buffers {
     simulators: HashMap<usize, Simulator>,
 }
 
+thread_local! {
+    // One set of buffers per worker thread of the run's pool (the pool, and with it
+    // these, lives as long as one run).
+    static BUFFERS: std::cell::RefCell<Buffers> = std::cell::RefCell::new(Buffers::default());
+}
+
 /// Computes one grid point.
 fn compute(
     plan: &Plan,
@@ -339,8 +345,10 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary> {
                 let rows: Vec<Row> = pool.install(|| {
                     (lo..hi)
                         .into_par_iter()
-                        .map_init(Buffers::default, |buf, i| {
-                            compute(plan, &galerkin, buf, shard.point_id(i))
+                        .map(|i| {
+                            BUFFERS.with(|b| {
+                                compute(plan, &galerkin, &mut b.borrow_mut(), shard.point_id(i))
+                            })
                         })
                         .collect()
                 });

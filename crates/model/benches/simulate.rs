@@ -89,6 +89,11 @@ fn main() {
         "rho_1/s",
         "h*rho"
     );
+    // `SIMULATE_BENCH_SCALAR=1` turns off the AVX2 copy of the stepper (same results).
+    if std::env::var_os("SIMULATE_BENCH_SCALAR").is_some() {
+        drillsweep_model::integrate::set_wide_vectors(false);
+        println!("(AVX2 dispatch off)");
+    }
     // `SIMULATE_BENCH_REPS=200` times only the reference case, e.g. under `perf record`.
     if let Some(reps) = std::env::var("SIMULATE_BENCH_REPS")
         .ok()

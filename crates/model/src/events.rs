@@ -113,6 +113,30 @@ impl EventLocator {
         self.hits[k]
     }
 
+    /// True when the interior probes of the coming scan provably cannot change its
+    /// result, given bounds `g_lo[i] <= g_i <= g_hi[i]` on every value the scan's `eval`
+    /// can return inside the step: every function is armed, and each interval lies on
+    /// the side of the current reference sign (`g_lo >= 0` for a non-negative
+    /// reference, `g_hi < 0` for a negative one; NaN bounds fail both tests).
+    ///
+    /// Proof that `scan` with 0 probes then equals `scan` with any number: with all
+    /// functions armed there is no early sample, so both sample sets end at `tb`. A
+    /// sample produces a hit only if some `nonneg(g_cur[i]) != nonneg(g_prev[i])`; by
+    /// the bounds, every sample (interior or end) has the reference sign, and since no
+    /// hit occurs the reference stays at that sign, so no sample hits in either scan.
+    /// Re-arming is a no-op (every `noise` is NaN). Both scans return 0 and leave
+    /// `g_prev = g(tb)` from the same `eval(tb)`.
+    pub fn provably_quiet(&self, g_lo: &[f64], g_hi: &[f64]) -> bool {
+        (0..self.len()).all(|i| {
+            self.noise[i].is_nan()
+                && if nonneg(self.g_prev[i]) {
+                    g_lo[i] >= 0.0
+                } else {
+                    g_hi[i] < 0.0
+                }
+        })
+    }
+
     /// Scan the accepted step [`ta`, `tb`] (s). `eval(t, g)` must write all switching
     /// functions at time `t` in the step. Returns how many functions cross at the
     /// earliest crossing time (within `tol` s of it); they are available via
@@ -274,6 +298,29 @@ mod tests {
         let c = loc.hit(0);
         assert_eq!((c.index, c.direction), (0, -1));
         assert!((c.t - 0.4).abs() <= 1e-12);
+    }
+
+    #[test]
+    fn provably_quiet_needs_the_reference_side_and_armed_functions() {
+        let mut loc = EventLocator::new(2);
+        let mut eval = |t: f64, g: &mut [f64]| {
+            g[0] = 1.0 - t; // reference +1, reaches 0 at t = 1
+            g[1] = t - 5.0; // reference -5
+        };
+        loc.start(|g| eval(0.0, g));
+        assert!(loc.provably_quiet(&[0.0, -6.0], &[2.0, -1e-300]));
+        assert!(!loc.provably_quiet(&[-1e-300, -6.0], &[2.0, -1.0]));
+        assert!(!loc.provably_quiet(&[0.5, -6.0], &[2.0, 0.0]));
+        assert!(!loc.provably_quiet(&[f64::NAN, -6.0], &[2.0, -1.0]));
+        // A quiet step scanned with 0 probes leaves the same reference as with 3.
+        let mut other = loc.clone();
+        assert_eq!(loc.scan(0.0, 0.5, 0, 1e-12, &mut eval), 0);
+        assert_eq!(other.scan(0.0, 0.5, 3, 1e-12, &mut eval), 0);
+        assert_eq!(loc.g_prev, other.g_prev);
+        // After a fired event the function is disarmed: never quiet until re-armed.
+        assert_eq!(loc.scan(0.5, 2.0, 3, 1e-12, &mut eval), 1);
+        loc.restart(|g| eval(1.0, g), 1);
+        assert!(!loc.provably_quiet(&[-2.0, -6.0], &[-1.0, -1.0]));
     }
 
     #[test]

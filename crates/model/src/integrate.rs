@@ -78,6 +78,22 @@ pub trait System {
     fn switching_inputs(&self) -> Option<&[usize]> {
         None
     }
+    /// Optional interval version of [`System::switching`], used to skip the interior
+    /// event probes of a step that provably cannot change any sign. Given boxes
+    /// `lo[j] <= y[j] <= hi[j]` for the components [`System::switching_inputs`] lists
+    /// (all when `None`; other entries are unspecified), write bounds `g_lo[i] <= g_i <=
+    /// g_hi[i]` that hold for every value `switching` can return (computed in f64) for
+    /// any state inside the boxes, and return true. The default returns false (unknown),
+    /// which keeps every probe.
+    fn switching_range(
+        &self,
+        _lo: &[f64],
+        _hi: &[f64],
+        _g_lo: &mut [f64],
+        _g_hi: &mut [f64],
+    ) -> bool {
+        false
+    }
 
     /// Which crossings of g_i to report: +1 rising only, -1 falling only, 0 both.
     fn event_direction(&self, _i: usize) -> i8 {
@@ -98,6 +114,38 @@ pub enum EventAction {
     Continue,
     /// End the run with [`Termination::Stopped`].
     Stop,
+}
+
+#[cfg(target_arch = "x86_64")]
+static WIDE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Enables (the default) or disables the run-time dispatch of [`Dopri5::solve`] to its
+/// AVX2 copy, process-wide; returns the previous setting. Both paths give bit-identical
+/// results; this exists so that tests and benchmarks can compare them.
+pub fn set_wide_vectors(enabled: bool) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        WIDE.swap(enabled, std::sync::atomic::Ordering::Relaxed)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = enabled;
+        false
+    }
+}
+
+/// True when the AVX2 copies of the hot loops may run: enabled by [`set_wide_vectors`]
+/// (the default) and supported by the CPU.
+#[inline]
+pub(crate) fn wide_vectors() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        WIDE.load(std::sync::atomic::Ordering::Relaxed) && std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 /// Integration settings.
@@ -219,6 +267,7 @@ struct Dense {
 impl Dense {
     /// Hairer's contd5 at time t; the form is anchored at whichever end is nearer so
     /// that theta = 0 and theta = 1 return y0 and y1 bit for bit.
+    #[inline(always)]
     fn eval(&self, t: f64, out: &mut [f64]) {
         let h = self.t1 - self.t0;
         let th = (t - self.t0) / h;
@@ -236,6 +285,7 @@ impl Dense {
 
 impl Dense {
     /// As [`Dense::eval`], for the listed components of `out` only.
+    #[inline(always)]
     fn eval_components(&self, t: f64, out: &mut [f64], comps: &[usize]) {
         let h = self.t1 - self.t0;
         let th = (t - self.t0) / h;
@@ -248,6 +298,54 @@ impl Dense {
                 self.y1[i] - th1 * self.r2[i] + q
             };
         }
+    }
+}
+
+impl Dense {
+    /// Boxes `lo[i] <= eval(t)[i] <= hi[i]` (for the listed components, all when `comps`
+    /// is `None`) that contain every value [`Dense::eval`] or [`Dense::eval_components`]
+    /// returns, in f64, for any t in [t0, t1].
+    ///
+    /// Proof. Both evaluate, with th = fl((t - t0)/h) and th1 = fl((t1 - t)/h), which lie
+    /// in [0, 1] for t in [t0, t1] (rounding is monotone and t - t0, t1 - t are in
+    /// [0, h]), `q = th*th1*(r3 + th*(r4 + th1*r5))` and then `y0 + th*r2 + q` (th <=
+    /// 1/2) or `y1 - th1*r2 + q`. In exact arithmetic with any th, th1 in [0, 1]:
+    /// |q| <= |r3| + |r4| + |r5| and |th*r2| <= |r2|; since r2 = fl(y1 - y0) and the
+    /// dense output is built with y1 = y_new, r2 = y_new - y, |y1 - th1*r2 - (y0 + th*r2)|
+    /// = |(y1 - y0 - r2) + (1 - th - th1)*r2| <= u|r2| + |r2| (u = eps/2; th + th1 lies in
+    /// [0, 2]). Hence the exact value of either branch lies within
+    /// rad = |r2| + |r3| + |r4| + |r5| + |r2| of y0 (the second |r2| covers the other
+    /// anchor). The f64 evaluation adds at most 8 roundings, each of relative size u, on
+    /// terms bounded by S = |y0| + |y1| + 2(|r2| + |r3| + |r4| + |r5|), so its error is at
+    /// most gamma_8 * S < 5 eps * S. We widen by 32 eps * S, which also covers the few
+    /// roundings of computing `rad`, `S` and `y0 -+ (rad + 32 eps S)` themselves (each
+    /// below u times a quantity <= 2S). So `lo = y0 - w`, `hi = y0 + w` with
+    /// `w = rad + 32 eps S` contain every evaluated value. Non-finite coefficients give
+    /// NaN or infinite bounds, which the caller must treat as "unknown".
+    #[inline(always)]
+    fn range(&self, comps: Option<&[usize]>, lo: &mut [f64], hi: &mut [f64]) {
+        match comps {
+            Some(cs) => {
+                for &i in cs {
+                    self.range_one(i, lo, hi);
+                }
+            }
+            None => {
+                for i in 0..self.y0.len() {
+                    self.range_one(i, lo, hi);
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn range_one(&self, i: usize, lo: &mut [f64], hi: &mut [f64]) {
+        let (y0, y1, r2) = (self.y0[i], self.y1[i], self.r2[i].abs());
+        let c = r2 + self.r3[i].abs() + self.r4[i].abs() + self.r5[i].abs();
+        let s = y0.abs() + y1.abs() + 2.0 * c;
+        let w = (c + r2) + 32.0 * f64::EPSILON * s;
+        lo[i] = y0 - w;
+        hi[i] = y0 + w;
     }
 }
 
@@ -290,8 +388,16 @@ pub struct Dopri5 {
     ys: Vec<f64>,
     y_new: Vec<f64>,
     y_tmp: Vec<f64>,
+    /// Squared scaled local errors of the last attempt.
+    err_sq: Vec<f64>,
     dense: Dense,
     loc: EventLocator,
+    /// Boxes of the dense output over the last step ([`Dense::range`]).
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// Bounds of the switching functions over the last step ([`System::switching_range`]).
+    g_lo: Vec<f64>,
+    g_hi: Vec<f64>,
     /// Per-component multipliers of `Options::atol` (all 1 by default).
     atol_scale: Vec<f64>,
 }
@@ -316,6 +422,7 @@ impl Dopri5 {
             ys: z(),
             y_new: z(),
             y_tmp: z(),
+            err_sq: z(),
             dense: Dense {
                 t0: 0.0,
                 t1: 1.0,
@@ -327,6 +434,10 @@ impl Dopri5 {
                 r5: z(),
             },
             loc: EventLocator::new(n_events),
+            lo: z(),
+            hi: z(),
+            g_lo: vec![0.0; n_events],
+            g_hi: vec![0.0; n_events],
             atol_scale: vec![1.0; dim],
         }
     }
@@ -356,8 +467,61 @@ impl Dopri5 {
     /// # Panics
     /// On programmer errors only: buffer sizes that disagree with `new`, non-finite or
     /// reversed t0/t_end, or a non-positive `sample_dt`.
+    ///
+    /// # Wider vectors
+    /// On x86-64 CPUs with AVX2 (detected at run time) the whole stepper (with whatever
+    /// of the system gets inlined into it; [`crate::Model::rhs`] has an AVX2 copy of its
+    /// own) runs as a copy compiled for AVX and AVX2 (256-bit vectors) but without FMA: IEEE addition, multiplication, division
+    /// and square root are correctly rounded whatever the vector width, and Rust never
+    /// contracts or reassociates floating-point operations, so both copies produce
+    /// bit-identical results (checked by `tests/simulate_bits.rs`).
+    /// [`set_wide_vectors`] turns the dispatch off.
     #[allow(clippy::too_many_arguments)]
     pub fn solve<S: System>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        y: &mut [f64],
+        t_end: f64,
+        opts: &Options,
+        events: &mut Vec<Event>,
+        sample_dt: Option<f64>,
+        observer: &mut dyn FnMut(f64, &[f64]),
+    ) -> Outcome {
+        #[cfg(target_arch = "x86_64")]
+        if wide_vectors() {
+            // SAFETY: the CPU supports AVX and AVX2 (checked just above).
+            return unsafe {
+                self.solve_avx2(sys, t0, y, t_end, opts, events, sample_dt, observer)
+            };
+        }
+        self.solve_impl(sys, t0, y, t_end, opts, events, sample_dt, observer)
+    }
+
+    /// [`Dopri5::solve`] compiled for AVX2 (no FMA).
+    ///
+    /// # Safety
+    /// The CPU must support AVX and AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn solve_avx2<S: System>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        y: &mut [f64],
+        t_end: f64,
+        opts: &Options,
+        events: &mut Vec<Event>,
+        sample_dt: Option<f64>,
+        observer: &mut dyn FnMut(f64, &[f64]),
+    ) -> Outcome {
+        self.solve_impl(sys, t0, y, t_end, opts, events, sample_dt, observer)
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn solve_impl<S: System>(
         &mut self,
         sys: &mut S,
         t0: f64,
@@ -482,6 +646,19 @@ impl Dopri5 {
             let n_hits = if n_ev > 0 {
                 let (sr, dense, buf): (&S, _, _) = (sys, &self.dense, &mut self.y_tmp);
                 let inputs = sr.switching_inputs();
+                // Interior probes can only see a sign change if some g_i can reach the
+                // other side of its reference inside the step. When the bounds prove it
+                // cannot (and no function is disarmed, so no probe could re-arm one),
+                // the scan with only the end sample gives the identical result.
+                dense.range(inputs, &mut self.lo, &mut self.hi);
+                let probes = if opts.event_probes > 0
+                    && sr.switching_range(&self.lo, &self.hi, &mut self.g_lo, &mut self.g_hi)
+                    && self.loc.provably_quiet(&self.g_lo, &self.g_hi)
+                {
+                    0
+                } else {
+                    opts.event_probes
+                };
                 let mut eval = |ts: f64, g: &mut [f64]| {
                     match inputs {
                         Some(c) => dense.eval_components(ts, buf, c),
@@ -489,8 +666,7 @@ impl Dopri5 {
                     }
                     sr.switching(ts, buf, g);
                 };
-                self.loc
-                    .scan(t, t_new, opts.event_probes, opts.event_tol, &mut eval)
+                self.loc.scan(t, t_new, probes, opts.event_tol, &mut eval)
             } else {
                 0
             };
@@ -542,6 +718,7 @@ impl Dopri5 {
 
     /// One trial step of size h (s) from (t, y) with k1 = f(t, y) already in place.
     /// Leaves the 5th-order result in y_new, f(t+h, y_new) in k7; returns the RMS error norm.
+    #[inline(always)]
     fn attempt<S: System>(&mut self, sys: &S, t: f64, h: f64, y: &[f64], opts: &Options) -> f64 {
         let n = self.dim;
         // Slices of exactly n elements, so that the loops below need no bounds checks.
@@ -585,17 +762,25 @@ impl Dopri5 {
                 y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
         sys.rhs(t + h, yn, k7);
-        let mut sum = 0.0;
+        // The squared scaled errors are formed in a loop of their own, which vectorises
+        // (divisions included), then summed serially in the order of i as before, so the
+        // norm is bit for bit the single-loop one.
+        let sq = &mut self.err_sq[..n];
         for i in 0..n {
             let e =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
             let sc = opts.atol * ascale[i] + opts.rtol * y[i].abs().max(yn[i].abs());
-            sum += (e / sc) * (e / sc);
+            sq[i] = (e / sc) * (e / sc);
+        }
+        let mut sum = 0.0;
+        for &q in sq.iter() {
+            sum += q;
         }
         (sum / n.max(1) as f64).sqrt()
     }
 
     /// Dense-output coefficients (contd5) for the accepted step [t, t_new] of size h (s).
+    #[inline(always)]
     fn build_dense(&mut self, t: f64, t_new: f64, h: f64, y: &[f64]) {
         let n = self.dim;
         let d = &mut self.dense;
@@ -632,6 +817,7 @@ impl Dopri5 {
 
     /// As [`Dopri5::build_dense`], for the listed components only (the others keep
     /// stale values and must not be read until the next full build).
+    #[inline(always)]
     fn build_dense_components(&mut self, t: f64, t_new: f64, h: f64, y: &[f64], comps: &[usize]) {
         let d = &mut self.dense;
         d.t0 = t;
@@ -932,6 +1118,168 @@ mod tests {
         assert_eq!(r.termination, Termination::ReachedEnd);
         assert!(!ev.is_empty() && ev.len() <= 2, "{ev:?}");
         assert!(r.stats.accepted < 100, "{:?}", r.stats);
+    }
+
+    /// Delegates to `S` (whose g_0 is y[0]), adds the exact interval version of that
+    /// switching function when `ranged`, and counts the switching evaluations.
+    struct Ranged<S> {
+        sys: S,
+        ranged: bool,
+        evals: std::cell::Cell<u64>,
+    }
+    impl<S: System> System for Ranged<S> {
+        fn dim(&self) -> usize {
+            self.sys.dim()
+        }
+        fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+            self.sys.rhs(t, y, dy)
+        }
+        fn n_events(&self) -> usize {
+            self.sys.n_events()
+        }
+        fn switching(&self, t: f64, y: &[f64], g: &mut [f64]) {
+            self.evals.set(self.evals.get() + 1);
+            self.sys.switching(t, y, g)
+        }
+        fn switching_range(&self, lo: &[f64], hi: &[f64], gl: &mut [f64], gh: &mut [f64]) -> bool {
+            (gl[0], gh[0]) = (lo[0], hi[0]);
+            self.ranged
+        }
+        fn event_direction(&self, i: usize) -> i8 {
+            self.sys.event_direction(i)
+        }
+        fn on_event(&mut self, i: usize, d: i8, t: f64, y: &mut [f64]) -> EventAction {
+            self.sys.on_event(i, d, t, y)
+        }
+    }
+
+    /// Skipping the probes of provably quiet steps must not change a single bit: same
+    /// events, same final state, same work, with fewer switching evaluations.
+    #[test]
+    fn skipping_quiet_probes_changes_nothing() {
+        let graze_o = Options {
+            h0: Some(0.25),
+            h_max: 0.25,
+            ..Options::default()
+        };
+        let dip_o = Options {
+            h_max: 0.5,
+            ..Options::default()
+        };
+        let cases: Vec<(u8, Vec<f64>, Options, f64)> = vec![
+            (0, vec![10.0, 0.0], tol(1e-10), 12.0), // elastic ball, many impacts
+            (1, vec![10.0, 3.0], tol(1e-7), 8.0),   // inelastic ball, rising only
+            (2, vec![1.0 - 1e-14], graze_o, 3.0),   // grazing just below zero
+            (2, vec![1.0], Options::default(), 3.0), // grazing touch
+            (2, vec![1.0 - 0.01], dip_o, 3.0),      // a dip through zero inside a step
+        ];
+        for (k, (which, y0, o, t1)) in cases.into_iter().enumerate() {
+            let go = |ranged: bool| {
+                let mut y = y0.clone();
+                let (r, ev, evals) = match which {
+                    0 | 1 => {
+                        let b = if which == 0 {
+                            ball(1.0, 0, false)
+                        } else {
+                            ball(0.8, -1, false)
+                        };
+                        let mut s = Ranged {
+                            sys: b,
+                            ranged,
+                            evals: Default::default(),
+                        };
+                        let (r, ev, _) = run(&mut s, &mut y, t1, &o, None);
+                        (r, ev, s.evals.get())
+                    }
+                    _ => {
+                        let mut s = Ranged {
+                            sys: graze(),
+                            ranged,
+                            evals: Default::default(),
+                        };
+                        let (r, ev, _) = run(&mut s, &mut y, t1, &o, None);
+                        (r, ev, s.evals.get())
+                    }
+                };
+                let bits: Vec<u64> = y.iter().map(|v| v.to_bits()).collect();
+                let evb: Vec<(usize, i8, u64)> = ev
+                    .iter()
+                    .map(|e| (e.index, e.direction, e.t.to_bits()))
+                    .collect();
+                (r.t.to_bits(), r.stats, bits, evb, evals)
+            };
+            let (full, skip) = (go(false), go(true));
+            assert_eq!(full.0, skip.0, "case {k}");
+            assert_eq!(full.1, skip.1, "case {k}");
+            assert_eq!(full.2, skip.2, "case {k}");
+            assert_eq!(full.3, skip.3, "case {k}");
+            assert!(
+                skip.4 < full.4,
+                "case {k}: no probe was skipped ({} vs {})",
+                skip.4,
+                full.4
+            );
+        }
+    }
+
+    /// The boxes of `Dense::range` contain every value the dense output evaluates to,
+    /// at the ends, at the probe times the locator uses and at many other times, for
+    /// coefficients of mixed sizes and signs (including strong cancellation).
+    #[test]
+    fn dense_range_contains_every_evaluated_value() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let n = 8;
+        let mut d = Dopri5::new(n, 0).dense;
+        let (mut lo, mut hi, mut out) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for trial in 0..2000 {
+            let t0 = [0.0, 1e-7, 12.345, 99.99][trial % 4];
+            let h = 10f64.powf(-6.0 * rnd().abs()) * 0.3;
+            d.t0 = t0;
+            d.t1 = t0 + h;
+            for i in 0..n {
+                let big = 10f64.powi((rnd() * 8.0) as i32);
+                let small = 10f64.powi((rnd() * 8.0) as i32);
+                let y0 = if i % 2 == 0 { big * rnd() } else { 0.0 };
+                let y1 = y0 + small * rnd();
+                d.y0[i] = y0;
+                d.y1[i] = y1;
+                d.r2[i] = y1 - y0;
+                d.r3[i] = small * rnd() * 3.0;
+                d.r4[i] = small * rnd() * 5.0;
+                d.r5[i] = small * rnd() * 2.0;
+            }
+            d.range(None, &mut lo, &mut hi);
+            let h_step = d.t1 - d.t0;
+            let mut check = |t: f64| {
+                d.eval(t, &mut out);
+                for i in 0..n {
+                    assert!(
+                        lo[i] <= out[i] && out[i] <= hi[i],
+                        "trial {trial} i {i} t {t}"
+                    );
+                }
+                d.eval_components(t, &mut out, &[0, 3, 5]);
+                for i in [0, 3, 5] {
+                    assert!(
+                        lo[i] <= out[i] && out[i] <= hi[i],
+                        "trial {trial} i {i} t {t}"
+                    );
+                }
+            };
+            for m in 0..=64 {
+                check(d.t0 + h_step * (m as f64 / 64.0));
+            }
+            for m in 1..=3 {
+                check(d.t0 + h_step * (m as f64 / 4.0));
+            }
+            check(d.t1);
+        }
     }
 
     #[test]

@@ -517,6 +517,20 @@ impl System for Switched<'_> {
         Some(&[X, W, A1])
     }
 
+    /// Exact interval version of [`System::switching`]: f64 addition rounds
+    /// monotonically, so `fl(lo_a1 + lo_x) <= fl(a1 + x) <= fl(hi_a1 + hi_x)` for any
+    /// a1, x in their boxes (same for `Omega0 + w`), and negation is exact.
+    fn switching_range(&self, lo: &[f64], hi: &[f64], g_lo: &mut [f64], g_hi: &mut [f64]) -> bool {
+        let (gc_lo, gc_hi) = (Model::contact(lo), Model::contact(hi));
+        (g_lo[EV_CONTACT], g_hi[EV_CONTACT]) = match self.phase.get() {
+            Phase::Cutting => (gc_lo, gc_hi),
+            Phase::Interrupted => (-gc_hi, -gc_lo),
+        };
+        g_lo[EV_STICK] = self.omega0 + lo[W];
+        g_hi[EV_STICK] = self.omega0 + hi[W];
+        true
+    }
+
     fn on_event(&mut self, i: usize, _dir: i8, t: f64, _y: &mut [f64]) -> EventAction {
         if i == EV_STICK {
             self.events.push(SimEvent {

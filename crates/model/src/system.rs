@@ -115,8 +115,31 @@ impl Model {
     /// rather than through the dense `M^-1 T`: the transport product touches only the
     /// nonzero half of `T` ([`Galerkin::transport_into`]), and the mass matrix, an
     /// arrowhead, is solved in `O(N)` ([`crate::galerkin::Arrowhead`]).
+    ///
+    /// On x86-64 with AVX2 it runs a copy compiled for AVX2 without FMA, which gives
+    /// bit-identical results (see [`crate::integrate::Dopri5::solve`]).
     #[inline]
     pub fn rhs(&self, phase: Phase, u: &[f64], du: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::integrate::wide_vectors() {
+            // SAFETY: the CPU supports AVX and AVX2 (checked by `wide_vectors`).
+            return unsafe { self.rhs_avx2(phase, u, du) };
+        }
+        self.rhs_impl(phase, u, du)
+    }
+
+    /// [`Model::rhs`] compiled for AVX2 (no FMA).
+    ///
+    /// # Safety
+    /// The CPU must support AVX and AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2")]
+    unsafe fn rhs_avx2(&self, phase: Phase, u: &[f64], du: &mut [f64]) {
+        self.rhs_impl(phase, u, du)
+    }
+
+    #[inline(always)]
+    fn rhs_impl(&self, phase: Phase, u: &[f64], du: &mut [f64]) {
         let p = &self.params;
         let d = &self.derived;
         let g = &*self.galerkin;

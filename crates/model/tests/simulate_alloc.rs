@@ -3,13 +3,22 @@
 use drillsweep_model::simulate::{Perturbation, SimOptions, Simulator};
 use drillsweep_model::{Model, Params};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 struct Counting;
 static ALLOCS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    /// Only allocations of the test's own thread count: the test harness allocates on
+    /// its main thread while the test runs (that made this test fail about one run in
+    /// three). Const-initialised, so reading it never allocates.
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        if COUNTED.with(Cell::get) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -42,6 +51,7 @@ fn issue3_runs_without_trajectory_do_not_allocate() {
     for p in &perts {
         sim.run(&m, p, &o, None).unwrap(); // warm-up: buffers, eigen workspace
     }
+    COUNTED.with(|c| c.set(true));
     let before = ALLOCS.load(Ordering::Relaxed);
     let mut events = 0;
     for _ in 0..5 {
@@ -51,6 +61,7 @@ fn issue3_runs_without_trajectory_do_not_allocate() {
         }
     }
     let n = ALLOCS.load(Ordering::Relaxed) - before;
+    COUNTED.with(|c| c.set(false));
     assert!(events > 0);
     assert_eq!(n, 0, "{n} allocations in 10 warm runs");
 }

@@ -265,38 +265,40 @@ struct Dense {
 }
 
 impl Dense {
-    /// Hairer's contd5 at time t; the form is anchored at whichever end is nearer so
-    /// that theta = 0 and theta = 1 return y0 and y1 bit for bit.
+    /// `(theta, 1 - theta)` of time t, each computed from its own end.
     #[inline(always)]
-    fn eval(&self, t: f64, out: &mut [f64]) {
+    fn thetas(&self, t: f64) -> (f64, f64) {
         let h = self.t1 - self.t0;
-        let th = (t - self.t0) / h;
-        let th1 = (self.t1 - t) / h;
-        for i in 0..out.len() {
-            let q = th * th1 * (self.r3[i] + th * (self.r4[i] + th1 * self.r5[i]));
-            out[i] = if th <= 0.5 {
-                self.y0[i] + th * self.r2[i] + q
-            } else {
-                self.y1[i] - th1 * self.r2[i] + q
-            };
+        ((t - self.t0) / h, (self.t1 - t) / h)
+    }
+
+    /// Component i of Hairer's contd5; the form is anchored at whichever end is nearer
+    /// so that theta = 0 and theta = 1 return y0 and y1 bit for bit.
+    #[inline(always)]
+    fn at(&self, i: usize, th: f64, th1: f64) -> f64 {
+        let q = th * th1 * (self.r3[i] + th * (self.r4[i] + th1 * self.r5[i]));
+        if th <= 0.5 {
+            self.y0[i] + th * self.r2[i] + q
+        } else {
+            self.y1[i] - th1 * self.r2[i] + q
         }
     }
-}
 
-impl Dense {
+    /// The dense output at time t.
+    #[inline(always)]
+    fn eval(&self, t: f64, out: &mut [f64]) {
+        let (th, th1) = self.thetas(t);
+        for i in 0..out.len() {
+            out[i] = self.at(i, th, th1);
+        }
+    }
+
     /// As [`Dense::eval`], for the listed components of `out` only.
     #[inline(always)]
     fn eval_components(&self, t: f64, out: &mut [f64], comps: &[usize]) {
-        let h = self.t1 - self.t0;
-        let th = (t - self.t0) / h;
-        let th1 = (self.t1 - t) / h;
+        let (th, th1) = self.thetas(t);
         for &i in comps {
-            let q = th * th1 * (self.r3[i] + th * (self.r4[i] + th1 * self.r5[i]));
-            out[i] = if th <= 0.5 {
-                self.y0[i] + th * self.r2[i] + q
-            } else {
-                self.y1[i] - th1 * self.r2[i] + q
-            };
+            out[i] = self.at(i, th, th1);
         }
     }
 }

@@ -95,8 +95,7 @@ impl Grid {
         }
     }
 
-    /// The names of the axis columns, in order: `modes` last is not used; the order is
-    /// the canonical one with `modes` first.
+    /// The names of the swept parameters, in the canonical order (`modes` not included).
     pub fn axis_names(&self) -> Vec<&'static str> {
         self.axes.iter().map(|a| a.name).collect()
     }

@@ -4,7 +4,7 @@
 use drillsweep_model::simulate::{
     Perturbation, SimEvent, SimOptions, SimResult, SimStats, SimTermination,
 };
-use drillsweep_model::stability::{Root, Stability, StabilityStatus};
+use drillsweep_model::stability::{Root, Stability};
 use drillsweep_model::{Derived, Model, Params};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -201,11 +201,6 @@ impl StabilityReport {
         }
         o
     }
-}
-
-/// Whether a status has a verdict.
-pub fn has_verdict(s: StabilityStatus) -> bool {
-    s == StabilityStatus::Converged
 }
 
 /// One event, as reported.

@@ -1383,6 +1383,38 @@ fn plot_rows<DB: DrawingBackend, CT: CoordTranslate>(
     (yr.start - base, yr.end - base)
 }
 
+/// Cell edges of a map: Omega0 (rad/s) on x, W0 in kN on y.
+fn map_edges(xs: &[f64], ys: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let ye = cell_edges(ys).iter().map(|y| y / 1e3).collect();
+    (cell_edges(xs), ye)
+}
+
+/// Fills the map's cells (`xe`, `ye`: their edges) with `colour(ix, iy)`; `None`
+/// leaves a cell empty.
+fn draw_cells<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    xe: &[f64],
+    ye: &[f64],
+    colour: impl Fn(usize, usize) -> Option<RGBColor>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let colour = &colour;
+    chart.draw_series((0..ye.len() - 1).flat_map(|iy| {
+        (0..xe.len() - 1).filter_map(move |ix| {
+            colour(ix, iy).map(|col| {
+                Rectangle::new([(xe[ix], ye[iy]), (xe[ix + 1], ye[iy + 1])], col.filled())
+            })
+        })
+    }))?;
+    Ok(())
+}
+
 fn draw_stability<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -1393,17 +1425,12 @@ where
 {
     let (main, side) = layout(root, title, 190)?;
     let g = &c.grid;
-    let xe = cell_edges(&g.xs);
-    let ye: Vec<f64> = cell_edges(&g.ys).iter().map(|y| y / 1e3).collect();
+    let (xe, ye) = map_edges(&g.xs, &g.ys);
     let mut chart = map_axes(&main, &xe, &ye)?;
     let grey = RGBColor(170, 170, 170);
-    chart.draw_series((0..g.ys.len()).flat_map(|iy| {
-        let (xe, ye) = (&xe, &ye);
-        (0..g.xs.len()).map(move |ix| {
-            let col = g.at(ix, iy).map_or(grey, |&v| c.scale.colour(v));
-            Rectangle::new([(xe[ix], ye[iy]), (xe[ix + 1], ye[iy + 1])], col.filled())
-        })
-    }))?;
+    draw_cells(&mut chart, &xe, &ye, |ix, iy| {
+        Some(g.at(ix, iy).map_or(grey, |&v| c.scale.colour(v)))
+    })?;
     let (xr, yr) = (xe[0]..=xe[xe.len() - 1], ye[0]..=ye[ye.len() - 1]);
     let inside = |p: &(f64, f64)| xr.contains(&p.0) && yr.contains(&p.1);
     let mut legend = Vec::new();
@@ -1523,20 +1550,11 @@ where
 {
     let (main, side) = layout(root, title, 190)?;
     let g = &c.grid;
-    let xe = cell_edges(&g.xs);
-    let ye: Vec<f64> = cell_edges(&g.ys).iter().map(|y| y / 1e3).collect();
+    let (xe, ye) = map_edges(&g.xs, &g.ys);
     let mut chart = map_axes(&main, &xe, &ye)?;
-    chart.draw_series((0..g.ys.len()).flat_map(|iy| {
-        let (xe, ye) = (&xe, &ye);
-        (0..g.xs.len()).filter_map(move |ix| {
-            g.at(ix, iy).map(|e| {
-                Rectangle::new(
-                    [(xe[ix], ye[iy]), (xe[ix + 1], ye[iy + 1])],
-                    e.colour().filled(),
-                )
-            })
-        })
-    }))?;
+    draw_cells(&mut chart, &xe, &ye, |ix, iy| {
+        g.at(ix, iy).map(|e| e.colour())
+    })?;
     let (xr, yr) = (xe[0]..=xe[xe.len() - 1], ye[0]..=ye[ye.len() - 1]);
     let inside = |p: &(f64, f64)| xr.contains(&p.0) && yr.contains(&p.1);
     for (_, pts) in &c.frontier {

@@ -26,8 +26,18 @@ const REFERENCE: [&str; 9] = [
 
 #[test]
 fn issue3_simulate_json_at_the_reference_point() {
+    // The default method (dop853) and the other one give the reference times.
+    for method in [None, Some("dop853"), Some("dopri5")] {
+        reference_point_json(method);
+    }
+}
+
+fn reference_point_json(method: Option<&str>) {
     let mut args = REFERENCE.to_vec();
     args.extend(["--rtol", "1e-10", "--json"]);
+    if let Some(m) = method {
+        args.extend(["--method", m]);
+    }
     let o = drillsweep(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8(o.stdout).unwrap();
@@ -35,6 +45,7 @@ fn issue3_simulate_json_at_the_reference_point() {
     let j: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(j["outcome"], "bounce_first");
     assert_eq!(j["termination"], "stick");
+    assert_eq!(j["method"], method.unwrap_or("dop853"));
     assert_eq!(j["modes"], 16);
     assert_eq!(j["params"]["w0"], 30000.0);
     let fb = j["first_bounce"].as_f64().unwrap();
@@ -171,7 +182,7 @@ fn issue3_simulate_writes_a_trajectory_that_reads_back() {
 
 #[test]
 fn issue3_simulate_bad_flags_exit_2_with_one_line() {
-    let cases: [&[&str]; 6] = [
+    let cases: [&[&str]; 7] = [
         &[
             "simulate",
             "--w0",
@@ -186,6 +197,7 @@ fn issue3_simulate_bad_flags_exit_2_with_one_line() {
         &["simulate", "--w0", "30000", "--sample-dt", "0.1"],
         &["simulate", "--w0", "30000", "--dw", "-20"],
         &["simulate", "--w0", "1000"],
+        &["simulate", "--w0", "30000", "--method", "rk45"],
     ];
     let expect = [
         "--eigenvector",
@@ -194,6 +206,7 @@ fn issue3_simulate_bad_flags_exit_2_with_one_line() {
         "--trajectory",
         "bit speed",
         "w0",
+        "dopri5",
     ];
     for (args, word) in cases.iter().zip(expect) {
         let o = drillsweep(args);

@@ -4,6 +4,7 @@
 //! Galerkin Jacobian (the fastest surface modes) against the mean accepted step.
 //! Run with `cargo bench -p drillsweep-model --bench simulate`.
 
+use drillsweep_model::integrate::Method;
 use drillsweep_model::simulate::{Perturbation, SimOptions, Simulator};
 use drillsweep_model::{Model, Params, Phase};
 use faer::Mat;
@@ -32,7 +33,7 @@ fn spectral_radius(m: &Model) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-fn case(w0: f64, omega0: f64, n: usize, reps: usize) {
+fn case(w0: f64, omega0: f64, n: usize, reps: usize, method: Method) {
     let m = Model::with_modes(
         Params {
             w0,
@@ -46,6 +47,7 @@ fn case(w0: f64, omega0: f64, n: usize, reps: usize) {
     let o = SimOptions {
         horizon: 100.0,
         rtol: 1e-8,
+        method,
         ..SimOptions::default()
     };
     let p = Perturbation::speeds(0.01, 0.0);
@@ -74,8 +76,20 @@ fn case(w0: f64, omega0: f64, n: usize, reps: usize) {
 }
 
 fn main() {
-    println!("simulate: dv = 0.01 m/s, horizon 100 s, rtol 1e-8, one core, median time");
-    println!("h*rho: mean accepted step times the Jacobian's spectral radius (DP5 limit ~3.3)");
+    // `SIMULATE_BENCH_METHOD=dopri5` runs the 5(4) pair instead of the default 8(5,3).
+    let method = match std::env::var("SIMULATE_BENCH_METHOD").as_deref() {
+        Ok("dopri5") => Method::Dopri5,
+        Ok("dop853") | Err(_) => Method::Dop853,
+        Ok(other) => panic!("SIMULATE_BENCH_METHOD={other}: use dopri5 or dop853"),
+    };
+    println!(
+        "simulate ({}): dv = 0.01 m/s, horizon 100 s, rtol 1e-8, one core, median time",
+        method.as_str()
+    );
+    println!(
+        "h*rho: mean accepted step times the Jacobian's spectral radius (stability reach \
+         along the fastest modes' ray: dopri5 1.9, dop853 6.0)"
+    );
     println!(
         "{:>6} {:>8} {:>4} {:>9} {:>9} {:>8} {:>10} {:>10} {:>10} {:>8}  outcome termination",
         "W0",
@@ -99,16 +113,16 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
     {
-        case(20e3, 31.416, 16, reps);
+        case(20e3, 31.416, 16, reps, method);
         return;
     }
-    case(20e3, 31.416, 16, 15);
+    case(20e3, 31.416, 16, 15, method);
     println!("-- scaling with N (W0 = 20 kN, Omega0 = 31.416)");
     for &n in &[4usize, 8, 16, 32, 64] {
-        case(20e3, 31.416, n, if n >= 32 { 5 } else { 11 });
+        case(20e3, 31.416, n, if n >= 32 { 5 } else { 11 }, method);
     }
     println!("-- scaling with Omega0 (W0 = 20 kN, N = 16)");
     for &om in &[4.0, 9.425, 15.708, 31.416, 62.832] {
-        case(20e3, om, 16, 7);
+        case(20e3, om, 16, 7, method);
     }
 }

@@ -109,7 +109,9 @@ impl Arrowhead {
     }
 
     /// Overwrites `f` (length N) with `M^-1 f`. Allocation-free, `O(N)`.
-    #[inline]
+    // Always inlined: `Model::rhs` has an AVX2 copy, and only code inlined into it is
+    // compiled for AVX2 (an out-of-line call would run the baseline SSE2 code).
+    #[inline(always)]
     pub fn solve_in_place(&self, f: &mut [f64]) {
         let n = f.len();
         let (r2, c2) = (&self.r2[..n], &self.c2[..n]);
@@ -263,7 +265,8 @@ impl Galerkin {
     /// `b_{2p+1}` and of `b_{2p+2}` and a vectorised multiply-add over each parity, with
     /// one load per stored entry. Each row is summed in the order of k, as a dense
     /// product would. Allocation-free.
-    #[inline]
+    // Always inlined, for the AVX2 copy of `Model::rhs` (see `Arrowhead::solve_in_place`).
+    #[inline(always)]
     pub fn transport_into(&self, omega: f64, b: &[f64], out: &mut [f64]) {
         let n = self.n;
         let nb = n - 1;

@@ -1,5 +1,5 @@
 //! Simulation of the switched drill-string system (MODEL.md sections 3, 5, 6): the
-//! Galerkin state of [`crate::system`] integrated by [`crate::integrate::Dopri5`], with
+//! Galerkin state of [`crate::system`] integrated by [`crate::integrate::Integrator`], with
 //! the phase switching at located events.
 //!
 //! # Events
@@ -29,7 +29,7 @@
 //! state, the Jacobian and the eigenvalues use; its cost is what makes it fast (see
 //! there).
 
-use crate::integrate::{self, Dopri5, EventAction, Options, System, Termination};
+use crate::integrate::{self, EventAction, Integrator, Method, Options, System, Termination};
 use crate::stability::{StabilityOptions, StabilityStatus, Workspace};
 use crate::system::{Model, Phase, A1, THETA, V, W, X};
 use serde::{Deserialize, Serialize};
@@ -130,6 +130,13 @@ pub struct SimOptions {
     /// probes of the event locator; the stability limit of the surface modes is
     /// usually smaller.
     pub h_max_tau0: f64,
+    /// The Runge-Kutta pair: `dop853` (the default) or `dopri5`.
+    pub method: Method,
+    /// For `dop853`: build the 7th-order continuous extension (three more right-hand
+    /// sides) only on steps that the bound of its free cubic Hermite part cannot clear
+    /// of every switching surface (the default, `true`); `false` builds it on every step.
+    /// Results are the same; only the work differs.
+    pub lazy_dense: bool,
 }
 
 impl Default for SimOptions {
@@ -142,6 +149,8 @@ impl Default for SimOptions {
             max_steps: 10_000_000,
             event_tol: 1e-12,
             h_max_tau0: 0.25,
+            method: Method::default(),
+            lazy_dense: true,
         }
     }
 }
@@ -553,7 +562,7 @@ impl System for Switched<'_> {
 /// runs without a trajectory allocate nothing.
 pub struct Simulator {
     modes: usize,
-    dopri: Dopri5,
+    integrator: Integrator,
     y: Vec<f64>,
     scale: Vec<f64>,
     raw_events: Vec<integrate::Event>,
@@ -584,7 +593,7 @@ impl Simulator {
         let dim = modes + 4;
         Simulator {
             modes,
-            dopri: Dopri5::new(dim, 2),
+            integrator: Integrator::new(dim, 2),
             y: vec![0.0; dim],
             scale: vec![1.0; dim],
             raw_events: Vec::with_capacity(64),
@@ -750,7 +759,7 @@ impl Simulator {
         trajectory: Option<&mut Trajectory>,
     ) -> SimResult {
         state_scales(model, &mut self.scale);
-        self.dopri.set_atol_scale(Some(&self.scale));
+        self.integrator.set_atol_scale(Some(&self.scale));
         self.events.clear();
         let phase = Cell::new(if Model::contact(&self.y) > 0.0 {
             Phase::Cutting
@@ -763,6 +772,8 @@ impl Simulator {
             h_max: opts.h_max_tau0 * model.derived.tau0,
             max_steps: opts.max_steps,
             event_tol: opts.event_tol,
+            method: opts.method,
+            lazy_dense: opts.lazy_dense,
             ..Options::default()
         };
         let mut sys = Switched {
@@ -782,7 +793,7 @@ impl Simulator {
                     tr.chip.push(Model::contact(y).max(0.0));
                     tr.bit_speed.push(omega0 + y[W]);
                 };
-                self.dopri.solve(
+                self.integrator.solve(
                     &mut sys,
                     0.0,
                     &mut self.y,
@@ -793,7 +804,7 @@ impl Simulator {
                     &mut obs,
                 )
             }
-            None => self.dopri.solve(
+            None => self.integrator.solve(
                 &mut sys,
                 0.0,
                 &mut self.y,

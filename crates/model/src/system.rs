@@ -117,7 +117,7 @@ impl Model {
     /// arrowhead, is solved in `O(N)` ([`crate::galerkin::Arrowhead`]).
     ///
     /// On x86-64 with AVX2 it runs a copy compiled for AVX2 without FMA, which gives
-    /// bit-identical results (see [`crate::integrate::Dopri5::solve`]).
+    /// bit-identical results (see [`crate::integrate::Integrator::solve`]).
     #[inline]
     pub fn rhs(&self, phase: Phase, u: &[f64], du: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]

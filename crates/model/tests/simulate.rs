@@ -3,6 +3,7 @@
 //! equation (method of steps), grazing, failures and the eigenvector perturbation.
 
 use drillsweep_model::charmat::{CharMatrix, C64};
+use drillsweep_model::integrate::Method;
 use drillsweep_model::simulate::*;
 use drillsweep_model::stability::{StabilityOptions, Workspace};
 use drillsweep_model::system::{Phase, A1, THETA, W, X};
@@ -113,9 +114,19 @@ impl Dde {
 }
 
 fn reference_run(sim: &mut Simulator, m: &Model, rtol: f64) -> (SimResult, Vec<SimEvent>) {
+    reference_run_with(sim, m, rtol, Method::default())
+}
+
+fn reference_run_with(
+    sim: &mut Simulator,
+    m: &Model,
+    rtol: f64,
+    method: Method,
+) -> (SimResult, Vec<SimEvent>) {
     let o = SimOptions {
         rtol,
         horizon: 5.0,
+        method,
         ..SimOptions::default()
     };
     let r = sim
@@ -160,10 +171,19 @@ fn issue3_reference_event_times() {
 
 #[test]
 fn issue3_event_times_converge_as_rtol_tightens() {
+    // Each method with the slope of its step count: rtol^(-1/5) for 5(4), rtol^(-1/8)
+    // for 8(5,3).
+    for (method, slopes) in [(Method::Dopri5, 0.15..=0.25), (Method::Dop853, 0.09..=0.16)] {
+        println!("-- {}", method.as_str());
+        event_times_converge(method, slopes);
+    }
+}
+
+fn event_times_converge(method: Method, step_slopes: std::ops::RangeInclusive<f64>) {
     let m = model(30e3, 4.0, 16);
     let mut sim = Simulator::new(16);
-    let (_, reference) = reference_run(&mut sim, &m, 1e-13);
-    let (_, check) = reference_run(&mut sim, &m, 1e-14);
+    let (_, reference) = reference_run_with(&mut sim, &m, 1e-13, method);
+    let (_, check) = reference_run_with(&mut sim, &m, 1e-14, method);
     for (a, b) in reference.iter().zip(&check) {
         assert!(
             (a.t - b.t).abs() < 1e-11,
@@ -174,7 +194,7 @@ fn issue3_event_times_converge_as_rtol_tightens() {
     let mut errs = vec![Vec::new(); 3];
     let mut steps = Vec::new();
     for &rtol in &rtols {
-        let (r, ev) = reference_run(&mut sim, &m, rtol);
+        let (r, ev) = reference_run_with(&mut sim, &m, rtol, method);
         assert_eq!(ev.len(), 3);
         steps.push(r.stats.accepted as f64);
         for k in 0..3 {
@@ -206,10 +226,10 @@ fn issue3_event_times_converge_as_rtol_tightens() {
         assert!(s >= 0.8, "{:?}: slope {s:.2} ({e:?})", reference[k].kind);
         assert!(e[e.len() - 1] < 1e-10, "{e:?}");
     }
-    // A fifth-order method: steps grow like rtol^(-1/5).
+    // A method of order p: steps grow like rtol^(-1/p).
     let step_slope = -slope(&steps);
     println!("steps ~ rtol^-{step_slope:.3}");
-    assert!((0.15..=0.25).contains(&step_slope), "{step_slope}");
+    assert!(step_slopes.contains(&step_slope), "{step_slope}");
 }
 
 /// Compares the Galerkin simulation (nonlinear, N modes) after a kick dv = 1e-6 V0 with
@@ -325,12 +345,20 @@ fn issue3_galerkin_matches_delay_equation_until_contact_loss() {
 
 #[test]
 fn issue3_grazing_contact_does_not_hang_or_chatter() {
+    for method in [Method::Dopri5, Method::Dop853] {
+        println!("-- {}", method.as_str());
+        grazing_contact(method);
+    }
+}
+
+fn grazing_contact(method: Method) {
     // A stable point where a kick dv above about 0.0275 m/s makes the bit lose contact
     // once around t = 0.434 s; bisect dv to the edge, where the contact only grazes.
     let m = model(30e3, 9.425, 16);
     let mut sim = Simulator::new(16);
     let o = SimOptions {
         horizon: 2.0,
+        method,
         ..SimOptions::default()
     };
     let run = |sim: &mut Simulator, dv: f64| {
@@ -386,6 +414,7 @@ fn issue3_grazing_contact_does_not_hang_or_chatter() {
     let o_fine = SimOptions {
         horizon: 0.5,
         sample_dt: Some(1e-6),
+        method,
         ..SimOptions::default()
     };
     let mut tr = Trajectory::default();
@@ -555,8 +584,13 @@ fn issue3_eigenvector_perturbation_scaling_and_direction() {
     let amp = 1e-6;
     let c = c_big * (amp / big_amp);
     let lambda = C64::new(root.galerkin_re, root.galerkin_im);
+    // The deviation measured is the integration error plus the nonlinearity (~amp):
+    // the tolerance must keep the former below 1e-5 of a 1e-6 c0 perturbation.
+    // Measured with dop853 (the default): 4.6e-7 at rtol 1e-13, but 1.4e-5 at 1e-12,
+    // where it takes 13 steps at the stability limit of the surface modes (dopri5: 49
+    // steps and 1.0e-6 at 1e-12).
     let o = SimOptions {
-        rtol: 1e-12,
+        rtol: 1e-13,
         horizon: 0.5,
         sample_dt: Some(0.01),
         ..SimOptions::default()
@@ -625,7 +659,8 @@ fn issue3_trajectory_samples_phase_chip_and_bit_speed() {
         }
         assert!(u[A1].is_finite());
     }
-    // The same run without a trajectory gives the same events and work.
+    // The same run without a trajectory gives the same events and results; only the
+    // work differs, by the continuous extensions that 8(5,3) builds for the samples.
     let r2 = sim
         .run(
             &m,
@@ -637,7 +672,21 @@ fn issue3_trajectory_samples_phase_chip_and_bit_speed() {
             None,
         )
         .unwrap();
-    assert_eq!(r, r2);
+    let work = |r: &SimResult| SimStats {
+        rhs_calls: 0,
+        ..r.stats
+    };
+    assert_eq!(
+        SimResult {
+            stats: work(&r),
+            ..r
+        },
+        SimResult {
+            stats: work(&r2),
+            ..r2
+        }
+    );
+    assert!(r.stats.rhs_calls >= r2.stats.rhs_calls);
     assert_eq!(sim.events(), &ev[..]);
     // A trajectory needs a sampling interval.
     let e = sim
@@ -658,4 +707,59 @@ fn issue3_trajectory_samples_phase_chip_and_bit_speed() {
             ..
         }
     ));
+}
+
+/// The lazy continuous extension of dop853 (cleared by the bound of its cubic Hermite
+/// part, see `integrate::dop853::HERMITE_MARGIN`) gives the same events, the same final
+/// state and the same step sequence as building the full extension on every step, on
+/// runs with bounce, re-contact, stick, a grazing edge and none; only the work differs.
+#[test]
+fn issue3_lazy_dense_output_changes_no_result() {
+    let cases = [
+        (30e3, 4.0, 16, 0.01, 1e-8),
+        (30e3, 4.0, 32, 0.01, 1e-10),
+        (30e3, 4.0, 4, 0.01, 1e-6),
+        (20e3, 31.416, 16, 0.3, 1e-6),
+        (30e3, 9.425, 16, 0.3, 1e-8),
+        (30e3, 9.425, 16, 0.02745757, 1e-8),
+        (30e3, 9.425, 16, 0.0275, 1e-6),
+        (40e3, 9.425, 16, 0.01, 1e-6),
+        (10e3, 15.708, 8, 0.5, 1e-8),
+        (60e3, 6.0, 16, 0.1, 1e-10),
+        (50e3, 20.0, 24, 1.0, 1e-8),
+    ];
+    let mut saved = 0;
+    for (w0, om, n, dv, rtol) in cases {
+        let m = model(w0, om, n);
+        let mut sim = Simulator::new(n);
+        let mut go = |lazy_dense: bool| {
+            let o = SimOptions {
+                horizon: 20.0,
+                rtol,
+                lazy_dense,
+                ..SimOptions::default()
+            };
+            let r = sim
+                .run(&m, &Perturbation::speeds(dv, 0.0), &o, None)
+                .unwrap();
+            let bits: Vec<u64> = sim.state().iter().map(|v| v.to_bits()).collect();
+            (r, sim.events().to_vec(), bits)
+        };
+        let (full, lazy) = (go(false), go(true));
+        let label = format!("W0 {w0} Omega0 {om} N {n} dv {dv} rtol {rtol}");
+        assert_eq!(lazy.1, full.1, "{label}");
+        assert_eq!(lazy.2, full.2, "{label}");
+        let (a, b) = (lazy.0.stats, full.0.stats);
+        assert_eq!(
+            (a.accepted, a.rejected, a.events),
+            (b.accepted, b.rejected, b.events)
+        );
+        assert_eq!(
+            (lazy.0.outcome, lazy.0.termination),
+            (full.0.outcome, full.0.termination)
+        );
+        assert!(a.rhs_calls <= b.rhs_calls, "{label}");
+        saved += b.rhs_calls - a.rhs_calls;
+    }
+    assert!(saved > 0, "the lazy extension saved no work");
 }

@@ -4,7 +4,7 @@
 //! change of rounding anywhere in the stepper or the right-hand side shows up here.
 //! `SIMULATE_BITS_PRINT=1` prints the fingerprints instead of checking them.
 
-use drillsweep_model::integrate::set_wide_vectors;
+use drillsweep_model::integrate::{set_wide_vectors, Method};
 use drillsweep_model::simulate::*;
 use drillsweep_model::{Model, Params};
 
@@ -19,7 +19,10 @@ impl Fnv {
     }
 }
 
-fn fingerprint(w0: f64, omega0: f64, n: usize, horizon: f64, rtol: f64, dv: f64) -> (u64, usize) {
+fn fingerprint(
+    method: Method,
+    (w0, omega0, n, horizon, rtol, dv): (f64, f64, usize, f64, f64, f64),
+) -> (u64, usize) {
     let m = Model::with_modes(
         Params {
             w0,
@@ -33,6 +36,7 @@ fn fingerprint(w0: f64, omega0: f64, n: usize, horizon: f64, rtol: f64, dv: f64)
     let o = SimOptions {
         horizon,
         rtol,
+        method,
         ..SimOptions::default()
     };
     let r = sim
@@ -57,42 +61,71 @@ fn fingerprint(w0: f64, omega0: f64, n: usize, horizon: f64, rtol: f64, dv: f64)
 /// (W0 N, Omega0 rad/s, N, horizon s, rtol, dv m/s, fingerprint, number of events).
 type Case = (f64, f64, usize, f64, f64, f64, u64, usize);
 
+/// Dormand-Prince 5(4), recorded before the exact optimisations of issue 3 (event-probe
+/// skipping, AVX2 dispatch) and unchanged by the move to a shared step loop.
+#[rustfmt::skip]
+const DOPRI5: &[Case] = &[
+    (30e3, 4.0, 16, 100.0, 1e-8, 0.01, 0x2d03139760dfb24d, 3),
+    (30e3, 4.0, 16, 100.0, 1e-10, 0.01, 0x3792047f37757ade, 3),
+    (30e3, 4.0, 4, 100.0, 1e-8, 0.01, 0xe17f516e30960c8d, 3),
+    (30e3, 4.0, 32, 100.0, 1e-8, 0.01, 0x49fb5a65acf5f7e8, 3),
+    (20e3, 31.416, 16, 100.0, 1e-8, 0.01, 0x79d55c8a6898ec1d, 0),
+    (20e3, 31.416, 4, 100.0, 1e-8, 0.01, 0x882c6b3da189a283, 0),
+    (20e3, 31.416, 32, 10.0, 1e-8, 0.01, 0x9377f88140efed9f, 0),
+    (20e3, 9.425, 8, 20.0, 1e-8, 0.01, 0xb67638ff11da3164, 0),
+    (40e3, 9.425, 16, 100.0, 1e-8, 0.01, 0xd24f5ba2b4e7aca5, 0),
+    (40e3, 31.416, 16, 100.0, 1e-8, 0.01, 0x02918d6f522a3321, 0),
+    (10e3, 31.416, 16, 100.0, 1e-8, 0.01, 0x877ef190c2dca912, 0),
+    (30e3, 15.708, 16, 100.0, 1e-8, 0.01, 0xd832aa04a8284589, 0),
+    (20e3, 31.416, 16, 100.0, 1e-8, 0.3, 0x291464ea153e7856, 0),
+    (30e3, 9.425, 16, 100.0, 1e-8, 0.3, 0x5359f2058435be87, 1),
+    (20e3, 31.416, 8, 100.0, 1e-8, 0.3, 0x89ec1ab5c093e00d, 0),
+];
+
+/// Dormand-Prince 8(5,3), recorded when it was added (issue 3, speed): guards its
+/// results against any change of rounding in later refactors.
+#[rustfmt::skip]
+const DOP853: &[Case] = &[
+    (30000.0, 4.0, 16, 100.0, 1e-8, 0.01, 0x35cf59393f281582, 3),
+    (30000.0, 4.0, 16, 100.0, 1e-10, 0.01, 0xe1ed0c3950fe2cfd, 3),
+    (30000.0, 4.0, 4, 100.0, 1e-8, 0.01, 0x82f9e8f46f4a3857, 3),
+    (30000.0, 4.0, 32, 100.0, 1e-8, 0.01, 0xe0f3c64b712f9967, 3),
+    (20000.0, 31.416, 16, 100.0, 1e-8, 0.01, 0x8843523b0e38e08b, 0),
+    (20000.0, 31.416, 4, 100.0, 1e-8, 0.01, 0xaa9231addaacbf70, 0),
+    (20000.0, 31.416, 32, 10.0, 1e-8, 0.01, 0xcc5bb7907cbd0d5f, 0),
+    (20000.0, 9.425, 8, 20.0, 1e-8, 0.01, 0x673cf61b5f3bc2fd, 0),
+    (40000.0, 9.425, 16, 100.0, 1e-8, 0.01, 0x9e07d84791ab68ea, 0),
+    (40000.0, 31.416, 16, 100.0, 1e-8, 0.01, 0x336ac9b13d6fa675, 0),
+    (10000.0, 31.416, 16, 100.0, 1e-8, 0.01, 0x4413ced508851e9f, 0),
+    (30000.0, 15.708, 16, 100.0, 1e-8, 0.01, 0xe9a674f950ec39e3, 0),
+    (20000.0, 31.416, 16, 100.0, 1e-8, 0.3, 0xf72104a740ae0040, 0),
+    (30000.0, 9.425, 16, 100.0, 1e-8, 0.3, 0x7ab0b5948864af6a, 1),
+    (20000.0, 31.416, 8, 100.0, 1e-8, 0.3, 0x7897e5133e90dbca, 0),
+];
+
 #[test]
 fn simulations_are_bit_identical_to_the_recorded_ones() {
-    // (W0 N, Omega0 rad/s, N, horizon s, rtol, dv m/s, fingerprint, number of events)
-    #[rustfmt::skip]
-    let cases: &[Case] = &[
-        (30e3, 4.0, 16, 100.0, 1e-8, 0.01, 0x2d03139760dfb24d, 3),
-        (30e3, 4.0, 16, 100.0, 1e-10, 0.01, 0x3792047f37757ade, 3),
-        (30e3, 4.0, 4, 100.0, 1e-8, 0.01, 0xe17f516e30960c8d, 3),
-        (30e3, 4.0, 32, 100.0, 1e-8, 0.01, 0x49fb5a65acf5f7e8, 3),
-        (20e3, 31.416, 16, 100.0, 1e-8, 0.01, 0x79d55c8a6898ec1d, 0),
-        (20e3, 31.416, 4, 100.0, 1e-8, 0.01, 0x882c6b3da189a283, 0),
-        (20e3, 31.416, 32, 10.0, 1e-8, 0.01, 0x9377f88140efed9f, 0),
-        (20e3, 9.425, 8, 20.0, 1e-8, 0.01, 0xb67638ff11da3164, 0),
-        (40e3, 9.425, 16, 100.0, 1e-8, 0.01, 0xd24f5ba2b4e7aca5, 0),
-        (40e3, 31.416, 16, 100.0, 1e-8, 0.01, 0x02918d6f522a3321, 0),
-        (10e3, 31.416, 16, 100.0, 1e-8, 0.01, 0x877ef190c2dca912, 0),
-        (30e3, 15.708, 16, 100.0, 1e-8, 0.01, 0xd832aa04a8284589, 0),
-        (20e3, 31.416, 16, 100.0, 1e-8, 0.3, 0x291464ea153e7856, 0),
-        (30e3, 9.425, 16, 100.0, 1e-8, 0.3, 0x5359f2058435be87, 1),
-        (20e3, 31.416, 8, 100.0, 1e-8, 0.3, 0x89ec1ab5c093e00d, 0),
-    ];
     let print = std::env::var_os("SIMULATE_BITS_PRINT").is_some();
     // Both the AVX2 copies of the stepper and the rhs (where the CPU has AVX2) and the
     // baseline x86-64 code; the switch is process-wide, and this is the only test here.
     for wide in [true, false] {
         set_wide_vectors(wide);
-        for &(w0, om, n, hz, rtol, dv, want, n_ev) in cases {
-            let (got, ev) = fingerprint(w0, om, n, hz, rtol, dv);
-            if print {
-                println!("({w0:?}, {om:?}, {n}, {hz:?}, {rtol:?}, {dv:?}, {got:#018x}, {ev}),");
-            } else {
-                assert_eq!(
-                    (got, ev),
-                    (want, n_ev),
-                    "W0 {w0} Omega0 {om} N {n} horizon {hz} rtol {rtol} dv {dv} wide {wide}"
-                );
+        for (method, cases) in [(Method::Dopri5, DOPRI5), (Method::Dop853, DOP853)] {
+            for &(w0, om, n, hz, rtol, dv, want, n_ev) in cases {
+                let (got, ev) = fingerprint(method, (w0, om, n, hz, rtol, dv));
+                if print {
+                    println!(
+                        "{} ({w0:?}, {om:?}, {n}, {hz:?}, {rtol:?}, {dv:?}, {got:#018x}, {ev}),",
+                        method.as_str()
+                    );
+                } else {
+                    assert_eq!(
+                        (got, ev),
+                        (want, n_ev),
+                        "{} W0 {w0} Omega0 {om} N {n} horizon {hz} rtol {rtol} dv {dv} wide {wide}",
+                        method.as_str()
+                    );
+                }
             }
         }
     }

@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use clap::{Args, Parser, Subcommand};
+use drillsweep_model::integrate::Method;
 use drillsweep_model::params::validate_modes;
 use drillsweep_model::Params;
 use std::path::PathBuf;
@@ -226,6 +227,10 @@ pub struct SimulateArgs {
     /// scales c0, V0, c0/a, V0/a, is the same number).
     #[arg(long, default_value_t = 1e-8, value_name = "RTOL")]
     pub rtol: f64,
+    /// The Runge-Kutta pair: dop853 (Dormand-Prince 8(5,3), 7th-order dense output) or
+    /// dopri5 (5(4), 4th-order dense output).
+    #[arg(long, default_value = "dop853", value_name = "METHOD")]
+    pub method: Method,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,

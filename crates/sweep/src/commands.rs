@@ -197,6 +197,7 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
         horizon: a.horizon,
         rtol: a.rtol,
         sample_dt,
+        method: a.method,
         ..SimOptions::default()
     };
     opts.validate().map_err(|e| sim_flag_error(e, a))?;

@@ -115,6 +115,7 @@ pub fn frontier(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<V
         opts: SimOptions {
             horizon: sim.horizon,
             rtol: sim.rtol,
+            method: sim.method,
             ..SimOptions::default()
         },
     };

@@ -265,6 +265,8 @@ pub struct SimulateReport {
     pub rtol: f64,
     /// Absolute tolerance relative to the state scales (-).
     pub atol: f64,
+    /// The Runge-Kutta pair: `dop853` or `dopri5`.
+    pub method: &'static str,
     /// `bounce_first`, `stick_first`, `none` or `failed`.
     pub outcome: &'static str,
     /// Time of the first bit-bounce (s), or null.
@@ -306,6 +308,7 @@ impl SimulateReport {
             horizon: opts.horizon,
             rtol: opts.rtol,
             atol: opts.atol_or_default(),
+            method: opts.method.as_str(),
             outcome: r.outcome.as_str(),
             first_bounce: r.first_bounce,
             first_stick: r.first_stick,
@@ -335,8 +338,8 @@ impl SimulateReport {
         let p = &self.params;
         let _ = writeln!(
             o,
-            "W0 = {} N, Omega0 = {} rad/s, N = {} modes, horizon {} s, rtol {:e}",
-            p["w0"], p["omega0"], self.modes, self.horizon, self.rtol
+            "W0 = {} N, Omega0 = {} rad/s, N = {} modes, horizon {} s, rtol {:e}, {}",
+            p["w0"], p["omega0"], self.modes, self.horizon, self.rtol, self.method
         );
         let q = &self.perturbation;
         let _ = match q.eigenvector {

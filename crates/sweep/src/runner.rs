@@ -248,6 +248,7 @@ fn compute(
         let opts = SimOptions {
             horizon: sim.horizon,
             rtol: sim.rtol,
+            method: sim.method,
             ..SimOptions::default()
         };
         match simulator.run(&model, &sim.perturbation, &opts, None) {

@@ -6,6 +6,7 @@
 //! with the line and column of the value.
 
 use crate::grid::{Axis, Grid};
+use drillsweep_model::integrate::Method;
 use drillsweep_model::params::{validate_modes, MAX_MODES};
 use drillsweep_model::simulate::Perturbation;
 use drillsweep_model::stability::StabilityOptions;
@@ -115,6 +116,8 @@ pub struct RawSimulation {
     pub horizon: Option<Spanned<f64>>,
     /// Relative tolerance of the integrator.
     pub rtol: Option<Spanned<f64>>,
+    /// The Runge-Kutta pair: `"dop853"` (default) or `"dopri5"`.
+    pub method: Option<Spanned<String>>,
     /// Initial perturbation: `{ dv = .. }`, `{ dx, dv, dw }` or `{ eigenvector = .. }`.
     pub perturbation: Option<Spanned<RawPerturbation>>,
 }
@@ -150,6 +153,8 @@ pub struct SimulationPlan {
     pub horizon: f64,
     /// Relative tolerance.
     pub rtol: f64,
+    /// The Runge-Kutta pair.
+    pub method: Method,
     /// The initial perturbation.
     pub perturbation: Perturbation,
 }
@@ -511,6 +516,15 @@ fn simulation_plan(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, SpecEr
             ))
         }
     })?;
+    let method = match &s.method {
+        None => Method::default(),
+        Some(m) => m.get_ref().parse().map_err(|rule| {
+            cx.err(
+                Some(m.span()),
+                format!("`simulation.method` = \"{}\": {rule}", m.get_ref()),
+            )
+        })?,
+    };
     let perturbation = match &s.perturbation {
         None => Perturbation::Offsets {
             dx: 0.0,
@@ -566,6 +580,7 @@ fn simulation_plan(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, SpecEr
     Ok(SimulationPlan {
         horizon,
         rtol,
+        method,
         perturbation,
     })
 }
@@ -731,6 +746,27 @@ tolerance = 1e-9
         assert!(e.contains("not both"), "{e}");
         let e = err("name = \"t\"\n[simulation]\nrtol = 0.5\n");
         assert!(e.contains("`simulation.rtol` = 0.5"), "{e}");
+        let e = err("name = \"t\"\n[simulation]\nmethod = \"rk4\"\n");
+        assert!(
+            e.starts_with("line 3")
+                && e.contains("`simulation.method` = \"rk4\"")
+                && e.contains("dopri5"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn simulation_method_defaults_to_dop853() {
+        let plan = |extra: &str| {
+            plan_from_str(&format!("name = \"t\"\n[simulation]\n{extra}"))
+                .unwrap()
+                .simulation
+                .unwrap()
+                .method
+        };
+        assert_eq!(plan(""), Method::Dop853);
+        assert_eq!(plan("method = \"dopri5\"\n"), Method::Dopri5);
+        assert_eq!(plan("method = \"dop853\"\n"), Method::Dop853);
     }
 
     #[test]

@@ -8,8 +8,8 @@
 //! - [`system`]: the switched vector field and its Jacobian;
 //! - [`charmat`]: the exact characteristic matrix of the linearised delay equation;
 //! - [`stability`]: Galerkin eigenvalues, their verification and the stability verdict;
-//! - [`integrate`] and [`events`]: an adaptive Dormand-Prince 5(4) integrator with
-//!   dense output and event location.
+//! - [`integrate`] and [`events`]: adaptive Dormand-Prince 8(5,3) and 5(4) integrators
+//!   with dense output and event location.
 
 pub mod boundary;
 pub mod charmat;

@@ -119,6 +119,7 @@ fn issue3_simulate_writes_a_trajectory_that_reads_back() {
         serde_json::from_str(&meta("drillsweep.params").unwrap()).unwrap();
     assert_eq!(params["omega0"], 4.0);
     assert_eq!(meta("drillsweep.modes").as_deref(), Some("16"));
+    assert_eq!(meta("drillsweep.method").as_deref(), Some("dop853"));
     assert_eq!(meta("param.w0").as_deref(), Some("30000"));
     let schema = builder.schema().clone();
     let mut expected = vec!["t".to_string()];

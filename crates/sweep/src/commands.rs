@@ -221,6 +221,10 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
                 serde_json::to_string(&report.perturbation).expect("perturbation serializes"),
             ),
             ("drillsweep.rtol".to_string(), opts.rtol.to_string()),
+            (
+                "drillsweep.method".to_string(),
+                opts.method.as_str().to_string(),
+            ),
             ("drillsweep.horizon".to_string(), opts.horizon.to_string()),
             (
                 "drillsweep.sample_dt".to_string(),

@@ -1,0 +1,524 @@
+//! What each chart shows, picked from a file: the grids, events, boundary points and
+//! convergence series, with notes on what was chosen.
+
+use super::*;
+
+/// The first event at a grid point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Event {
+    /// The bit bounced before it stuck.
+    BounceFirst,
+    /// The bit stuck before it bounced.
+    StickFirst,
+    /// Neither within the horizon.
+    None,
+    /// The simulation failed.
+    Failed,
+    /// The point's parameters are invalid (no simulation).
+    InvalidParams,
+}
+
+impl Event {
+    /// Every category, in legend order.
+    pub const ALL: [Event; 5] = [
+        Event::BounceFirst,
+        Event::StickFirst,
+        Event::None,
+        Event::Failed,
+        Event::InvalidParams,
+    ];
+
+    /// The category of a row from its `status` and `outcome` columns.
+    pub fn of(status: Option<&str>, outcome: Option<&str>) -> Event {
+        match (status, outcome) {
+            (Some("invalid_params"), _) => Event::InvalidParams,
+            (_, Some("bounce_first")) => Event::BounceFirst,
+            (_, Some("stick_first")) => Event::StickFirst,
+            (_, Some("none")) => Event::None,
+            _ => Event::Failed,
+        }
+    }
+
+    /// The label used in the files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Event::BounceFirst => "bounce_first",
+            Event::StickFirst => "stick_first",
+            Event::None => "none",
+            Event::Failed => "failed",
+            Event::InvalidParams => "invalid_params",
+        }
+    }
+
+    /// Its colour (Okabe-Ito orange and blue for the two events, pale green for none,
+    /// black for failed, grey for invalid parameters).
+    pub fn colour(self) -> RGBColor {
+        match self {
+            Event::BounceFirst => RGBColor(230, 159, 0),
+            Event::StickFirst => RGBColor(0, 114, 178),
+            Event::None => RGBColor(204, 235, 197),
+            Event::Failed => RGBColor(0, 0, 0),
+            Event::InvalidParams => RGBColor(170, 170, 170),
+        }
+    }
+}
+
+/// Direction of a boundary point, for colours.
+pub(super) fn direction_colour(d: &str) -> RGBColor {
+    match d {
+        "destabilising" => RGBColor(178, 24, 43),
+        "stabilising" => RGBColor(33, 102, 172),
+        _ => RGBColor(90, 90, 90),
+    }
+}
+
+/// A boundary read from a lobes file, in (rad/s, kN).
+#[derive(Debug, Clone, Default)]
+pub(super) struct Boundary {
+    /// Curves of Hopf points (direction, points).
+    pub(super) curves: Vec<(String, Vec<(f64, f64)>)>,
+    /// Double Hopf points.
+    pub(super) double_hopf: Vec<(f64, f64)>,
+    /// N of the file (0 when unknown).
+    pub(super) modes: BTreeSet<u32>,
+    pub(super) params: BTreeMap<String, f64>,
+    pub(super) name: String,
+}
+
+pub(super) fn read_boundary(t: &Table, flag: &'static str) -> Result<Boundary> {
+    for c in required(Kind::Lobes) {
+        if !t.has(c) {
+            return Err(Error::Flag {
+                flag,
+                value: t.path.display().to_string(),
+                rule: format!("not a `drillsweep lobes` file: no column `{c}`"),
+            });
+        }
+    }
+    let om = t.f64s_required("omega0")?;
+    let w0 = t.f64s_required("w0")?;
+    let kind = t.strs("kind")?;
+    let dir = t.strs("direction")?;
+    let mut hopf = Vec::new();
+    let mut dh = Vec::new();
+    for i in 0..om.len() {
+        let p = (om[i], w0[i] / 1e3);
+        if kind[i].as_deref() == Some("double_hopf") {
+            dh.push(p);
+        } else {
+            hopf.push((p.0, p.1, dir[i].clone().unwrap_or_default()));
+        }
+    }
+    let span = hopf.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max)
+        - hopf.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    // Neighbouring Omega0 values only are joined; 15 % of the W0 span keeps the steep
+    // sides of a lobe in one curve.
+    let curves = link_curves(&hopf, (span * 0.15).max(1e-9));
+    Ok(Boundary {
+        curves,
+        double_hopf: dh,
+        modes: t.distinct_modes()?,
+        params: t.params(),
+        name: t.parameter_set(),
+    })
+}
+
+/// The stability map to draw.
+pub(super) struct StabilityChart {
+    pub(super) grid: GridMap<f64>,
+    pub(super) scale: Diverging,
+    /// Boundary from a lobes file, or the grid's zero contour.
+    pub(super) boundary: Option<Boundary>,
+    pub(super) contour: Vec<[(f64, f64); 2]>,
+    pub(super) missing: usize,
+}
+
+pub(super) struct EventsChart {
+    pub(super) grid: GridMap<Event>,
+    pub(super) counts: BTreeMap<Event, usize>,
+    pub(super) frontier: Vec<(String, Vec<(f64, f64)>)>,
+    pub(super) frontier_points: usize,
+}
+
+pub(super) struct ConvergenceChart {
+    pub(super) series: Vec<(String, Vec<(f64, f64)>)>,
+    pub(super) quantity: &'static str,
+}
+
+pub(super) enum ChartData {
+    Stability(StabilityChart),
+    Events(EventsChart),
+    Convergence(ConvergenceChart),
+    Lobes(Boundary),
+}
+
+/// The N to map: `--modes` (which must be in the file) or the largest.
+pub(super) fn pick_modes(
+    t: &Table,
+    want: Option<u32>,
+    notes: &mut Vec<String>,
+) -> Result<(u32, String)> {
+    let all = t.distinct_modes()?;
+    let list = all
+        .iter()
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let n = match want {
+        Some(n) if all.contains(&n) => n,
+        Some(n) => {
+            return Err(Error::Flag {
+                flag: "--modes",
+                value: n.to_string(),
+                rule: format!("the file holds N = {list} only"),
+            })
+        }
+        None => *all.iter().next_back().ok_or_else(|| Error::Flag {
+            flag: "FILE",
+            value: t.path.display().to_string(),
+            rule: "has no rows: nothing to plot".into(),
+        })?,
+    };
+    let label = if all.len() > 1 {
+        let how = if want.is_some() {
+            "--modes"
+        } else {
+            "the largest; --modes picks another"
+        };
+        notes.push(format!("the file holds N = {list}; mapped N = {n} ({how})"));
+        format!("N = {n} (of {list})")
+    } else {
+        format!("N = {n}")
+    };
+    Ok((n, label))
+}
+
+pub(super) fn grid_err(t: &Table) -> impl Fn(String) -> Error + '_ {
+    move |m| Error::Parquet {
+        path: t.path.clone(),
+        message: m,
+    }
+}
+
+pub(super) fn stability_chart(
+    t: &Table,
+    a: &PlotArgs,
+    notes: &mut Vec<String>,
+) -> Result<(ChartData, String)> {
+    let (n, nlabel) = pick_modes(t, a.modes, notes)?;
+    let modes = t.modes()?;
+    let om = t.f64s_required("omega0")?;
+    let w0 = t.f64s_required("w0")?;
+    let sa = t.f64s("spectral_abscissa")?;
+    let pts: Vec<(f64, f64, Option<f64>)> = (0..om.len())
+        .filter(|&i| modes[i] == n)
+        .map(|i| (om[i], w0[i], sa[i].filter(|v| v.is_finite())))
+        .collect();
+    let grid = GridMap::from_points(&pts).map_err(grid_err(t))?;
+    let missing = grid.values.iter().filter(|v| v.is_none()).count();
+    let scale = Diverging::fit(grid.values.iter().flatten().copied(), a.scale);
+    let (boundary, contour) = match &a.boundary {
+        Some(p) => {
+            let bt = Table::read(p)?;
+            let b = read_boundary(&bt, "--boundary")?;
+            let diff = param_differences(&t.params(), &b.params);
+            if !diff.is_empty() {
+                notes.push(format!(
+                    "--boundary {} has other base parameters than the map: {}",
+                    p.display(),
+                    diff.join(", ")
+                ));
+            }
+            if !b.modes.is_empty() && !b.modes.contains(&n) {
+                notes.push(format!(
+                    "--boundary {} is for N = {:?}, the map for N = {n}",
+                    p.display(),
+                    b.modes
+                ));
+            }
+            (Some(b), vec![])
+        }
+        None => (None, zero_contour(&grid)),
+    };
+    let title = format!("Stability map: {}, {nlabel}", t.parameter_set());
+    Ok((
+        ChartData::Stability(StabilityChart {
+            grid,
+            scale,
+            boundary,
+            contour,
+            missing,
+        }),
+        title,
+    ))
+}
+
+pub(super) fn events_chart(
+    t: &Table,
+    a: &PlotArgs,
+    notes: &mut Vec<String>,
+) -> Result<(ChartData, String)> {
+    let (n, nlabel) = pick_modes(t, a.modes, notes)?;
+    let modes = t.modes()?;
+    let om = t.f64s_required("omega0")?;
+    let w0 = t.f64s_required("w0")?;
+    let status = t.strs("status")?;
+    let outcome = t.strs("outcome")?;
+    let pts: Vec<(f64, f64, Option<Event>)> = (0..om.len())
+        .filter(|&i| modes[i] == n)
+        .map(|i| {
+            (
+                om[i],
+                w0[i],
+                Some(Event::of(status[i].as_deref(), outcome[i].as_deref())),
+            )
+        })
+        .collect();
+    let grid = GridMap::from_points(&pts).map_err(grid_err(t))?;
+    let mut counts = BTreeMap::new();
+    for e in grid.values.iter().flatten() {
+        *counts.entry(*e).or_insert(0) += 1;
+    }
+    let (mut frontier, mut frontier_points) = (vec![], 0);
+    if let Some(p) = &a.frontier {
+        let ft = Table::read(p)?;
+        for c in ["omega0", "w0_low", "w0_high", "outcome_low", "outcome_high"] {
+            if !ft.has(c) {
+                return Err(Error::Flag {
+                    flag: "--frontier",
+                    value: p.display().to_string(),
+                    rule: format!("not a `drillsweep frontier` file: no column `{c}`"),
+                });
+            }
+        }
+        let fo = ft.f64s_required("omega0")?;
+        let lo = ft.f64s_required("w0_low")?;
+        let hi = ft.f64s_required("w0_high")?;
+        let ol = ft.strs("outcome_low")?;
+        let oh = ft.strs("outcome_high")?;
+        let fm = ft.modes()?;
+        let pts: Vec<(f64, f64, String)> = (0..fo.len())
+            .filter(|&i| fm[i] == n || fm[i] == 0)
+            .map(|i| {
+                let key = format!(
+                    "{} | {}",
+                    ol[i].as_deref().unwrap_or("?"),
+                    oh[i].as_deref().unwrap_or("?")
+                );
+                (fo[i], (lo[i] + hi[i]) / 2e3, key)
+            })
+            .collect();
+        if pts.len() < fo.len() {
+            notes.push(format!(
+                "--frontier: {} of {} points are for another N",
+                fo.len() - pts.len(),
+                fo.len()
+            ));
+        }
+        let sim_diff = simulation_differences(
+            t.meta("drillsweep.spec").unwrap_or(""),
+            ft.meta("drillsweep.spec").unwrap_or(""),
+        );
+        if !sim_diff.is_empty() {
+            notes.push(format!(
+                "--frontier {} was simulated with another [simulation]: {}",
+                p.display(),
+                sim_diff.join(", ")
+            ));
+        }
+        let diff = param_differences(&t.params(), &ft.params());
+        if !diff.is_empty() {
+            notes.push(format!(
+                "--frontier {} has other base parameters than the map: {}",
+                p.display(),
+                diff.join(", ")
+            ));
+        }
+        frontier_points = pts.len();
+        let span = (grid.ys.last().copied().unwrap_or(0.0)
+            - grid.ys.first().copied().unwrap_or(0.0))
+            / 1e3;
+        frontier = link_curves(&pts, (span * 0.1).max(1e-9));
+    }
+    let title = format!("First event: {}, {nlabel}", t.parameter_set());
+    Ok((
+        ChartData::Events(EventsChart {
+            grid,
+            counts,
+            frontier,
+            frontier_points,
+        }),
+        title,
+    ))
+}
+
+/// A sweep row for the convergence plot: W0 (N), Omega0 (rad/s), N, rightmost_re (1/s),
+/// rightmost_error (1/s).
+pub type ConvergenceRow = (f64, f64, u32, Option<f64>, Option<f64>);
+/// One convergence line: its (W0 in N, Omega0 in rad/s) and its (N, value in 1/s)
+/// points in increasing N.
+pub type ConvergenceSeries = ((f64, f64), Vec<(f64, f64)>);
+
+/// The convergence series: per (W0, Omega0) point, (N, rightmost_error) for every N
+/// with a positive finite error; when no point has two such values, |rightmost_re(N) -
+/// rightmost_re(N_max)| for N < N_max instead. Returns the series and what they show.
+pub fn convergence_series(rows: &[ConvergenceRow]) -> (Vec<ConvergenceSeries>, &'static str) {
+    type Entry = (u32, Option<f64>, Option<f64>);
+    let mut by: BTreeMap<(u64, u64), Vec<Entry>> = BTreeMap::new();
+    for &(w0, om, n, re, err) in rows {
+        by.entry((w0.to_bits(), om.to_bits()))
+            .or_default()
+            .push((n, re, err));
+    }
+    let key = |k: &(u64, u64)| (f64::from_bits(k.0), f64::from_bits(k.1));
+    let ok = |v: &f64| v.is_finite() && *v > 0.0;
+    let mut errs: Vec<ConvergenceSeries> = by
+        .iter()
+        .map(|(k, v)| {
+            let mut s: Vec<(f64, f64)> = v
+                .iter()
+                .filter_map(|&(n, _, e)| e.filter(ok).map(|e| (n as f64, e)))
+                .collect();
+            s.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (key(k), s)
+        })
+        .filter(|(_, s)| s.len() >= 2)
+        .collect();
+    if !errs.is_empty() {
+        errs.sort_by(|a, b| a.0 .0.total_cmp(&b.0 .0).then(a.0 .1.total_cmp(&b.0 .1)));
+        return (errs, "rightmost_error: |Galerkin root - det Δ root| (1/s)");
+    }
+    let mut diffs: Vec<ConvergenceSeries> = by
+        .iter()
+        .filter_map(|(k, v)| {
+            let (nmax, remax) = v
+                .iter()
+                .filter_map(|&(n, re, _)| re.filter(|r| r.is_finite()).map(|r| (n, r)))
+                .max_by_key(|p| p.0)?;
+            let mut s: Vec<(f64, f64)> = v
+                .iter()
+                .filter(|p| p.0 < nmax)
+                .filter_map(|&(n, re, _)| re.map(|r| (n as f64, (r - remax).abs())))
+                .filter(|p| ok(&p.1))
+                .collect();
+            s.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (s.len() >= 2).then(|| (key(k), s))
+        })
+        .collect();
+    diffs.sort_by(|a, b| a.0 .0.total_cmp(&b.0 .0).then(a.0 .1.total_cmp(&b.0 .1)));
+    (diffs, "|rightmost_re(N) - rightmost_re(N_max)| (1/s)")
+}
+
+pub(super) fn convergence_chart(t: &Table, a: &PlotArgs) -> Result<(ChartData, String)> {
+    if a.modes.is_some() {
+        return Err(Error::Flag {
+            flag: "--modes",
+            value: a.modes.unwrap_or(0).to_string(),
+            rule: "a convergence plot shows every N; --modes is for --kind stability or events"
+                .into(),
+        });
+    }
+    let all = t.distinct_modes()?;
+    if all.len() < 2 {
+        return Err(Error::Flag {
+            flag: "--kind",
+            value: "convergence".into(),
+            rule: format!(
+                "needs several N, the file holds N = {} only",
+                all.iter()
+                    .map(|n| n.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        });
+    }
+    let modes = t.modes()?;
+    let om = t.f64s_required("omega0")?;
+    let w0 = t.f64s_required("w0")?;
+    let re = t.f64s("rightmost_re")?;
+    let err = t.f64s("rightmost_error")?;
+    let rows: Vec<_> = (0..om.len())
+        .map(|i| (w0[i], om[i], modes[i], re[i], err[i]))
+        .collect();
+    let (series, quantity) = convergence_series(&rows);
+    if series.is_empty() {
+        return Err(Error::Parquet {
+            path: t.path.clone(),
+            message: "no (W0, Omega0) point has a positive rightmost_error or a change of rightmost_re at two N or more: nothing to draw on log axes".into(),
+        });
+    }
+    let series = series
+        .into_iter()
+        .map(|((w, o), s)| {
+            (
+                format!("W0 {} kN, Ω0 {} rad/s", short(w / 1e3), short(o)),
+                s,
+            )
+        })
+        .collect();
+    let list = all
+        .iter()
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let title = format!("Convergence in N: {}, N = {list}", t.parameter_set());
+    Ok((
+        ChartData::Convergence(ConvergenceChart { series, quantity }),
+        title,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn convergence_uses_errors_then_falls_back_to_changes() {
+        let mut rows = Vec::new();
+        for &n in &[4u32, 8, 16, 32] {
+            let e = 1.0 / (n * n) as f64;
+            rows.push((20e3, 4.0, n, Some(-0.1 + e), Some(e)));
+            rows.push((30e3, 4.0, n, Some(0.2 + e), None));
+        }
+        let (s, q) = convergence_series(&rows);
+        assert!(q.starts_with("rightmost_error"));
+        assert_eq!(s.len(), 1);
+        assert_eq!(s[0].0, (20e3, 4.0));
+        assert_eq!(s[0].1.len(), 4);
+        assert_eq!(s[0].1[0], (4.0, 1.0 / 16.0));
+        let no_err: Vec<_> = rows.iter().map(|r| (r.0, r.1, r.2, r.3, None)).collect();
+        let (s, q) = convergence_series(&no_err);
+        assert!(q.starts_with("|rightmost_re"));
+        assert_eq!(s.len(), 2);
+        // N = 4, 8, 16 against N_max = 32.
+        assert_eq!(s[0].1.len(), 3);
+        assert!((s[0].1[0].1 - (1.0 / 16.0 - 1.0 / 1024.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn events_from_status_and_outcome() {
+        assert_eq!(
+            Event::of(Some("ok"), Some("bounce_first")),
+            Event::BounceFirst
+        );
+        assert_eq!(
+            Event::of(Some("ok"), Some("stick_first")),
+            Event::StickFirst
+        );
+        assert_eq!(Event::of(Some("ok"), Some("none")), Event::None);
+        assert_eq!(Event::of(Some("failed"), Some("failed")), Event::Failed);
+        assert_eq!(Event::of(Some("failed"), None), Event::Failed);
+        assert_eq!(
+            Event::of(Some("invalid_params"), None),
+            Event::InvalidParams
+        );
+        let colours: BTreeSet<(u8, u8, u8)> = Event::ALL
+            .iter()
+            .map(|e| {
+                let c = e.colour();
+                (c.0, c.1, c.2)
+            })
+            .collect();
+        assert_eq!(colours.len(), Event::ALL.len());
+    }
+}

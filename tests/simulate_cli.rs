@@ -183,7 +183,7 @@ fn issue3_simulate_writes_a_trajectory_that_reads_back() {
 
 #[test]
 fn issue3_simulate_bad_flags_exit_2_with_one_line() {
-    let cases: [&[&str]; 7] = [
+    let cases: [&[&str]; 9] = [
         &[
             "simulate",
             "--w0",
@@ -194,11 +194,14 @@ fn issue3_simulate_bad_flags_exit_2_with_one_line() {
             "0.01",
         ],
         &["simulate", "--w0", "30000", "--rtol", "0"],
-        &["simulate", "--w0", "30000", "--horizon=-1"],
+        // Negative numbers reach validation with or without `=`.
+        &["simulate", "--w0", "30000", "--horizon", "-1"],
         &["simulate", "--w0", "30000", "--sample-dt", "0.1"],
         &["simulate", "--w0", "30000", "--dw", "-20"],
         &["simulate", "--w0", "1000"],
         &["simulate", "--w0", "30000", "--method", "rk45"],
+        &["simulate", "--w0", "-30000"],
+        &["simulate", "--w0", "30000", "--rtol", "-1e-8"],
     ];
     let expect = [
         "--eigenvector",
@@ -208,6 +211,8 @@ fn issue3_simulate_bad_flags_exit_2_with_one_line() {
         "bit speed",
         "w0",
         "dopri5",
+        "w0",
+        "rtol",
     ];
     for (args, word) in cases.iter().zip(expect) {
         let o = drillsweep(args);
@@ -233,4 +238,27 @@ fn issue3_simulate_bad_flags_exit_2_with_one_line() {
     assert_eq!(j["perturbation"]["kind"], "eigenvector");
     assert_eq!(j["perturbation"]["eigenvector"], 1e-4);
     assert!(j["outcome"] == "bounce_first" || j["outcome"] == "stick_first");
+}
+
+/// Negative values in scientific notation (`--dv -1e-3`) are values, not flags; a flag
+/// where a number belongs is an invalid number.
+#[test]
+fn negative_numbers_in_scientific_notation_are_values() {
+    let o = drillsweep(&[
+        "simulate",
+        "--w0",
+        "30000",
+        "--horizon",
+        "1",
+        "--dv",
+        "-1e-3",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["perturbation"]["dv"].as_f64(), Some(-1e-3));
+    let o = drillsweep(&["simulate", "--w0", "30000", "--dv", "--json"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("'--json'") && err.contains("--dv"), "{err}");
 }

@@ -125,10 +125,10 @@ pub struct SlurmArgs {
 #[derive(Debug, Clone, Args)]
 pub struct PointArgs {
     /// Weight on bit W0 (N).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub w0: Option<f64>,
     /// Top-drive speed Omega0 (rad/s).
-    #[arg(long, value_name = "RAD_PER_S")]
+    #[arg(long, value_name = "RAD_PER_S", allow_hyphen_values = true)]
     pub omega0: Option<f64>,
     /// Number of Galerkin modes N (state dimension N + 4).
     #[arg(long, default_value_t = 16, value_name = "N")]
@@ -193,7 +193,12 @@ pub struct StabilityArgs {
     #[command(flatten)]
     pub point: PointArgs,
     /// A verified root with Re > TOL (1/s) counts as unstable.
-    #[arg(long, default_value_t = 1e-9, value_name = "TOL")]
+    #[arg(
+        long,
+        default_value_t = 1e-9,
+        value_name = "TOL",
+        allow_hyphen_values = true
+    )]
     pub tolerance: f64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
@@ -207,25 +212,35 @@ pub struct SimulateArgs {
     #[command(flatten)]
     pub point: PointArgs,
     /// Initial axial speed offset dv (m/s).
-    #[arg(long, value_name = "M_PER_S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M_PER_S", allow_hyphen_values = true)]
     pub dv: Option<f64>,
     /// Initial bit speed offset dw (rad/s).
-    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "RAD_PER_S", allow_hyphen_values = true)]
     pub dw: Option<f64>,
     /// Initial axial position offset dx (m, positive downward).
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub dx: Option<f64>,
     /// Start along the real part of the leading eigenvector instead, scaled so that
     /// max(|dx|, a |dtheta|) = AMPLITUDE * c0 (-). Conflicts with --dx, --dv, --dw.
-    #[arg(long, value_name = "AMPLITUDE", allow_negative_numbers = true,
+    #[arg(long, value_name = "AMPLITUDE", allow_hyphen_values = true,
           conflicts_with_all = ["dx", "dv", "dw"])]
     pub eigenvector: Option<f64>,
     /// End time of the run (s).
-    #[arg(long, default_value_t = 100.0, value_name = "S")]
+    #[arg(
+        long,
+        default_value_t = 100.0,
+        value_name = "S",
+        allow_hyphen_values = true
+    )]
     pub horizon: f64,
     /// Relative tolerance of the integrator (the absolute one, relative to the state
     /// scales c0, V0, c0/a, V0/a, is the same number).
-    #[arg(long, default_value_t = 1e-8, value_name = "RTOL")]
+    #[arg(
+        long,
+        default_value_t = 1e-8,
+        value_name = "RTOL",
+        allow_hyphen_values = true
+    )]
     pub rtol: f64,
     /// The Runge-Kutta pair: dop853 (Dormand-Prince 8(5,3), 7th-order dense output) or
     /// dopri5 (5(4), 4th-order dense output).
@@ -239,6 +254,6 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "PATH")]
     pub trajectory: Option<PathBuf>,
     /// Trajectory sampling interval (s); needs --trajectory. Default 0.01 s.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub sample_dt: Option<f64>,
 }

@@ -127,8 +127,8 @@ pub struct SimOptions {
     pub event_tol: f64,
     /// Largest step as a fraction of the blade-passing delay `tau0` (-), in `(0, 1]`.
     /// It keeps a contact that opens and closes within one step visible to the
-    /// probes of the event locator; the stability limit of the surface modes is
-    /// usually smaller.
+    /// probes of the event locator. The stability limit of the surface modes is
+    /// smaller from N = 8 up; at N = 4 this cap sets the step of both methods.
     pub h_max_tau0: f64,
     /// The Runge-Kutta pair: `dop853` (the default) or `dopri5`.
     pub method: Method,

@@ -9,8 +9,8 @@
 //! which is evaluated only on acceptance), three more when the continuous extension is
 //! needed. Its stability region reaches about 6.0 along the imaginary axis (1.0 for
 //! 5(4)), which is what matters for the weakly damped surface modes of the drill-string
-//! model: per right-hand side it allows a 1.6 times longer step there
-//! (`stability_reach_along_the_imaginary_axis` below).
+//! model, just left of that axis: at the stability limit there it needs 1.6 times fewer
+//! right-hand sides than 5(4) (`stability_reach_along_the_imaginary_axis` below).
 //!
 //! The continuous extension costs three stages, so it is built lazily: the event scan
 //! first bounds the cubic Hermite part (the first four coefficients, free), widened by

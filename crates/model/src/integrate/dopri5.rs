@@ -251,4 +251,53 @@ mod tests {
         let e: f64 = E1 + E3 + E4 + E5 + E6 + E7;
         assert!(e.abs() < 1e-16, "error weights must sum to 0: {e}");
     }
+
+    /// The stability region of the 5th-order solution reaches |z| = 1.0 on the
+    /// imaginary axis and 1.9 at 90.64 degrees, the direction of the fastest NW2013
+    /// surface modes at N = 16 (8(5,3): 6.0 for both; see its test of the same name).
+    #[test]
+    fn stability_reach_along_the_imaginary_axis() {
+        let a: [&[f64]; 6] = [
+            &[],
+            &[A21],
+            &[A31, A32],
+            &[A41, A42, A43],
+            &[A51, A52, A53, A54],
+            &[A61, A62, A63, A64, A65],
+        ];
+        let b = [A71, 0.0, A73, A74, A75, A76];
+        let r = |zr: f64, zi: f64| {
+            let mut k = [(0.0f64, 0.0f64); 6];
+            for i in 0..6 {
+                let (mut sr, mut si) = (1.0, 0.0);
+                for (j, &aij) in a[i].iter().enumerate() {
+                    sr += aij * k[j].0;
+                    si += aij * k[j].1;
+                }
+                k[i] = (zr * sr - zi * si, zr * si + zi * sr);
+            }
+            let (mut rr, mut ri) = (1.0, 0.0);
+            for i in 0..6 {
+                rr += b[i] * k[i].0;
+                ri += b[i] * k[i].1;
+            }
+            rr.hypot(ri)
+        };
+        let reach = |deg: f64| {
+            let (c, s) = (deg.to_radians().cos(), deg.to_radians().sin());
+            let (mut last, mut x) = (0.0, 0.0f64);
+            while x < 5.0 {
+                x += 1e-3;
+                if r(x * c, x * s) <= 1.0 + 1e-12 {
+                    last = x;
+                } else if x > 0.5 {
+                    break;
+                }
+            }
+            last
+        };
+        let (imag, nw) = (reach(90.0), reach(90.64));
+        assert!((0.95..1.05).contains(&imag), "{imag}");
+        assert!((1.85..1.95).contains(&nw), "{nw}");
+    }
 }

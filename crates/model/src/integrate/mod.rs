@@ -4,7 +4,7 @@
 //! Step control and the initial step (`hinit`) follow E. Hairer, S. P. Norsett,
 //! G. Wanner, *Solving Ordinary Differential Equations I*, 2nd ed., Springer 1993,
 //! sec. II.4-II.6 and II.10, and their codes `dopri5.f` and `dop853.f`. Events are
-//! located by [`crate::events`] on the continuous extension ([`dense`]). Integration
+//! located by [`crate::events`] on the continuous extension (module `dense`). Integration
 //! runs forward in time only.
 
 // Loops index up to eight parallel slices; iterator zips would obscure the tableau.

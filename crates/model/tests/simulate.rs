@@ -763,3 +763,33 @@ fn issue3_lazy_dense_output_changes_no_result() {
     }
     assert!(saved > 0, "the lazy extension saved no work");
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// The lazy continuous extension of dop853 changes no result on random points
+    /// either (events, final state and step sequence; see the test above).
+    #[test]
+    fn issue3_lazy_dense_output_is_exact_on_random_points(
+        w0 in 8e3f64..80e3,
+        omega0 in 2.0f64..40.0,
+        n in 4usize..24,
+        dv in 0.001f64..0.5,
+        rtol_exp in 6i32..11,
+    ) {
+        let m = model(w0, omega0, n);
+        let mut sim = Simulator::new(n);
+        let mut go = |lazy_dense: bool| {
+            let o = SimOptions {
+                horizon: 5.0,
+                rtol: 10f64.powi(-rtol_exp),
+                lazy_dense,
+                ..SimOptions::default()
+            };
+            let r = sim.run(&m, &Perturbation::speeds(dv, 0.0), &o, None).unwrap();
+            let bits: Vec<u64> = sim.state().iter().map(|v| v.to_bits()).collect();
+            (r.outcome, r.termination, r.stats.accepted, r.stats.rejected, sim.events().to_vec(), bits)
+        };
+        let (full, lazy) = (go(false), go(true));
+        proptest::prop_assert_eq!(lazy, full);
+    }
+}

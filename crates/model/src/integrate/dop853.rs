@@ -32,9 +32,10 @@ use super::{all_finite, Core, Options, Scheme, System};
 /// and a grazing edge) by building the full extension on every step and comparing the
 /// two decisions: not one step was cleared with margin 1 that the full extension
 /// would not have cleared, so 4 leaves a factor of 4. `Options::lazy_dense = false`
-/// builds the full extension on every step instead, and the test
-/// `issue3_lazy_dense_output_changes_no_result` checks that both give the same events
-/// and states.
+/// builds the full extension on every step instead. The tests
+/// `issue3_lazy_dense_output_changes_no_result` (11 chosen runs) and
+/// `issue3_lazy_dense_output_is_exact_on_random_points` (64 random points in CI; 2000
+/// passed once by hand) check that both give the same events, states and steps.
 pub const HERMITE_MARGIN: f64 = 4.0;
 
 const C2: f64 = 0.526001519587677318785587544488e-01;

@@ -125,11 +125,12 @@ pub struct SimOptions {
     pub max_steps: u64,
     /// Width of the final root bracket of an event (s), in `(0, 1e-6]`.
     pub event_tol: f64,
-    /// Largest step as a fraction of the blade-passing delay `tau0` (-), in `(0, 1]`.
-    /// It keeps a contact that opens and closes within one step visible to the
-    /// probes of the event locator. The stability limit of the surface modes is
-    /// smaller from N = 8 up; at N = 4 this cap sets the step of both methods.
-    pub h_max_tau0: f64,
+    /// Largest step as a fraction of the blade-passing delay `tau0` (-), in `(0, 1]`;
+    /// `None` takes the method's default ([`default_h_max_tau0`]). It keeps a contact
+    /// that opens and closes within one step visible to the probes of the event
+    /// locator. The stability limit of the surface modes is usually smaller; it is not
+    /// at small N and high Omega0.
+    pub h_max_tau0: Option<f64>,
     /// The Runge-Kutta pair: `dop853` (the default) or `dopri5`.
     pub method: Method,
     /// For `dop853`: build the 7th-order continuous extension (three more right-hand
@@ -148,7 +149,7 @@ impl Default for SimOptions {
             sample_dt: None,
             max_steps: 10_000_000,
             event_tol: 1e-12,
-            h_max_tau0: 0.25,
+            h_max_tau0: None,
             method: Method::default(),
             lazy_dense: true,
         }
@@ -194,8 +195,10 @@ impl SimOptions {
         if !(self.event_tol.is_finite() && self.event_tol > 0.0 && self.event_tol <= 1e-6) {
             return bad("event_tol", self.event_tol, "must be in (0, 1e-6] (s)");
         }
-        if !(self.h_max_tau0.is_finite() && self.h_max_tau0 > 0.0 && self.h_max_tau0 <= 1.0) {
-            return bad("h_max_tau0", self.h_max_tau0, "must be in (0, 1]");
+        if let Some(f) = self.h_max_tau0 {
+            if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+                return bad("h_max_tau0", f, "must be in (0, 1]");
+            }
         }
         Ok(())
     }
@@ -203,6 +206,17 @@ impl SimOptions {
     /// The absolute tolerance actually used (-).
     pub fn atol_or_default(&self) -> f64 {
         self.atol.unwrap_or(self.rtol)
+    }
+}
+
+/// The default step cap of [`SimOptions::h_max_tau0`] (-): `tau0 / 4` for dopri5 and
+/// `tau0` for dop853. With the default event probes (3 and 15 per step,
+/// [`Method::default_event_probes`]) both keep the probes at most `tau0 / 16` apart
+/// when the cap binds; dop853's longer stability reach then pays off at small N too.
+pub fn default_h_max_tau0(method: Method) -> f64 {
+    match method {
+        Method::Dopri5 => 0.25,
+        Method::Dop853 => 1.0,
     }
 }
 
@@ -769,7 +783,10 @@ impl Simulator {
         let io = Options {
             rtol: opts.rtol,
             atol: opts.atol_or_default(),
-            h_max: opts.h_max_tau0 * model.derived.tau0,
+            h_max: opts
+                .h_max_tau0
+                .unwrap_or_else(|| default_h_max_tau0(opts.method))
+                * model.derived.tau0,
             max_steps: opts.max_steps,
             event_tol: opts.event_tol,
             method: opts.method,

@@ -662,9 +662,7 @@ fn solve_with<M: Scheme, S: System>(
                 partial = true;
             }
             _ => {
-                m.build_dense(c, sys, t, t_new, h, y);
-                stats.rhs_calls += M::DENSE_RHS;
-                if !m.dense_is_finite(c) {
+                if !full_dense(m, c, sys, (t, t_new, h), y, &mut stats) {
                     return out(t, Termination::NonFinite { t }, stats);
                 }
             }
@@ -695,9 +693,7 @@ fn solve_with<M: Scheme, S: System>(
                 // the incomplete extension returns exactly (theta = 1).
                 probes = 0;
             } else {
-                m.build_dense(c, sys, t, t_new, h, y);
-                stats.rhs_calls += M::DENSE_RHS;
-                if !m.dense_is_finite(c) {
+                if !full_dense(m, c, sys, (t, t_new, h), y, &mut stats) {
                     return out(t, Termination::NonFinite { t }, stats);
                 }
                 partial = false;
@@ -723,8 +719,9 @@ fn solve_with<M: Scheme, S: System>(
                 // y still holds the step's initial state here. (An incomplete
                 // extension never reaches this point: a hit means it was not cleared,
                 // and then the full one was built above.)
-                m.build_dense(c, sys, t, t_new, h, y);
-                stats.rhs_calls += M::DENSE_RHS;
+                if !full_dense(m, c, sys, (t, t_new, h), y, &mut stats) {
+                    return out(t, Termination::NonFinite { t }, stats);
+                }
             }
             if let Some(s) = sampler.as_mut() {
                 s.emit(t_star, &c.dense, &mut c.y_tmp, observer);
@@ -764,6 +761,23 @@ fn solve_with<M: Scheme, S: System>(
         t = t_new;
         h = h_next;
     }
+}
+
+/// Builds the full continuous extension of the accepted step `(t, t_new, h)` (s) from
+/// its initial state y and counts its right-hand sides; false when its extra stages are
+/// not finite.
+#[inline(always)]
+fn full_dense<M: Scheme, S: System>(
+    m: &mut M,
+    c: &mut Core,
+    sys: &S,
+    (t, t_new, h): (f64, f64, f64),
+    y: &[f64],
+    stats: &mut Stats,
+) -> bool {
+    m.build_dense(c, sys, t, t_new, h, y);
+    stats.rhs_calls += M::DENSE_RHS;
+    m.dense_is_finite(c)
 }
 
 /// Hairer's `hinit`: an explicit Euler step probes the second derivative so that the

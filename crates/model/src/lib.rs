@@ -8,11 +8,14 @@
 //! - [`system`]: the switched vector field and its Jacobian;
 //! - [`charmat`]: the exact characteristic matrix of the linearised delay equation;
 //! - [`stability`]: Galerkin eigenvalues, their verification and the stability verdict;
+//! - [`criticality`]: the first Lyapunov coefficient at a Hopf point of the Galerkin ODE,
+//!   the verdict (super-, subcritical, degenerate) and the amplitude law of the cycle;
 //! - [`integrate`] and [`events`]: adaptive Dormand-Prince 8(5,3) and 5(4) integrators
 //!   with dense output and event location.
 
 pub mod boundary;
 pub mod charmat;
+pub mod criticality;
 pub mod events;
 pub mod galerkin;
 pub mod integrate;

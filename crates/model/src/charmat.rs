@@ -209,6 +209,192 @@ impl CharMatrix {
     }
 }
 
+/// `det Delta` and its derivative at one point, with bounds of their rounding errors
+/// (used by the certified root count, [`crate::count`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Eval {
+    /// `det Delta(l)`.
+    pub f: C64,
+    /// `d det Delta / dl`.
+    pub df: C64,
+    /// A bound of the rounding error of `f` (same units): 64 machine epsilons times
+    /// the sum of the magnitudes of its terms plus `|l|` times those of `df` (the phase
+    /// `l tau0` of the exponential is itself rounded, relative to `|l|`).
+    pub slack_f: f64,
+    /// Likewise for `df`.
+    pub slack_df: f64,
+}
+
+/// The relative rounding factor of [`Eval`]'s slacks: 64 machine epsilons is
+/// generous for the dozen operations of each term.
+const SLACK: f64 = 64.0 * f64::EPSILON;
+
+impl CharMatrix {
+    /// `det Delta(l)`, its derivative and their rounding bounds.
+    #[inline]
+    pub fn eval(&self, l: C64) -> Eval {
+        // exp(-l tau0) by hand: its modulus is needed too.
+        let m = (-l.re * self.tau0).exp();
+        let (sn, cs) = (l.im * self.tau0).sin_cos();
+        let e_m = C64::new(m * cs, -m * sn);
+        let e = C64::new(1.0 - e_m.re, -e_m.im);
+        let px = (l * self.mass + self.c_a) * l + self.ka;
+        let dpx = l * (2.0 * self.mass) + self.c_a;
+        let pt = (l * self.inertia + self.c_t) * l + self.kt;
+        let dpt = l * (2.0 * self.inertia) + self.c_t;
+        let kc = self.k_cut;
+        let kd = self.k_torque * self.lead;
+        let mix = pt * kc - px * kd;
+        let dmix = dpt * kc - dpx * kd;
+        let f = px * pt + e * mix;
+        let de = e_m * self.tau0;
+        let df = dpx * pt + px * dpt + de * mix + e * dmix;
+        // Magnitude bounds from |l| (cheaper than the moduli, and never smaller).
+        let r = l.norm_sqr().sqrt();
+        let apx = (self.mass * r + self.c_a) * r + self.ka;
+        let apt = (self.inertia * r + self.c_t) * r + self.kt;
+        let adpx = 2.0 * self.mass * r + self.c_a;
+        let adpt = 2.0 * self.inertia * r + self.c_t;
+        let ae = 1.0 + m;
+        let amix = kc * apt + kd * apx;
+        let admix = kc * adpt + kd * adpx;
+        let size_f = apx * apt + ae * amix;
+        let size_df = adpx * apt + apx * adpt + self.tau0 * m * amix + ae * admix;
+        Eval {
+            f,
+            df,
+            slack_f: SLACK * (size_f + r * size_df),
+            slack_df: SLACK * size_df * (1.0 + r * self.tau0),
+        }
+    }
+
+    /// The value `G(l) = (p_x p_t + mix) / mix` that `exp(-l tau0)` must take at a
+    /// root (`mix = k_c p_t - k_q lead p_x`): `det Delta = mix (G - exp(-l tau0))`.
+    pub fn chain_target(&self, l: C64) -> C64 {
+        let px = (l * self.mass + self.c_a) * l + self.ka;
+        let pt = (l * self.inertia + self.c_t) * l + self.kt;
+        let mix = pt * self.k_cut - px * (self.k_torque * self.lead);
+        (px * pt + mix) / mix
+    }
+
+    /// Undamped natural frequencies (rad/s): torsional `sqrt(K_t / I)`, axial
+    /// `sqrt(K_a / M)`, and axial with the regenerative stiffness `k_c E` for `E = 1,
+    /// 1.5, 2` (the range of `|1 - exp(-i omega tau0)|` that matters).
+    pub fn natural_frequencies(&self) -> [f64; 5] {
+        [
+            (self.kt / self.inertia).sqrt(),
+            (self.ka / self.mass).sqrt(),
+            ((self.ka + self.k_cut) / self.mass).sqrt(),
+            ((self.ka + 1.5 * self.k_cut) / self.mass).sqrt(),
+            ((self.ka + 2.0 * self.k_cut) / self.mass).sqrt(),
+        ]
+    }
+
+    /// The real root of the small-delay expansion `K_a K_t + l tau0 mix(0)` (1/s): a
+    /// start for the slow real root of long delays; `None` when `mix(0) <= 0`.
+    pub fn slow_real_seed(&self) -> Option<f64> {
+        let mix0 = self.kt * self.k_cut - self.ka * self.k_torque * self.lead;
+        (mix0 > 0.0).then(|| -self.ka * self.kt / (self.tau0 * mix0))
+    }
+
+    /// The energies `((K_a + M |l|^2) |X|^2, (K_t + I |l|^2) |Theta|^2)` of the null
+    /// vector of `Delta(l)` (J per unit amplitude squared): which of axial and
+    /// torsional motion a root is.
+    pub fn null_energies(&self, l: C64) -> (f64, f64) {
+        let (x, th) = self.null_vector(l);
+        let l2 = l.norm_sqr();
+        (
+            (self.ka + self.mass * l2) * x.norm_sqr(),
+            (self.kt + self.inertia * l2) * th.norm_sqr(),
+        )
+    }
+
+    /// `exp(-s tau0)`: the bound of `|exp(-l tau0)|` for `Re l >= s`.
+    #[inline]
+    pub fn decay_bound(&self, s: f64) -> f64 {
+        (-s * self.tau0).exp()
+    }
+
+    /// An upper bound of `|d^2 det Delta / dl^2|` over every `l` with `|l| <= r` and
+    /// `Re l >= s`, from the closed form term by term:
+    ///
+    /// ```text
+    /// f'' = p_x'' p_t + 2 p_x' p_t' + p_x p_t'' - tau0^2 e mix + 2 tau0 e mix' + E mix''
+    /// ```
+    ///
+    /// with `e = exp(-l tau0)`, `|e| <= exp(-s tau0)`, `|E| <= 1 + exp(-s tau0)`,
+    /// `|p_x| <= M r^2 + C_a r + K_a`, `|p_x'| <= 2 M r + C_a`, `p_x'' = 2 M` (likewise
+    /// for `p_t`), `mix = k_c p_t - k_q lead p_x`.
+    pub fn second_derivative_bound(&self, r: f64, s: f64) -> f64 {
+        self.second_derivative_bound_e(r, self.decay_bound(s))
+    }
+
+    /// [`CharMatrix::second_derivative_bound`] with `eb = exp(-s tau0)` given.
+    #[inline]
+    pub fn second_derivative_bound_e(&self, r: f64, eb: f64) -> f64 {
+        let big_e = 1.0 + eb;
+        let px = (self.mass * r + self.c_a) * r + self.ka;
+        let dpx = 2.0 * self.mass * r + self.c_a;
+        let pt = (self.inertia * r + self.c_t) * r + self.kt;
+        let dpt = 2.0 * self.inertia * r + self.c_t;
+        let kd = self.k_torque * self.lead;
+        let mix = self.k_cut * pt + kd * px;
+        let dmix = self.k_cut * dpt + kd * dpx;
+        let ddmix = 2.0 * (self.k_cut * self.inertia + kd * self.mass);
+        let t = self.tau0;
+        2.0 * self.mass * pt
+            + 2.0 * dpx * dpt
+            + 2.0 * self.inertia * px
+            + eb * (t * t * mix + 2.0 * t * dmix)
+            + big_e * ddmix
+    }
+
+    /// A radius `R` (1/s) such that `det Delta` has no root with `Re l >= sigma` and
+    /// `|l| >= R`, with the margin `q` in (0, 1) (see [`crate::count`] for the
+    /// derivation): the smallest `R` found by bisection with
+    /// `(1 + exp(-sigma tau0)) (k_c / d_x(R) + k_q lead / d_t(R)) <= q`, where
+    /// `d_x(r) = M r^2 - C_a r - K_a` and `d_t(r) = I r^2 - C_t r - K_t` are lower
+    /// bounds of `|p_x|` and `|p_t|` at `|l| = r`, taken beyond both of their roots.
+    pub fn radius_bound(&self, sigma: f64, q: f64) -> f64 {
+        let big_e = 1.0 + (-sigma * self.tau0).exp();
+        let kd = self.k_torque * self.lead;
+        let root = |a: f64, b: f64, c: f64| (b + (b * b + 4.0 * a * c).sqrt()) / (2.0 * a);
+        let r0 = root(self.mass, self.c_a, self.ka).max(root(self.inertia, self.c_t, self.kt));
+        let h = |r: f64| {
+            let dx = (self.mass * r - self.c_a) * r - self.ka;
+            let dt = (self.inertia * r - self.c_t) * r - self.kt;
+            if dx <= 0.0 || dt <= 0.0 {
+                f64::INFINITY
+            } else {
+                big_e * (self.k_cut / dx + kd / dt)
+            }
+        };
+        // h decreases beyond r0, from +inf to 0. Since d_x(r) < M r^2 and d_t(r) < I
+        // r^2, h(r) > q at r_est = sqrt(E (k_c / M + k_q lead / I) / q): bracket from
+        // there.
+        let r_est = (big_e * (self.k_cut / self.mass + kd / self.inertia) / q).sqrt();
+        let lo0 = r0.max(r_est);
+        let (mut lo, mut hi) = (lo0, 1.25 * lo0.max(1.0));
+        while !(h(hi) <= q) {
+            lo = hi;
+            hi *= 2.0;
+            if !hi.is_finite() {
+                return f64::INFINITY;
+            }
+        }
+        // A radius 1 % too large costs 1 % more walk; bisect to that.
+        while hi - lo > 1e-2 * hi {
+            let mid = 0.5 * (lo + hi);
+            if h(mid) <= q {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        hi
+    }
+}
+
 struct Parts {
     e: C64,
     de: C64,

@@ -7,15 +7,20 @@
 //! - [`galerkin`]: the projection matrices, one set per N;
 //! - [`system`]: the switched vector field and its Jacobian;
 //! - [`charmat`]: the exact characteristic matrix of the linearised delay equation;
+//! - [`count`]: the certified number of its roots right of a line (argument principle);
+//! - [`locate`]: every root right of a line, found by Newton and certified by the count;
 //! - [`stability`]: Galerkin eigenvalues, their verification and the stability verdict;
 //! - [`integrate`] and [`events`]: adaptive Dormand-Prince 8(5,3) and 5(4) integrators
 //!   with dense output and event location.
 
 pub mod boundary;
 pub mod charmat;
+pub mod count;
 pub mod events;
 pub mod galerkin;
 pub mod integrate;
+pub mod locate;
+pub mod modeshape;
 pub mod params;
 pub mod simulate;
 pub mod stability;

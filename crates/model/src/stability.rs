@@ -1,19 +1,72 @@
-//! Linear stability of the steady cutting state (MODEL.md section 4).
+//! Linear stability of the steady cutting state (MODEL.md section 4), certified on the
+//! exact characteristic equation.
 //!
-//! The Galerkin Jacobian's eigenvalues (faer, sequential) are candidates. Each one is
-//! Newton-polished on the exact `det Delta` ([`CharMatrix`]); it is *verified* when
-//! Newton converges to a root within the verification radius of where it started,
-//! and that distance is its error. The others are *spurious* (the high-frequency
-//! surface modes of the Galerkin model that are no physics). Stability is read from
-//! the verified roots only, with an explicit tolerance on the real part.
+//! Two methods ([`StabilityMethod`]):
+//!
+//! - `galerkin` (the default): the Galerkin Jacobian's eigenvalues (faer, sequential)
+//!   are candidates. Each one is Newton-polished on the exact `det Delta`
+//!   ([`CharMatrix`]); it is *verified* when Newton converges to a root within the
+//!   verification radius of where it started, and that distance is its error. The
+//!   others are *spurious* (the high-frequency surface modes of the Galerkin model that
+//!   are no physics).
+//! - `exact`: no eigenproblem; the roots come from `det Delta` alone (closed-form
+//!   seeds and Newton, [`crate::locate`]), so the answer does not depend on N.
+//!
+//! Either way the verdict follows the exact count ([`crate::count`]): the known roots
+//! are certified by one argument-principle count on a line `sigma_c` just left of the
+//! rightmost known root (or at the tolerance, whichever is further left), and roots the
+//! count finds but the candidates missed are located on `det Delta` (from the spurious
+//! candidates, then by subdividing the region with counts) and reported with source
+//! `exact`. `stable` and `n_unstable` are then exact, and so is the rightmost root.
+//! When the roots cannot be certified (a contour within round-off of a root, a nearly
+//! multiple root), the status is [`StabilityStatus::Uncertified`] and there is no
+//! verdict: never `stable` while a counted root has `Re > tolerance`.
 
 use crate::charmat::{CharMatrix, C64};
-use crate::system::{Model, Phase, A1, B, THETA, V, W, X};
+use crate::locate::{
+    certify, exact_roots, Certification, ExactRoot, ExactStats, LocateFailure, Locator,
+};
+use crate::modeshape::{classify, exact_eigenvector, exact_kind};
+use crate::params::{Derived, Params};
+use crate::system::{Model, Phase};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
 use faer::{Col, Mat, Par, Spec};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+
+/// How the characteristic roots are found.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StabilityMethod {
+    /// Eigenvalues of the Galerkin Jacobian, verified on `det Delta` and certified by
+    /// the exact count.
+    #[default]
+    Galerkin,
+    /// Roots of `det Delta` alone (count, locate, polish), independent of N.
+    Exact,
+}
+
+impl StabilityMethod {
+    /// The name used by `--method` and `[stability] method`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StabilityMethod::Galerkin => "galerkin",
+            StabilityMethod::Exact => "exact",
+        }
+    }
+}
+
+impl std::str::FromStr for StabilityMethod {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "galerkin" => Ok(StabilityMethod::Galerkin),
+            "exact" => Ok(StabilityMethod::Exact),
+            _ => Err("must be \"galerkin\" (Galerkin eigenvalues certified by the exact count) or \"exact\" (det Delta alone)".into()),
+        }
+    }
+}
 
 /// Options of a stability analysis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -32,6 +85,8 @@ pub struct StabilityOptions {
     pub newton_tol: f64,
     /// Newton iteration limit per candidate.
     pub newton_max_iter: u32,
+    /// How the roots are found.
+    pub method: StabilityMethod,
 }
 
 impl Default for StabilityOptions {
@@ -41,6 +96,7 @@ impl Default for StabilityOptions {
             verify_radius: 0.25,
             newton_tol: 1e-14,
             newton_max_iter: 30,
+            method: StabilityMethod::Galerkin,
         }
     }
 }
@@ -96,6 +152,27 @@ impl RootKind {
     }
 }
 
+/// Where a root comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RootSource {
+    /// A Galerkin eigenvalue (polished on `det Delta` when verified).
+    Galerkin,
+    /// Located on `det Delta` alone: exact mode, or a root the Galerkin spectrum
+    /// missed that the count found.
+    Exact,
+}
+
+impl RootSource {
+    /// The label used in tables and JSON.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RootSource::Galerkin => "galerkin",
+            RootSource::Exact => "exact",
+        }
+    }
+}
+
 /// One characteristic root.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Root {
@@ -103,19 +180,22 @@ pub struct Root {
     pub re: f64,
     /// Imaginary part (rad/s), likewise.
     pub im: f64,
-    /// The Galerkin eigenvalue's real part (1/s).
+    /// The Galerkin eigenvalue's real part (1/s); NaN for a root of source `exact`.
     pub galerkin_re: f64,
-    /// The Galerkin eigenvalue's imaginary part (rad/s).
+    /// The Galerkin eigenvalue's imaginary part (rad/s); NaN for source `exact`.
     pub galerkin_im: f64,
-    /// Whether Newton on `det Delta` confirmed a true root nearby.
+    /// Whether the value is a true root of `det Delta` (always, for source `exact`).
     pub verified: bool,
     /// Distance (1/s) between the Galerkin eigenvalue and the polished root, or, for a
-    /// spurious root, how far Newton got before it stopped.
+    /// spurious root, how far Newton got before it stopped; for source `exact`, the
+    /// last Newton step (the error to first order).
     pub error: f64,
     /// Relative residual of `det Delta` at `(re, im)`.
     pub residual: f64,
-    /// Where the Galerkin eigenvector's energy lies.
+    /// Where the eigenvector's energy lies (for source `exact`: the null vector's).
     pub kind: RootKind,
+    /// Where the root comes from.
+    pub source: RootSource,
 }
 
 /// How the analysis of one point ended; a failure is a value, not an error.
@@ -126,8 +206,12 @@ pub enum StabilityStatus {
     Converged,
     /// The eigenvalue iteration did not converge (or the Jacobian was not finite).
     EigenNoConvergence,
-    /// No candidate could be verified, so there is no verdict (raise N).
+    /// No candidate could be verified, so there is no verdict (raise N). Not produced
+    /// since the exact count locates missing roots itself; kept for old files.
     NoVerifiedRoot,
+    /// The roots could not be certified by the exact count (see
+    /// [`Stability::failure`]), so there is no verdict.
+    Uncertified,
 }
 
 impl StabilityStatus {
@@ -137,6 +221,7 @@ impl StabilityStatus {
             StabilityStatus::Converged => "converged",
             StabilityStatus::EigenNoConvergence => "eigen_no_convergence",
             StabilityStatus::NoVerifiedRoot => "no_verified_root",
+            StabilityStatus::Uncertified => "uncertified",
         }
     }
 }
@@ -145,22 +230,44 @@ impl StabilityStatus {
 /// [`Workspace`] (see [`Workspace::roots`]) so that a sweep allocates nothing per point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Stability {
-    /// How the analysis ended.
+    /// How the analysis ended; only `converged` carries a verdict.
     pub status: StabilityStatus,
-    /// `n_unstable == 0` (and a verdict exists).
+    /// `n_unstable == 0`, certified (false without a verdict).
     pub stable: bool,
-    /// Number of verified roots with `Re > tolerance`, conjugates counted separately.
+    /// Number of roots with `Re > tolerance`, conjugates counted separately, by the
+    /// exact count (0 without a verdict).
     pub n_unstable: usize,
-    /// Largest real part among verified roots (1/s); NaN without a verdict.
+    /// The rightmost root's real part (1/s), certified; NaN without a verdict.
     pub spectral_abscissa: f64,
-    /// The verified root with the largest real part (`im >= 0` of a pair).
+    /// The verified root with the largest real part (`im >= 0` of a pair); without a
+    /// verdict, the best one known.
     pub rightmost: Option<Root>,
-    /// Number of verified roots.
+    /// Number of verified roots (source `exact` included).
     pub n_verified: usize,
     /// Number of spurious roots.
     pub n_spurious: usize,
     /// The tolerance used (1/s).
     pub tolerance: f64,
+    /// Roots with `Re > tolerance` by the argument principle, independent of N; `None`
+    /// when the count itself failed (a root within round-off of the line).
+    pub n_unstable_exact: Option<usize>,
+    /// Whether the located roots account for every root the count finds (then
+    /// `status` is `converged`).
+    pub certified: bool,
+    /// Every root with `Re > complete_right_of` (1/s) is in [`Workspace::roots`]
+    /// (NaN when not certified); it is at most the tolerance, just left of the
+    /// rightmost root.
+    pub complete_right_of: f64,
+    /// How the roots were found.
+    pub method: StabilityMethod,
+    /// Why the roots are not certified.
+    #[serde(skip)]
+    pub failure: Option<LocateFailure>,
+    /// A number of Galerkin modes whose spectrum would resolve the missing roots, when
+    /// not certified in the `galerkin` method (see [`suggested_modes`]).
+    pub suggested_modes: Option<usize>,
+    /// The work of the exact count, the Newton polishes and the subdivision.
+    pub work: ExactStats,
 }
 
 /// faer's eigen parameters for these matrices: the multishift QR with aggressive early
@@ -171,6 +278,18 @@ pub fn evd_params() -> Spec<EvdParams, f64> {
     let mut p: Spec<EvdParams, f64> = Default::default();
     p.schur.blocking_threshold = 40;
     p
+}
+
+/// A number of Galerkin modes that resolves the roots of a delay `tau0` (s) up to
+/// frequency `omega` (rad/s): the Galerkin eigenvalues of a regenerative root chain
+/// converge once `N >= 2 |omega| tau0` or so (measured, see BENCHMARKS.md), with
+/// `N / tau0 >= 12` per second besides; rounded up to a power of two, at most
+/// [`crate::params::MAX_MODES`].
+pub fn suggested_modes(tau0: f64, omega: f64) -> usize {
+    let need = (2.0 * omega.abs() * tau0).max(12.0 * tau0).max(4.0);
+    (need.ceil() as usize)
+        .next_power_of_two()
+        .min(crate::params::MAX_MODES)
 }
 
 /// Reusable buffers for stability analyses at one N. One per thread; after the first
@@ -185,6 +304,9 @@ pub struct Workspace {
     params: Spec<EvdParams, f64>,
     roots: Vec<Root>,
     order: Vec<usize>,
+    loc: Locator,
+    extra: Vec<C64>,
+    last: Option<(Params, Derived)>,
 }
 
 impl Workspace {
@@ -207,8 +329,11 @@ impl Workspace {
             vecs: Mat::zeros(dim, dim),
             mem: MemBuffer::new(req),
             params,
-            roots: Vec::with_capacity(dim),
+            roots: Vec::with_capacity(dim + 8),
             order: Vec::with_capacity(dim),
+            loc: Locator::new(),
+            extra: Vec::with_capacity(dim),
+            last: None,
         }
     }
 
@@ -218,17 +343,33 @@ impl Workspace {
     }
 
     /// The roots of the last analysis, rightmost first (by real part, then `im >= 0`
-    /// before its conjugate). Verified and spurious roots are interleaved in that order.
+    /// before its conjugate). Verified and spurious roots are interleaved in that order;
+    /// roots of source `exact` are among them.
     pub fn roots(&self) -> &[Root] {
         &self.roots
     }
 
-    /// The Galerkin eigenvector of `root` (one of [`Workspace::roots`] of the last
-    /// analysis), written as real and imaginary parts into `re` and `im` (length
-    /// N + 4, state order of [`crate::system`]). Returns false if `root` is not one of
-    /// the last analysis's roots. The vector is as faer returns it (unit 2-norm of the
-    /// packed real pair, arbitrary phase).
+    /// The eigenvector of `root` (one of [`Workspace::roots`] of the last analysis),
+    /// written as real and imaginary parts into `re` and `im` (length N + 4, state
+    /// order of [`crate::system`]). For a Galerkin root, the Galerkin eigenvector as
+    /// faer returns it (unit 2-norm of the packed real pair, arbitrary phase); for a
+    /// root of source `exact`, the Galerkin state of the exact eigenfunction
+    /// ([`exact_eigenvector`]). Returns false if `root` is not one of the last
+    /// analysis's roots.
     pub fn eigenvector(&self, root: &Root, re: &mut [f64], im: &mut [f64]) -> bool {
+        if root.source == RootSource::Exact {
+            let known = self.roots.iter().any(|r| r == root);
+            return match (&self.last, known) {
+                (Some((p, d)), true) => {
+                    exact_eigenvector(p, d, self.dim - 4, C64::new(root.re, root.im), re, im);
+                    true
+                }
+                _ => false,
+            };
+        }
+        if self.last.is_none() || self.s_re.nrows() != self.dim {
+            return false;
+        }
         let n = self.dim;
         let mut k = 0;
         while k < n {
@@ -252,16 +393,54 @@ impl Workspace {
         false
     }
 
-    /// The Jacobian at the steady state, as filled by the last analysis (row, column).
+    /// The Jacobian at the steady state, as filled by the last `galerkin` analysis
+    /// (row, column).
     pub fn jacobian(&self) -> &Mat<f64> {
         &self.jac
     }
 
-    /// Analyses the steady state of `model`.
+    /// Analyses the steady state of `model` with `opts.method`.
     ///
     /// # Panics
-    /// If `model.dim()` differs from the workspace's dimension.
+    /// In the `galerkin` method, if `model.dim()` differs from the workspace's
+    /// dimension.
     pub fn analyze(&mut self, model: &Model, opts: &StabilityOptions) -> Stability {
+        self.roots.clear();
+        self.last = Some((model.params, model.derived));
+        let cm = CharMatrix::new(model);
+        let mut work = ExactStats::default();
+        let cert = match opts.method {
+            StabilityMethod::Galerkin => match self.galerkin_candidates(model, &cm, opts) {
+                Some(()) => self.certify_candidates(&cm, opts, &mut work),
+                None => {
+                    let n = crate::count::count_right_of(&cm, opts.tolerance, &mut work.count);
+                    let mut s = self.verdict(&cm, opts, work, uncertain(None));
+                    s.status = StabilityStatus::EigenNoConvergence;
+                    s.failure = None;
+                    s.n_unstable_exact = n.ok().map(|c| c.roots);
+                    return s;
+                }
+            },
+            StabilityMethod::Exact => {
+                let c = exact_roots(&cm, opts.tolerance, &mut self.loc, &mut work);
+                let from = c.certified.unwrap_or(f64::NEG_INFINITY);
+                self.push_located(&cm, from);
+                c
+            }
+        };
+        self.roots
+            .sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
+        self.verdict(&cm, opts, work, cert)
+    }
+
+    /// The Galerkin eigenvalues, polished and labelled, into `self.roots`; `None` when
+    /// the eigenvalue iteration fails.
+    fn galerkin_candidates(
+        &mut self,
+        model: &Model,
+        cm: &CharMatrix,
+        opts: &StabilityOptions,
+    ) -> Option<()> {
         assert_eq!(model.dim(), self.dim, "workspace built for another N");
         let n = self.dim;
         let mut u = [0.0; 4 + crate::params::MAX_MODES];
@@ -269,20 +448,8 @@ impl Workspace {
         model.steady_state_into(u);
         let jac = &mut self.jac;
         model.jacobian(Phase::Cutting, u, |i, j, v| jac[(i, j)] = v);
-
-        self.roots.clear();
-        let no_verdict = |status| Stability {
-            status,
-            stable: false,
-            n_unstable: 0,
-            spectral_abscissa: f64::NAN,
-            rightmost: None,
-            n_verified: 0,
-            n_spurious: 0,
-            tolerance: opts.tolerance,
-        };
         let stack = MemStack::new(&mut self.mem);
-        let ok = evd::evd_real(
+        evd::evd_real(
             self.jac.as_ref(),
             self.s_re.as_diagonal_mut(),
             self.s_im.as_diagonal_mut(),
@@ -291,12 +458,8 @@ impl Workspace {
             Par::Seq,
             stack,
             self.params,
-        );
-        if ok.is_err() {
-            return no_verdict(StabilityStatus::EigenNoConvergence);
-        }
-
-        let cm = CharMatrix::new(model);
+        )
+        .ok()?;
         let mut k = 0;
         while k < n {
             let (re, im) = (self.s_re[k], self.s_im[k]);
@@ -304,7 +467,7 @@ impl Workspace {
             // parts of the eigenvector in columns k, k+1.
             let pair = im != 0.0 && k + 1 < n;
             let kind = classify(model, &self.vecs, k, pair, C64::new(re, im));
-            let root = polish(&cm, C64::new(re, im.abs()), kind, opts);
+            let root = polish(cm, C64::new(re, im.abs()), kind, opts);
             self.roots.push(root);
             if pair {
                 self.roots.push(Root {
@@ -318,39 +481,139 @@ impl Workspace {
             }
         }
         dedupe(&mut self.roots, &mut self.order);
-        self.roots
-            .sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
+        Some(())
+    }
 
-        let mut n_unstable = 0;
-        let mut n_verified = 0;
-        let mut rightmost: Option<Root> = None;
-        for r in &self.roots {
-            if !r.verified {
-                continue;
-            }
-            n_verified += 1;
-            if r.re > opts.tolerance {
-                n_unstable += 1;
-            }
-            if rightmost.is_none() && r.im >= 0.0 {
-                rightmost = Some(*r);
+    /// Certifies the verified candidates with the exact count; roots it finds that the
+    /// candidates missed (from the spurious candidates as starts, or by subdivision)
+    /// are added with source `exact`.
+    fn certify_candidates(
+        &mut self,
+        cm: &CharMatrix,
+        opts: &StabilityOptions,
+        work: &mut ExactStats,
+    ) -> Certification {
+        self.loc.clear();
+        self.extra.clear();
+        for r in self.roots.iter().filter(|r| r.im >= 0.0) {
+            if r.verified {
+                self.loc.add(ExactRoot {
+                    root: C64::new(r.re, r.im),
+                    step: r.error,
+                    residual: r.residual,
+                });
+            } else {
+                self.extra.push(C64::new(r.galerkin_re, r.galerkin_im));
             }
         }
-        let Some(rm) = rightmost else {
-            let mut s = no_verdict(StabilityStatus::NoVerifiedRoot);
-            s.n_spurious = self.roots.len();
-            return s;
-        };
-        Stability {
-            status: StabilityStatus::Converged,
-            stable: n_unstable == 0,
-            n_unstable,
-            spectral_abscissa: rm.re,
-            rightmost: Some(rm),
+        let known = self.loc.roots().len();
+        let cert = certify(cm, opts.tolerance, &mut self.loc, &self.extra, work);
+        if self.loc.roots().len() > known {
+            self.push_located(cm, f64::NEG_INFINITY);
+        }
+        cert
+    }
+
+    /// Adds the located roots with `Re > from` that are not among `self.roots` yet, with
+    /// source `exact` (both members of a pair).
+    fn push_located(&mut self, cm: &CharMatrix, from: f64) {
+        for e in self.loc.roots() {
+            let z = e.root;
+            if !(z.re > from) {
+                continue;
+            }
+            let known = self.roots.iter().any(|r| {
+                r.verified
+                    && (C64::new(r.re, r.im) - z).norm()
+                        <= crate::locate::SAME_ROOT * z.norm().max(1.0)
+            });
+            if known {
+                continue;
+            }
+            let root = Root {
+                re: z.re,
+                im: z.im,
+                galerkin_re: f64::NAN,
+                galerkin_im: f64::NAN,
+                verified: true,
+                error: e.step,
+                residual: e.residual,
+                kind: exact_kind(cm, z),
+                source: RootSource::Exact,
+            };
+            self.roots.push(root);
+            if z.im > 0.0 {
+                self.roots.push(Root { im: -z.im, ..root });
+            }
+        }
+    }
+
+    /// The verdict from the sorted roots and the certification.
+    fn verdict(
+        &self,
+        cm: &CharMatrix,
+        opts: &StabilityOptions,
+        work: ExactStats,
+        cert: Certification,
+    ) -> Stability {
+        let n_verified = self.roots.iter().filter(|r| r.verified).count();
+        let rightmost = self
+            .roots
+            .iter()
+            .find(|r| r.verified && r.im >= 0.0)
+            .copied();
+        let mut s = Stability {
+            status: StabilityStatus::Uncertified,
+            stable: false,
+            n_unstable: 0,
+            spectral_abscissa: f64::NAN,
+            rightmost,
             n_verified,
             n_spurious: self.roots.len() - n_verified,
             tolerance: opts.tolerance,
+            n_unstable_exact: cert.n_unstable,
+            certified: false,
+            complete_right_of: f64::NAN,
+            method: opts.method,
+            failure: None,
+            suggested_modes: None,
+            work,
+        };
+        match (cert.certified, cert.n_unstable, rightmost) {
+            (Ok(sigma), Some(n), Some(rm)) => {
+                s.status = StabilityStatus::Converged;
+                s.stable = n == 0;
+                s.n_unstable = n;
+                s.spectral_abscissa = rm.re;
+                s.certified = true;
+                s.complete_right_of = sigma;
+            }
+            (Err(e), _, _) => s.failure = Some(e),
+            _ => {}
         }
+        if !s.certified && opts.method == StabilityMethod::Galerkin {
+            // The fastest root known right of the tolerance sets the resolution needed.
+            let omega = self
+                .loc
+                .roots()
+                .iter()
+                .filter(|r| r.root.re > opts.tolerance)
+                .map(|r| r.root.im)
+                .fold(0.0, f64::max);
+            s.suggested_modes = Some(suggested_modes(cm.tau0(), omega).max(2 * (self.dim - 4)));
+        }
+        s
+    }
+}
+
+/// A certification that did not happen (the eigenvalue iteration failed first).
+fn uncertain(n: Option<usize>) -> Certification {
+    Certification {
+        n_unstable: n,
+        certified: Err(LocateFailure::Mismatch {
+            found: 0,
+            counted: n.unwrap_or(0),
+        }),
     }
 }
 
@@ -381,6 +644,7 @@ fn polish(cm: &CharMatrix, l0: C64, kind: RootKind, opts: &StabilityOptions) -> 
             cm.relative_residual(l0)
         },
         kind,
+        source: RootSource::Galerkin,
     }
 }
 
@@ -406,77 +670,6 @@ fn dedupe(roots: &mut [Root], order: &mut Vec<usize>) {
                 r.im = r.galerkin_im;
             }
         }
-    }
-}
-
-/// Labels an eigenvector by where its weight lies.
-///
-/// A physical mode's surface is the transport image of the bit's motion: for `e^{lt}`
-/// the linearised PDE gives exactly `Lbar*(s) = -X e^{-l tau0 s} - (d0/2pi) Theta
-/// (1 - e^{-l tau0 s})`. The part of the Galerkin surface that is *not* this image is
-/// the surface's own weight; when it exceeds the image, the mode is `surface`.
-/// Otherwise the axial (`K_a |x|^2 + M |v|^2`) and torsional (`K_t |theta|^2 + I |w|^2`)
-/// energies decide. All integrals are in closed form, so this costs O(N) per root.
-fn classify(model: &Model, vecs: &Mat<f64>, k: usize, pair: bool, l: C64) -> RootKind {
-    let comp = |i: usize| -> C64 {
-        if pair {
-            C64::new(vecs[(i, k)], vecs[(i, k + 1)])
-        } else {
-            C64::new(vecs[(i, k)], 0.0)
-        }
-    };
-    let p = &model.params;
-    let n = model.modes();
-    let (x, th) = (comp(X), comp(THETA));
-    let e_ax = p.ka * x.norm_sqr() + p.mass * comp(V).norm_sqr();
-    let e_tor = p.kt * th.norm_sqr() + p.inertia * comp(W).norm_sqr();
-
-    // Galerkin surface: a0 (1-s) + a1 s + sum b_k sin(k pi s), a0 = -x (cutting).
-    let a0 = -x;
-    let a1 = comp(A1);
-    // Image: D e^{alpha s} + C with alpha = -l tau0.
-    let alpha = -l * model.derived.tau0;
-    let c = -th * (model.derived.d0 / (2.0 * PI));
-    let dd = -x - c;
-    let ex = alpha.exp();
-    let one = C64::new(1.0, 0.0);
-    let (i0, i1) = if alpha.norm() < 1e-4 {
-        (one + alpha / 2.0, C64::new(0.5, 0.0) + alpha / 3.0)
-    } else {
-        (
-            (ex - one) / alpha,
-            (ex * (alpha - one) + one) / (alpha * alpha),
-        )
-    };
-    let two_re = 2.0 * alpha.re;
-    let i_abs = if two_re.abs() < 1e-4 {
-        1.0 + two_re / 2.0
-    } else {
-        (two_re.exp() - 1.0) / two_re
-    };
-    // int |G|^2, int conj(G) Lbar*, int |Lbar*|^2.
-    let alpha2 = alpha * alpha;
-    let mut gg = (a0.norm_sqr() + a1.norm_sqr()) / 3.0 + (a0.conj() * a1).re / 3.0;
-    let mut g_img = a0.conj() * (dd * (i0 - i1) + c * 0.5) + a1.conj() * (dd * i1 + c * 0.5);
-    for kk in 1..n {
-        let b = comp(B + kk - 1);
-        let kp = kk as f64 * PI;
-        let alt = if kk % 2 == 0 { 1.0 } else { -1.0 };
-        gg += 2.0 * (a0.conj() * b).re / kp - 2.0 * alt * (a1.conj() * b).re / kp;
-        gg += b.norm_sqr() / 2.0;
-        // int_0^1 sin(k pi s) e^{alpha s} ds, with the division done as one real one.
-        let z = alpha2 + kp * kp;
-        let s_k = (one - ex * alt) * z.conj() * (kp / z.norm_sqr());
-        g_img += b.conj() * (dd * s_k + c * ((1.0 - alt) / kp));
-    }
-    let img = dd.norm_sqr() * i_abs + 2.0 * (c.conj() * dd * i0).re + c.norm_sqr();
-    let own = (gg - 2.0 * g_img.re + img).max(0.0);
-    if !(own.is_finite() && img.is_finite()) || own > img {
-        RootKind::Surface
-    } else if e_ax >= e_tor {
-        RootKind::Axial
-    } else {
-        RootKind::Torsional
     }
 }
 

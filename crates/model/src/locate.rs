@@ -404,7 +404,8 @@ fn gap(s: f64) -> f64 {
 /// Certifies the roots in `loc` with one count: on the line `sigma_c = min(tolerance,
 /// s - gap)` left of the rightmost known root `s`, the count must equal the known
 /// roots right of it. When it is larger, `extra` starts are tried with Newton, then the
-/// missing roots are located by subdivision ([`Locator::complete`]). Every root with
+/// closed-form seeds ([`Locator::seed`], unless `seeded`), then the missing roots are
+/// located by subdivision ([`Locator::complete`]). Every root with
 /// `Re > sigma_c` is then known, so the number with `Re > tolerance` is exact, and so is
 /// the rightmost root. Without a known root the line moves left (-1, -4, -16, ... 1/s)
 /// until a root turns up.
@@ -413,8 +414,10 @@ pub fn certify(
     tolerance: f64,
     loc: &mut Locator,
     extra: &[C64],
+    seeded: bool,
     stats: &mut ExactStats,
 ) -> Certification {
+    let mut seeded = seeded;
     let mut probe = -1.0;
     let mut last = LocateFailure::NotIsolated {
         at: C64::new(tolerance, 0.0),
@@ -446,6 +449,10 @@ pub fn certify(
                     loc.newton(cm, z, stats);
                 }
             }
+        }
+        if loc.known_right_of(sigma) < c.roots && !seeded {
+            loc.seed(cm, c.radius, stats);
+            seeded = true;
         }
         if let Err(e) = loc.complete_right_of(cm, sigma, c.radius, c.roots, stats) {
             return unstable_by_count(cm, tolerance, loc, e, stats);
@@ -515,7 +522,7 @@ pub fn exact_roots(
     loc.clear();
     let radius = cm.radius_bound(tolerance, crate::count::RADIUS_MARGIN);
     loc.seed(cm, radius, stats);
-    certify(cm, tolerance, loc, &[], stats)
+    certify(cm, tolerance, loc, &[], true, stats)
 }
 
 #[cfg(test)]
@@ -564,7 +571,7 @@ mod tests {
         // Only the slow torsional pair is known: 16 unstable roots are missing.
         loc.newton(&c, C64::new(-0.07, 2.18), &mut st);
         assert_eq!(loc.roots().len(), 1);
-        let out = certify(&c, 1e-9, &mut loc, &[], &mut st);
+        let out = certify(&c, 1e-9, &mut loc, &[], true, &mut st);
         assert_eq!(out.n_unstable, Some(16));
         assert!(out.certified.is_ok());
         assert_eq!(loc.known_right_of(1e-9), 16);
@@ -579,7 +586,7 @@ mod tests {
         let c = cm(30e3, 9.425, 6.0);
         let mut st = ExactStats::default();
         let mut loc = Locator::new();
-        let out = certify(&c, 1e-9, &mut loc, &[], &mut st);
+        let out = certify(&c, 1e-9, &mut loc, &[], true, &mut st);
         assert_eq!(out.n_unstable, Some(0));
         let r = loc.rightmost().unwrap().root;
         assert!((r.re - -0.051701).abs() < 5e-7 && (r.im - 2.185860).abs() < 5e-7);

@@ -507,9 +507,10 @@ impl Workspace {
             }
         }
         let known = self.loc.roots().len();
-        let cert = certify(cm, opts.tolerance, &mut self.loc, &self.extra, work);
+        let cert = certify(cm, opts.tolerance, &mut self.loc, &self.extra, false, work);
         if self.loc.roots().len() > known {
-            self.push_located(cm, f64::NEG_INFINITY);
+            // The roots the count proved missing (all found, if uncertified).
+            self.push_located(cm, cert.certified.unwrap_or(f64::NEG_INFINITY));
         }
         cert
     }

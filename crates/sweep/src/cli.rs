@@ -5,6 +5,7 @@ use crate::error::{Error, Result};
 use clap::{Args, Parser, Subcommand};
 use drillsweep_model::integrate::Method;
 use drillsweep_model::params::validate_modes;
+use drillsweep_model::stability::StabilityMethod;
 use drillsweep_model::Params;
 use std::path::PathBuf;
 
@@ -192,7 +193,7 @@ pub struct StabilityArgs {
     /// The point.
     #[command(flatten)]
     pub point: PointArgs,
-    /// A verified root with Re > TOL (1/s) counts as unstable.
+    /// A root with Re > TOL (1/s) counts as unstable.
     #[arg(
         long,
         default_value_t = 1e-9,
@@ -200,6 +201,11 @@ pub struct StabilityArgs {
         allow_hyphen_values = true
     )]
     pub tolerance: f64,
+    /// How the roots are found: galerkin (the Galerkin eigenvalues, verified on det
+    /// Delta and certified by the exact count) or exact (det Delta alone, independent
+    /// of --modes).
+    #[arg(long, default_value = "galerkin", value_name = "METHOD")]
+    pub method: StabilityMethod,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,

@@ -36,6 +36,7 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<()> {
     let (params, n) = a.point.resolve()?;
     let opts = StabilityOptions {
         tolerance: a.tolerance,
+        method: a.method,
         ..StabilityOptions::default()
     };
     opts.validate().map_err(|rule| Error::Flag {

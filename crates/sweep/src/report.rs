@@ -1,10 +1,11 @@
 //! Serializable reports of single-point commands (`stability`, `simulate`): the JSON
 //! contract and the human-readable tables.
 
+use drillsweep_model::locate::ExactStats;
 use drillsweep_model::simulate::{
     Perturbation, SimEvent, SimOptions, SimResult, SimStats, SimTermination,
 };
-use drillsweep_model::stability::{Root, Stability};
+use drillsweep_model::stability::{Root, Stability, StabilityStatus};
 use drillsweep_model::{Derived, Model, Params};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -43,8 +44,11 @@ pub struct Rightmost {
     pub im: f64,
     /// `axial`, `torsional` or `surface`.
     pub kind: &'static str,
-    /// Distance from the Galerkin eigenvalue to the polished root (1/s).
+    /// Distance from the Galerkin eigenvalue to the polished root (1/s); for source
+    /// `exact`, the last Newton step.
     pub error: f64,
+    /// `galerkin` or `exact` (located on det Delta alone).
+    pub source: &'static str,
 }
 
 /// One eigenvalue of the Galerkin model, polished when verified.
@@ -66,6 +70,8 @@ pub struct Eigenvalue {
     pub galerkin_im: f64,
     /// Relative residual of `det Delta` at `(re, im)`.
     pub residual: f64,
+    /// `galerkin` or `exact` (located on det Delta alone: no Galerkin value).
+    pub source: &'static str,
 }
 
 impl From<&Root> for Eigenvalue {
@@ -79,6 +85,7 @@ impl From<&Root> for Eigenvalue {
             galerkin_re: r.galerkin_re,
             galerkin_im: r.galerkin_im,
             residual: r.residual,
+            source: r.source.as_str(),
         }
     }
 }
@@ -92,17 +99,29 @@ pub struct StabilityReport {
     pub modes: usize,
     /// The steady state.
     pub steady: Steady,
-    /// `converged`, `eigen_no_convergence` or `no_verified_root`.
+    /// `converged`, `uncertified`, `eigen_no_convergence` or `no_verified_root`.
     pub status: &'static str,
-    /// No verified root with Re > tolerance.
-    pub stable: bool,
-    /// Number of verified roots with Re > tolerance.
-    pub n_unstable: usize,
-    /// Largest real part of a verified root (1/s); null without a verdict.
+    /// `galerkin` or `exact`.
+    pub method: &'static str,
+    /// No root with Re > tolerance, certified by the exact count; null without a
+    /// verdict.
+    pub stable: Option<bool>,
+    /// Number of roots with Re > tolerance (conjugates counted); null without a verdict.
+    pub n_unstable: Option<usize>,
+    /// The same number by the argument principle on det Delta, independent of N; null
+    /// when the count could not be made.
+    pub n_unstable_exact: Option<usize>,
+    /// Whether the reported roots account for every root the count finds.
+    pub certified: bool,
+    /// Every root with Re above this line (1/s) is listed; null when not certified.
+    pub complete_right_of: Option<f64>,
+    /// Why there is no verdict, and what would give one; null with a verdict.
+    pub message: Option<String>,
+    /// Largest real part of a root (1/s), certified; null without a verdict.
     pub spectral_abscissa: f64,
     /// The tolerance used (1/s).
     pub tolerance: f64,
-    /// The rightmost verified root; null without a verdict.
+    /// The rightmost verified root (without a verdict: the best one known).
     pub rightmost: Option<Rightmost>,
     /// Number of verified and of spurious roots.
     pub n_verified: usize,
@@ -110,6 +129,36 @@ pub struct StabilityReport {
     pub n_spurious: usize,
     /// All roots, rightmost first.
     pub eigenvalues: Vec<Eigenvalue>,
+    /// The work of the exact count and locator: evaluations of det Delta, contours,
+    /// Newton runs and steps, subdivision boxes.
+    pub work: ExactStats,
+}
+
+/// Why a stability analysis has no verdict, and what would give one (None with a
+/// verdict).
+pub fn stability_message(s: &Stability) -> Option<String> {
+    match s.status {
+        StabilityStatus::Converged => None,
+        StabilityStatus::Uncertified => {
+            let why = s
+                .failure
+                .map_or("the roots are not certified".to_string(), |f| f.to_string());
+            let count = s
+                .n_unstable_exact
+                .map_or("the exact count failed".to_string(), |n| {
+                    format!(
+                        "the exact count finds {n} roots with Re > {:e}",
+                        s.tolerance
+                    )
+                });
+            let fix = match s.suggested_modes {
+                Some(n) => format!("N >= {n} (--modes) or --method exact may resolve them"),
+                None => "the point is within round-off of a root on the tolerance line".into(),
+            };
+            Some(format!("uncertified: {count}, but {why}; {fix}"))
+        }
+        other => Some(format!("no verdict: {}", other.as_str())),
+    }
 }
 
 /// The parameters as an ordered name -> value map.
@@ -120,13 +169,19 @@ pub fn params_map(p: &Params) -> BTreeMap<&'static str, f64> {
 impl StabilityReport {
     /// Builds the report of one analysis.
     pub fn new(model: &Model, s: &Stability, roots: &[Root]) -> Self {
+        let verdict = s.status == StabilityStatus::Converged;
         StabilityReport {
             params: params_map(&model.params),
             modes: model.modes(),
             steady: Steady::from(&model.derived),
             status: s.status.as_str(),
-            stable: s.stable,
-            n_unstable: s.n_unstable,
+            method: s.method.as_str(),
+            stable: verdict.then_some(s.stable),
+            n_unstable: verdict.then_some(s.n_unstable),
+            n_unstable_exact: s.n_unstable_exact,
+            certified: s.certified,
+            complete_right_of: s.certified.then_some(s.complete_right_of),
+            message: stability_message(s),
             spectral_abscissa: s.spectral_abscissa,
             tolerance: s.tolerance,
             rightmost: s.rightmost.map(|r| Rightmost {
@@ -134,10 +189,12 @@ impl StabilityReport {
                 im: r.im,
                 kind: r.kind.as_str(),
                 error: r.error,
+                source: r.source.as_str(),
             }),
             n_verified: s.n_verified,
             n_spurious: s.n_spurious,
             eigenvalues: roots.iter().map(Eigenvalue::from).collect(),
+            work: s.work,
         }
     }
 
@@ -147,39 +204,60 @@ impl StabilityReport {
         let p = &self.params;
         let _ = writeln!(
             o,
-            "W0 = {} N, Omega0 = {} rad/s, N = {} modes",
-            p["w0"], p["omega0"], self.modes
+            "W0 = {} N, Omega0 = {} rad/s, N = {} modes, method {}",
+            p["w0"], p["omega0"], self.modes, self.method
         );
         let _ = writeln!(
             o,
             "steady: d0 = {:.7} m, V0 = {:.6e} m/s, phi_s = {:.6} rad, tau0 = {:.6} s",
             self.steady.d0, self.steady.v0, self.steady.phi_s, self.steady.tau0
         );
-        match (&self.rightmost, self.status) {
-            (Some(r), _) => {
+        match (&self.rightmost, self.stable, self.n_unstable) {
+            (Some(r), Some(stable), Some(n)) => {
                 let _ = writeln!(
                     o,
-                    "verdict: {} ({} unstable, tolerance {:e} 1/s); rightmost {:.6} {} {:.6} i ({}, error {:.1e})",
-                    if self.stable { "STABLE" } else { "UNSTABLE" },
-                    self.n_unstable,
+                    "verdict: {} ({} unstable, tolerance {:e} 1/s, certified by the exact count); rightmost {:.6} {} {:.6} i ({}, {}, error {:.1e})",
+                    if stable { "STABLE" } else { "UNSTABLE" },
+                    n,
                     self.tolerance,
                     r.re,
                     if r.im < 0.0 { "-" } else { "+/-" },
                     r.im.abs(),
                     r.kind,
+                    r.source,
                     r.error
                 );
             }
-            (None, status) => {
-                let _ = writeln!(o, "verdict: none ({status})");
+            _ => {
+                let _ = writeln!(
+                    o,
+                    "verdict: none ({})",
+                    self.message.as_deref().unwrap_or(self.status)
+                );
             }
         }
-        let _ = writeln!(
+        let exact = self
+            .eigenvalues
+            .iter()
+            .filter(|e| e.source == "exact")
+            .count();
+        let _ = write!(
             o,
-            "{} roots: {} verified, {} spurious\n",
+            "{} roots: {} verified, {} spurious",
             self.eigenvalues.len(),
             self.n_verified,
             self.n_spurious
+        );
+        if exact > 0 && self.method == "galerkin" {
+            let _ = write!(
+                o,
+                "; {exact} located on det Delta that the Galerkin spectrum missed"
+            );
+        }
+        let _ = writeln!(
+            o,
+            "; exact count: {} evaluations of det Delta\n",
+            self.work.count.evaluations
         );
         let _ = writeln!(
             o,
@@ -187,16 +265,28 @@ impl StabilityReport {
             "re (1/s)", "im (rad/s)", "status", "error", "kind", "galerkin re", "galerkin im"
         );
         for e in &self.eigenvalues {
+            let status = match (e.verified, e.source) {
+                (true, "exact") => "exact",
+                (true, _) => "verified",
+                _ => "spurious",
+            };
+            let g = |v: f64| {
+                if v.is_finite() {
+                    format!("{v:>14.6}")
+                } else {
+                    format!("{:>14}", "-")
+                }
+            };
             let _ = writeln!(
                 o,
-                "{:>14.6} {:>14.6}  {:<9} {:>9.1e}  {:<10} {:>14.6} {:>14.6}",
+                "{:>14.6} {:>14.6}  {:<9} {:>9.1e}  {:<10} {} {}",
                 e.re,
                 e.im,
-                if e.verified { "verified" } else { "spurious" },
+                status,
                 e.error,
                 e.kind,
-                e.galerkin_re,
-                e.galerkin_im
+                g(e.galerkin_re),
+                g(e.galerkin_im)
             );
         }
         o

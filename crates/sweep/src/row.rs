@@ -4,7 +4,7 @@
 //! `w0`, `omega0` and every other swept parameter, `status`, `message`, `d0`, `phi_s`,
 //! `tau0`; with stability `stable`, `n_unstable`, `spectral_abscissa`, `rightmost_re`,
 //! `rightmost_im`, `rightmost_kind`, `rightmost_error` (plus `stability_status`,
-//! `n_verified`, `n_spurious`); with simulation `outcome`, `first_bounce`,
+//! `n_verified`, `n_spurious`, `n_unstable_exact`, `certified`); with simulation `outcome`, `first_bounce`,
 //! `first_stick`, `n_events`, `termination`, `steps`, `rhs_calls` (plus
 //! `n_bounces`, `rejected_steps`, `t_end`).
 
@@ -42,12 +42,16 @@ impl Status {
 /// The stability columns of a row.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StabilityCols {
-    /// `converged`, `eigen_no_convergence` or `no_verified_root`.
+    /// `converged`, `uncertified`, `eigen_no_convergence` or `no_verified_root`.
     pub status: &'static str,
     /// Verdict (null without one).
     pub stable: Option<bool>,
-    /// Verified roots with Re > tolerance.
+    /// Roots with Re > tolerance, by the exact count (null without a verdict).
     pub n_unstable: Option<u32>,
+    /// Roots with Re > tolerance by the argument principle (null when the count failed).
+    pub n_unstable_exact: Option<u32>,
+    /// Whether the reported roots account for every root the count finds.
+    pub certified: bool,
     /// Largest verified real part (1/s).
     pub spectral_abscissa: Option<f64>,
     /// Rightmost verified root, real part (1/s).
@@ -155,6 +159,8 @@ impl Layout {
                 f("stability_status", DataType::Utf8, true),
                 f("n_verified", DataType::UInt32, true),
                 f("n_spurious", DataType::UInt32, true),
+                f("n_unstable_exact", DataType::UInt32, true),
+                f("certified", DataType::Boolean, true),
             ]);
         }
         let simulation = plan.simulation.is_some();
@@ -262,6 +268,16 @@ impl Layout {
                 rows.iter()
                     .map(|r| s(r).map(|s| s.n_spurious))
                     .collect::<UInt32Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| s(r).and_then(|s| s.n_unstable_exact))
+                    .collect::<UInt32Array>(),
+            ));
+            cols.push(Arc::new(
+                rows.iter()
+                    .map(|r| s(r).map(|s| s.certified))
+                    .collect::<BooleanArray>(),
             ));
         }
         if self.simulation {

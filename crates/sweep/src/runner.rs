@@ -234,10 +234,13 @@ fn compute(
             rightmost_error: rm.map(|r| r.error),
             n_verified: s.n_verified as u32,
             n_spurious: s.n_spurious as u32,
+            n_unstable_exact: s.n_unstable_exact.map(|n| n as u32),
+            certified: s.certified,
         });
         if !verdict {
             row.status = Status::Failed;
-            row.message = Some(format!("stability: {}", s.status.as_str()));
+            let why = crate::report::stability_message(&s).unwrap_or_default();
+            row.message = Some(format!("stability: {}: {why}", s.status.as_str()));
         }
     }
     if let Some(sim) = &plan.simulation {

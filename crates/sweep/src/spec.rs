@@ -106,6 +106,8 @@ pub struct RawStability {
     pub tolerance: Option<Spanned<f64>>,
     /// Verification radius, a fraction of the root-chain spacing `2 pi / tau0`.
     pub verify_radius: Option<Spanned<f64>>,
+    /// How the roots are found: `"galerkin"` (default) or `"exact"`.
+    pub method: Option<Spanned<String>>,
 }
 
 /// `[simulation]`.
@@ -336,6 +338,14 @@ impl SweepSpec {
                             ),
                         ));
                     }
+                }
+                if let Some(m) = &s.method {
+                    o.method = m.get_ref().parse().map_err(|rule| {
+                        cx.err(
+                            Some(m.span()),
+                            format!("`stability.method` = \"{}\": {rule}", m.get_ref()),
+                        )
+                    })?;
                 }
                 Ok(o)
             })
@@ -767,6 +777,25 @@ tolerance = 1e-9
         assert_eq!(plan(""), Method::Dop853);
         assert_eq!(plan("method = \"dopri5\"\n"), Method::Dopri5);
         assert_eq!(plan("method = \"dop853\"\n"), Method::Dop853);
+    }
+
+    #[test]
+    fn stability_method_defaults_to_galerkin_and_is_checked() {
+        use drillsweep_model::stability::StabilityMethod;
+        let plan = |extra: &str| {
+            plan_from_str(&format!("name = \"t\"\n[stability]\n{extra}"))
+                .map(|p| p.stability.unwrap().method)
+        };
+        assert_eq!(plan("").unwrap(), StabilityMethod::Galerkin);
+        assert_eq!(
+            plan("method = \"exact\"\n").unwrap(),
+            StabilityMethod::Exact
+        );
+        let e = plan("method = \"qr\"\n").unwrap_err().to_string();
+        assert!(
+            e.starts_with("line 3") && e.contains("`stability.method` = \"qr\""),
+            "{e}"
+        );
     }
 
     #[test]

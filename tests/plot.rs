@@ -207,7 +207,10 @@ fn issue5_plot_draws_every_kind_as_svg_and_png() {
         "{with_boundary}"
     );
     let s = svg(&d.join("stab-b.svg"));
-    assert!(s.contains("boundary, det Δ (N = 8)"));
+    // The exact diagram has no N: the boundary is bold, the other lobes thin, the
+    // stabilising crossings dashed.
+    assert!(s.contains("boundary, det Δ (exact)"));
+    assert!(s.contains("dashed: stabilising"));
     assert!(!s.contains("zero contour"));
     // A linear colour scale on request.
     ok(

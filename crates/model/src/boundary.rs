@@ -1,6 +1,8 @@
-//! Stability boundaries in the (Omega0, W0) plane: the weights on bit where a verified
-//! root crosses the imaginary axis (Hopf points), refined on the exact `det Delta`,
-//! and the double Hopf points where the critical root changes from one lobe to the next.
+//! Stability boundaries in the (Omega0, W0) plane by scanning: the weights on bit where
+//! a verified root crosses the imaginary axis (Hopf points), refined on the exact
+//! `det Delta`, and the double Hopf points where the critical root changes from one
+//! lobe to the next. `drillsweep lobes` now draws the exact diagram of
+//! [`crate::lobes`] instead; this scan stays as an independent check of it.
 //!
 //! The coarse part uses the Galerkin spectrum (it finds the crossings and labels the
 //! root); the refinement solves `det Delta(i omega; W0) = 0` by Newton in the two real
@@ -76,8 +78,18 @@ pub struct BoundaryPoint {
     /// `|det Delta(i omega)|` relative to the sum of its terms' magnitudes (max of both
     /// pairs for a double Hopf point).
     pub residual: f64,
-    /// Newton iterations of the refinement.
+    /// Newton iterations of the refinement (0 for a point of the closed form).
     pub iterations: u32,
+    /// The lobe (Hopf curve) of `omega`, for a point of the exact lobe diagram
+    /// ([`crate::lobes`]).
+    pub lobe: Option<u32>,
+    /// The lobe of `omega2`, for a double Hopf point of the diagram.
+    pub lobe2: Option<u32>,
+    /// Which continuous piece of its lobe inside the diagram's window.
+    pub piece: Option<u32>,
+    /// Every other root has `Re <= tolerance`, by the exact count: the point is on the
+    /// stability boundary. `None` when not evaluated or the count failed.
+    pub on_boundary: Option<bool>,
 }
 
 /// Settings of a boundary search.
@@ -219,6 +231,10 @@ pub fn hopf_points(
                         },
                         residual: res,
                         iterations: it,
+                        lobe: None,
+                        lobe2: None,
+                        piece: None,
+                        on_boundary: None,
                     });
                 }
             }
@@ -345,6 +361,10 @@ pub fn double_hopf(base: &Params, guess: &DoubleHopfGuess, tol: f64) -> Option<B
                 direction: Direction::None,
                 residual: res,
                 iterations: it,
+                lobe: None,
+                lobe2: None,
+                piece: None,
+                on_boundary: None,
             });
         }
     }

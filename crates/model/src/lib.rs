@@ -9,6 +9,7 @@
 //! - [`charmat`]: the exact characteristic matrix of the linearised delay equation;
 //! - [`count`]: the certified number of its roots right of a line (argument principle);
 //! - [`locate`]: every root right of a line, found by Newton and certified by the count;
+//! - [`lobes`]: the exact lobe diagram, every Hopf curve in closed form;
 //! - [`stability`]: Galerkin eigenvalues, their verification and the stability verdict;
 //! - [`integrate`] and [`events`]: adaptive Dormand-Prince 8(5,3) and 5(4) integrators
 //!   with dense output and event location.
@@ -19,6 +20,7 @@ pub mod count;
 pub mod events;
 pub mod galerkin;
 pub mod integrate;
+pub mod lobes;
 pub mod locate;
 pub mod modeshape;
 pub mod params;

@@ -278,11 +278,14 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
     write_out(
         out,
         &format!(
-            "{}: {} Hopf points and {} double Hopf points over {} Omega0 values in {:.2} s\n",
+            "{}: {} Hopf points on {} lobes ({} on the stability boundary) and {} double Hopf points, Omega0 {}-{} rad/s, in {:.2} s\n",
             s.output.display(),
             s.hopf,
+            s.lobes,
+            s.on_boundary,
             s.double_hopf,
-            s.omega0_values,
+            s.omega0_range.0,
+            s.omega0_range.1,
             s.seconds
         ),
     )

@@ -22,6 +22,10 @@ pub const DEFAULT_SPEC: &str = include_str!("../../../sweeps/nw2013-lobes.toml")
 /// The name shown for the embedded spec in messages.
 pub const DEFAULT_SPEC_PATH: &str = "<embedded nw2013-lobes.toml>";
 
+/// Default `[lobes] resolution`: chords of at most 1/250 of each axis (about 3 px on a
+/// default chart).
+pub const DEFAULT_LOBE_RESOLUTION: f64 = 0.004;
+
 /// Largest grid accepted (points).
 pub const MAX_POINTS: u64 = 1 << 32;
 
@@ -67,12 +71,14 @@ pub struct RawLobes {
     pub omega0: Spanned<Value>,
     /// The W0 bracket searched (N): `{ from, to }`.
     pub w0: Spanned<Value>,
-    /// Galerkin modes of the coarse scan.
+    /// Galerkin modes, written to the `modes` column (the curves do not depend on N).
     pub modes: Option<Spanned<i64>>,
-    /// Coarse W0 scan points per Omega0.
+    /// Coarse W0 scan points per Omega0 of the former scan; accepted, not used.
     pub scan: Option<Spanned<i64>>,
-    /// Real-part tolerance of the scan (1/s).
+    /// Real-part tolerance of `on_boundary` (1/s).
     pub tolerance: Option<Spanned<f64>>,
+    /// Longest chord between samples, as a fraction of each axis of the window.
+    pub resolution: Option<Spanned<f64>>,
 }
 
 /// `[frontier]`.
@@ -86,16 +92,19 @@ pub struct RawFrontier {
 /// Validated `[lobes]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LobesPlan {
-    /// The Omega0 values (rad/s).
+    /// The Omega0 values (rad/s): the diagram spans the smallest to the largest, and
+    /// holds the exact Hopf points at each value besides.
     pub omega0: Vec<f64>,
     /// The W0 bracket (N).
     pub w0_range: (f64, f64),
-    /// Galerkin modes of the scan.
+    /// N for the `modes` column (the exact curves do not depend on it).
     pub modes: usize,
-    /// Coarse W0 points per Omega0.
+    /// The former coarse scan's W0 points per Omega0 (validated, not used).
     pub scan: usize,
-    /// Real-part tolerance (1/s).
+    /// Real-part tolerance of `on_boundary` (1/s).
     pub tolerance: f64,
+    /// Longest chord between samples, a fraction of each axis of the window (-).
+    pub resolution: f64,
 }
 
 /// `[stability]`.
@@ -494,12 +503,25 @@ fn lobes_plan(cx: &Ctx, l: &RawLobes) -> Result<LobesPlan, SpecError> {
             ))
         }
     };
+    let resolution = match &l.resolution {
+        None => DEFAULT_LOBE_RESOLUTION,
+        Some(r) if r.get_ref().is_finite() && *r.get_ref() > 0.0 && *r.get_ref() <= 0.1 => {
+            *r.get_ref()
+        }
+        Some(r) => {
+            return Err(cx.err(
+                Some(r.span()),
+                format!("`lobes.resolution` = {} must be in (0, 0.1]", r.get_ref()),
+            ))
+        }
+    };
     Ok(LobesPlan {
         omega0,
         w0_range: w,
         modes,
         scan,
         tolerance,
+        resolution,
     })
 }
 

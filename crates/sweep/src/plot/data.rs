@@ -72,11 +72,45 @@ pub(super) fn direction_colour(d: &str) -> RGBColor {
     }
 }
 
+/// One continuous piece of a lobe of an exact lobes file, in increasing crossing
+/// frequency: its points (rad/s, kN) and, per point, whether the crossing is
+/// destabilising and whether it is on the stability boundary.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(super) struct LobeLine {
+    pub(super) lobe: u32,
+    pub(super) points: Vec<(f64, f64)>,
+    pub(super) destabilising: Vec<bool>,
+    pub(super) boundary: Vec<bool>,
+}
+
+impl LobeLine {
+    /// Runs of consecutive segments with one style: (destabilising, on the boundary,
+    /// points). A segment takes the style of its first point, and is on the boundary
+    /// when both of its ends are.
+    pub(super) fn runs(&self) -> Vec<(bool, bool, Vec<(f64, f64)>)> {
+        let mut out: Vec<(bool, bool, Vec<(f64, f64)>)> = Vec::new();
+        for i in 0..self.points.len().saturating_sub(1) {
+            let style = (
+                self.destabilising[i],
+                self.boundary[i] && self.boundary[i + 1],
+            );
+            match out.last_mut() {
+                Some(r) if (r.0, r.1) == style => r.2.push(self.points[i + 1]),
+                _ => out.push((style.0, style.1, vec![self.points[i], self.points[i + 1]])),
+            }
+        }
+        out
+    }
+}
+
 /// A boundary read from a lobes file, in (rad/s, kN).
 #[derive(Debug, Clone, Default)]
 pub(super) struct Boundary {
-    /// Curves of Hopf points (direction, points).
+    /// Curves of Hopf points (direction, points), linked between neighbouring Omega0
+    /// values: files without a `lobe` column.
     pub(super) curves: Vec<(String, Vec<(f64, f64)>)>,
+    /// The lobes of an exact lobes file (with `lobe`, `piece` and `on_boundary`).
+    pub(super) lobes: Vec<LobeLine>,
     /// Double Hopf points.
     pub(super) double_hopf: Vec<(f64, f64)>,
     /// N of the file (0 when unknown).
@@ -99,6 +133,12 @@ pub(super) fn read_boundary(t: &Table, flag: &'static str) -> Result<Boundary> {
     let w0 = t.f64s_required("w0")?;
     let kind = t.strs("kind")?;
     let dir = t.strs("direction")?;
+    if ["lobe", "piece", "on_boundary", "omega"]
+        .iter()
+        .all(|c| t.has(c))
+    {
+        return read_lobes(t, &om, &w0, &kind, &dir);
+    }
     let mut hopf = Vec::new();
     let mut dh = Vec::new();
     for i in 0..om.len() {
@@ -116,6 +156,54 @@ pub(super) fn read_boundary(t: &Table, flag: &'static str) -> Result<Boundary> {
     let curves = link_curves(&hopf, (span * 0.15).max(1e-9));
     Ok(Boundary {
         curves,
+        lobes: vec![],
+        double_hopf: dh,
+        modes: t.distinct_modes()?,
+        params: t.params(),
+        name: t.parameter_set(),
+    })
+}
+
+/// The lobes of an exact lobes file: rows grouped by (lobe, piece), in increasing
+/// `omega` (the curve's parameter).
+fn read_lobes(
+    t: &Table,
+    om: &[f64],
+    w0: &[f64],
+    kind: &[Option<String>],
+    dir: &[Option<String>],
+) -> Result<Boundary> {
+    let omega = t.f64s_required("omega")?;
+    let lobe = t.u32s("lobe")?;
+    let piece = t.u32s("piece")?;
+    let on = t.bools("on_boundary")?;
+    let mut by: BTreeMap<(u32, u32), Vec<usize>> = BTreeMap::new();
+    let mut dh = Vec::new();
+    for i in 0..om.len() {
+        if kind[i].as_deref() == Some("double_hopf") {
+            dh.push((om[i], w0[i] / 1e3));
+        } else if let (Some(l), Some(p)) = (lobe[i], piece[i]) {
+            by.entry((l, p)).or_default().push(i);
+        }
+    }
+    let lobes = by
+        .into_iter()
+        .map(|((l, _), mut rows)| {
+            rows.sort_by(|&a, &b| omega[a].total_cmp(&omega[b]));
+            LobeLine {
+                lobe: l,
+                points: rows.iter().map(|&i| (om[i], w0[i] / 1e3)).collect(),
+                destabilising: rows
+                    .iter()
+                    .map(|&i| dir[i].as_deref() == Some("destabilising"))
+                    .collect(),
+                boundary: rows.iter().map(|&i| on[i] == Some(true)).collect(),
+            }
+        })
+        .collect();
+    Ok(Boundary {
+        curves: vec![],
+        lobes,
         double_hopf: dh,
         modes: t.distinct_modes()?,
         params: t.params(),

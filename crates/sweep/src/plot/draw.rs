@@ -234,6 +234,11 @@ where
                     }
                 }
             }
+            let dark = RGBColor(40, 40, 40);
+            draw_lobe_lines(&mut chart, &b.lobes, &inside, |destab, bold| {
+                let (c, w) = if bold { (BLACK, 3) } else { (dark, 1) };
+                (c, w, !destab)
+            })?;
             let dh: Vec<(f64, f64)> = b.double_hopf.iter().copied().filter(inside).collect();
             chart.draw_series(
                 dh.iter()
@@ -249,7 +254,14 @@ where
                 .map(|n| n.to_string())
                 .collect::<Vec<_>>()
                 .join(", ");
-            legend.push(Legend::Line(BLACK, 2, format!("boundary, det Δ (N = {n})")));
+            if b.lobes.is_empty() {
+                legend.push(Legend::Line(BLACK, 2, format!("boundary, det Δ (N = {n})")));
+            } else {
+                legend.push(Legend::Line(BLACK, 3, "boundary, det Δ (exact)".into()));
+                legend.push(Legend::Line(dark, 1, "other Hopf curves".into()));
+                legend.push(Legend::Line(dark, 1, "solid: destabilising".into()));
+                legend.push(Legend::Dashed(dark, "dashed: stabilising".into()));
+            }
             if !b.double_hopf.is_empty() {
                 legend.push(Legend::Triangle(
                     RGBColor(255, 221, 0),
@@ -510,6 +522,7 @@ where
         .curves
         .iter()
         .flat_map(|c| c.1.iter())
+        .chain(b.lobes.iter().flat_map(|l| l.points.iter()))
         .chain(b.double_hopf.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
@@ -556,6 +569,23 @@ where
         }
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 2, col.filled())))?;
     }
+    for l in &b.lobes {
+        for (i, d) in l.destabilising.iter().enumerate() {
+            let key = if *d { "destabilising" } else { "stabilising" };
+            *counts.entry(key).or_insert(0) += 1;
+            if l.boundary[i] {
+                *counts.entry("on the stability boundary").or_insert(0) += 1;
+            }
+        }
+    }
+    draw_lobe_lines(&mut chart, &b.lobes, &|_| true, |destab, bold| {
+        let c = direction_colour(if destab {
+            "destabilising"
+        } else {
+            "stabilising"
+        });
+        (c, if bold { 3 } else { 1 }, false)
+    })?;
     // A black triangle under a smaller yellow one: the outline.
     let dh = &b.double_hopf;
     chart.draw_series(
@@ -568,7 +598,10 @@ where
     )?;
     let mut legend: Vec<Legend> = counts
         .iter()
-        .map(|(d, n)| Legend::Line(direction_colour(d), 2, format!("{d} ({n})")))
+        .map(|(d, n)| match *d {
+            "on the stability boundary" => Legend::Line(BLACK, 3, format!("bold: boundary ({n})")),
+            _ => Legend::Line(direction_colour(d), 2, format!("{d} ({n})")),
+        })
         .collect();
     legend.push(Legend::Triangle(
         RGBColor(255, 221, 0),
@@ -577,6 +610,49 @@ where
     legend.push(Legend::Note("direction: as W0 grows".into()));
     let (top, _) = plot_rows(chart.plotting_area(), &side);
     draw_legend(&side, 12, top + 8, &legend)?;
+    Ok(())
+}
+
+/// Draws lobe lines run by run, with `style(destabilising, on_boundary)` giving the
+/// colour, the width and whether the run is dashed; runs are broken where they leave
+/// `inside`.
+pub(super) fn draw_lobe_lines<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    lines: &[LobeLine],
+    inside: &dyn Fn(&(f64, f64)) -> bool,
+    style: impl Fn(bool, bool) -> (RGBColor, u32, bool),
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    // Thin lines first, so that the bold boundary is drawn over them.
+    for bold_pass in [false, true] {
+        for l in lines {
+            for (destab, bold, pts) in l.runs() {
+                if bold != bold_pass {
+                    continue;
+                }
+                let (c, w, dashed) = style(destab, bold);
+                for run in pts.split(|p| !inside(p)).filter(|r| r.len() > 1) {
+                    if dashed {
+                        chart.draw_series(DashedLineSeries::new(
+                            run.iter().copied(),
+                            3 * w + 4,
+                            2 * w + 2,
+                            c.stroke_width(w),
+                        ))?;
+                    } else {
+                        chart
+                            .draw_series(LineSeries::new(run.iter().copied(), c.stroke_width(w)))?;
+                    }
+                }
+            }
+        }
+    }
     Ok(())
 }
 

@@ -81,6 +81,11 @@ impl Table {
         Ok(a.iter().flat_map(|a| a.iter()).collect())
     }
 
+    pub(super) fn bools(&self, column: &str) -> Result<Vec<Option<bool>>> {
+        let a = self.arrays::<arrow_array::BooleanArray>(column, "Boolean")?;
+        Ok(a.iter().flat_map(|a| a.iter()).collect())
+    }
+
     pub(super) fn strs(&self, column: &str) -> Result<Vec<Option<String>>> {
         let a = self.arrays::<StringArray>(column, "Utf8")?;
         Ok(a.iter()

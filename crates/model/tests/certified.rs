@@ -1,0 +1,422 @@
+//! Certified stability verdicts against independent references.
+//!
+//! - The number of characteristic roots with `Re > 0` by the crossing-delay count: with
+//!   the coefficients frozen, `det Delta = P(l) - Q(l) exp(-l tau0)` with `P = p_x p_t
+//!   + mix`, `Q = mix` (`mix = k_c p_t - k_q L p_x`). At `tau0 = 0` it is `p_x p_t`, all
+//!   of whose roots are stable, and roots can only enter or leave the right half-plane
+//!   through `l = i omega` with `|P(i omega)| = |Q(i omega)|`, a quartic in `omega^2`
+//!   (roots by faer's eigenvalues of its companion matrix), at the delays `tau = (arg
+//!   Q/P + 2 pi m) / omega`, to the right when `F(omega) = |P|^2 - |Q|^2` increases
+//!   there (Cooke and van den Driessche 1986). So the count at `tau0` is the number of
+//!   crossings before it, twice, signed: polynomial roots and phases, no contour and no
+//!   Newton.
+//! - The root locations by a Chebyshev pseudospectral discretisation of the delay
+//!   equation's infinitesimal generator (first-order form in `(x, v, theta, w)`,
+//!   Breda, Maset and Vermiglio 2005), eigenvalues by faer, with enough nodes for
+//!   `|l| < R`.
+
+use drillsweep_model::charmat::{CharMatrix, C64};
+use drillsweep_model::stability::{
+    RootSource, Stability, StabilityMethod, StabilityOptions, StabilityStatus, Workspace,
+};
+use drillsweep_model::{Model, Params};
+use faer::Mat;
+use proptest::prelude::*;
+use std::f64::consts::PI;
+
+/// Polynomial product (coefficients in increasing degree).
+fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut c = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            c[i + j] += x * y;
+        }
+    }
+    c
+}
+
+fn add(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
+    let mut c = vec![0.0; a.len().max(b.len())];
+    for (i, x) in a.iter().enumerate() {
+        c[i] += x;
+    }
+    for (i, y) in b.iter().enumerate() {
+        c[i] += s * y;
+    }
+    c
+}
+
+fn eval(p: &[f64], l: C64) -> C64 {
+    p.iter()
+        .rev()
+        .fold(C64::new(0.0, 0.0), |acc, &c| acc * l + c)
+}
+
+/// `(P, Q)` of `det Delta = P - Q exp(-l tau0)` as polynomials in `l`.
+fn quasi_polynomial(p: &Params) -> (Vec<f64>, Vec<f64>) {
+    let d = p.derived();
+    let px = [p.ka, d.c_a, p.mass];
+    let pt = [p.kt, d.c_t, p.inertia];
+    let kd = d.k_torque * d.d0 / (2.0 * PI);
+    let mix = add(
+        &pt.iter().map(|c| c * d.k_cut).collect::<Vec<_>>(),
+        &px,
+        -kd,
+    );
+    (add(&mul(&px, &pt), &mix, 1.0), mix)
+}
+
+/// `|A(i omega)|^2` as a polynomial in `s = omega^2`.
+fn modulus_squared(a: &[f64]) -> Vec<f64> {
+    // A(i omega) = sum a_k i^k omega^k: real part in even k, imaginary in odd k.
+    let mut re = vec![0.0; a.len().div_ceil(2)];
+    let mut im = vec![0.0; a.len() / 2];
+    for (k, &c) in a.iter().enumerate() {
+        let sign = if (k / 2) % 2 == 0 { 1.0 } else { -1.0 };
+        if k % 2 == 0 {
+            re[k / 2] = sign * c;
+        } else {
+            im[k / 2] = sign * c;
+        }
+    }
+    // |A|^2 = re(s)^2 + s im(s)^2.
+    let mut out = mul(&re, &re);
+    if !im.is_empty() {
+        let s_im2 = [vec![0.0], mul(&im, &im)].concat();
+        out = add(&out, &s_im2, 1.0);
+    }
+    out
+}
+
+/// Real roots `s > 0` of a polynomial, by faer's eigenvalues of its companion matrix,
+/// polished by Newton in real arithmetic.
+fn positive_roots(c: &[f64]) -> Vec<f64> {
+    let n = c.len() - 1;
+    let lead = c[n];
+    let mut m = Mat::<f64>::zeros(n, n);
+    for i in 1..n {
+        m[(i, i - 1)] = 1.0;
+    }
+    for i in 0..n {
+        m[(i, n - 1)] = -c[i] / lead;
+    }
+    let horner = |x: f64| c.iter().rev().fold(0.0, |a, &k| a * x + k);
+    let dc: Vec<f64> = (1..=n).map(|k| k as f64 * c[k]).collect();
+    let dh = |x: f64| dc.iter().rev().fold(0.0, |a, &k| a * x + k);
+    let mut out = Vec::new();
+    for z in m.eigenvalues().expect("companion eigenvalues") {
+        if z.re > 0.0 && z.im.abs() <= 1e-7 * z.re {
+            let mut s = z.re;
+            for _ in 0..8 {
+                let d = dh(s);
+                if d != 0.0 {
+                    s -= horner(s) / d;
+                }
+            }
+            out.push(s);
+        }
+    }
+    out
+}
+
+/// The number of roots with `Re > 0` by the crossing-delay count, or `None` when
+/// `tau0` is within 1e-7 (relative) of a crossing, where a root is on the axis to the
+/// precision of this count.
+fn crossing_count(p: &Params) -> Option<usize> {
+    let (pp, qq) = quasi_polynomial(p);
+    let f = add(&modulus_squared(&pp), &modulus_squared(&qq), -1.0);
+    let df: Vec<f64> = (1..f.len()).map(|k| k as f64 * f[k]).collect();
+    let tau = p.derived().tau0;
+    let mut n: i64 = 0;
+    for s in positive_roots(&f) {
+        let slope = df.iter().rev().fold(0.0, |a, &k| a * s + k);
+        let om = s.sqrt();
+        let l = C64::new(0.0, om);
+        // exp(-i omega tau) = P / Q.
+        let ratio = eval(&pp, l) / eval(&qq, l);
+        let base = (-ratio.arg()).rem_euclid(2.0 * PI);
+        let period = 2.0 * PI / om;
+        let first = base / om;
+        let mut m = 0.0;
+        while first + m * period <= tau * (1.0 + 1e-7) {
+            let tc = first + m * period;
+            if (tc - tau).abs() <= 1e-7 * tau {
+                return None;
+            }
+            m += 1.0;
+        }
+        n += 2 * (m as i64) * slope.signum() as i64;
+    }
+    assert!(
+        n >= 0,
+        "a negative count: the crossing bookkeeping is broken ({n})"
+    );
+    Some(n as usize)
+}
+
+/// Eigenvalues of the Chebyshev collocation of the delay equation's generator with
+/// `k + 1` nodes on `[-tau0, 0]`.
+fn pseudospectral(p: &Params, k: usize) -> Vec<C64> {
+    let d = p.derived();
+    let tau = d.tau0;
+    let kd = d.k_torque * d.d0 / (2.0 * PI);
+    // u' = A0 u(t) + A1 u(t - tau), u = (x, v, theta, w).
+    let mut a0 = [[0.0; 4]; 4];
+    let mut a1 = [[0.0; 4]; 4];
+    a0[0][1] = 1.0;
+    a0[1][0] = -(p.ka + d.k_cut) / p.mass;
+    a0[1][1] = -d.c_a / p.mass;
+    a0[1][2] = d.k_cut * kd / d.k_torque / p.mass;
+    a1[1][0] = d.k_cut / p.mass;
+    a1[1][2] = -d.k_cut * kd / d.k_torque / p.mass;
+    a0[2][3] = 1.0;
+    a0[3][0] = -d.k_torque / p.inertia;
+    a0[3][2] = -(p.kt - kd) / p.inertia;
+    a0[3][3] = -d.c_t / p.inertia;
+    a1[3][0] = d.k_torque / p.inertia;
+    a1[3][2] = -kd / p.inertia;
+    // Chebyshev differentiation matrix on x_j = cos(j pi / k) (Trefethen), scaled to
+    // theta = tau (x - 1) / 2.
+    let x: Vec<f64> = (0..=k).map(|j| (j as f64 * PI / k as f64).cos()).collect();
+    let c =
+        |j: usize| (if j == 0 || j == k { 2.0 } else { 1.0 }) * if j % 2 == 0 { 1.0 } else { -1.0 };
+    let mut dm = vec![vec![0.0; k + 1]; k + 1];
+    for i in 0..=k {
+        for j in 0..=k {
+            if i != j {
+                dm[i][j] = c(i) / c(j) / (x[i] - x[j]);
+            }
+        }
+        dm[i][i] = -(0..=k).filter(|&j| j != i).map(|j| dm[i][j]).sum::<f64>();
+    }
+    let n = 4 * (k + 1);
+    let mut m = Mat::<f64>::zeros(n, n);
+    for r in 0..4 {
+        for s in 0..4 {
+            m[(r, s)] = a0[r][s];
+            m[(r, 4 * k + s)] += a1[r][s];
+        }
+    }
+    for i in 1..=k {
+        for j in 0..=k {
+            for r in 0..4 {
+                m[(4 * i + r, 4 * j + r)] = dm[i][j] * 2.0 / tau;
+            }
+        }
+    }
+    m.eigenvalues()
+        .expect("pseudospectral eigenvalues")
+        .into_iter()
+        .map(|z| C64::new(z.re, z.im))
+        .collect()
+}
+
+fn analyze(p: Params, n: usize, method: StabilityMethod) -> (Stability, Workspace) {
+    let m = Model::with_modes(p, n).unwrap();
+    let mut ws = Workspace::new(n);
+    let s = ws.analyze(
+        &m,
+        &StabilityOptions {
+            method,
+            ..StabilityOptions::default()
+        },
+    );
+    (s, ws)
+}
+
+fn point(w0: f64, omega0: f64, blades: f64) -> Params {
+    Params {
+        w0,
+        omega0,
+        blades,
+        ..Params::default()
+    }
+}
+
+/// The three points of the issue where the Galerkin verdict used to say stable or
+/// miscount: (params, N, exact count, rightmost root or NaN).
+fn issue_points() -> [(Params, usize, usize, f64, f64); 3] {
+    [
+        (point(30e3, 0.5, 6.0), 4, 16, 0.99652, 20.0880),
+        (point(8e3, 0.15, 3.0), 16, 74, 0.21422, 14.7028),
+        (
+            point(56570.031137557475, 0.5673328584082428, 6.0),
+            16,
+            14,
+            f64::NAN,
+            f64::NAN,
+        ),
+    ]
+}
+
+#[test]
+fn the_crossing_count_reproduces_the_known_counts() {
+    assert_eq!(crossing_count(&point(30e3, 9.425, 6.0)), Some(0));
+    assert_eq!(crossing_count(&point(20e3, 31.416, 6.0)), Some(0));
+    assert_eq!(crossing_count(&point(30e3, 4.0, 6.0)), Some(2));
+    for (p, _, n, _, _) in issue_points() {
+        assert_eq!(crossing_count(&p), Some(n));
+    }
+}
+
+#[test]
+fn points_where_galerkin_missed_roots_are_unstable_with_the_exact_count() {
+    for (p, n, count, re, im) in issue_points() {
+        for method in [StabilityMethod::Galerkin, StabilityMethod::Exact] {
+            let (s, ws) = analyze(p, n, method);
+            assert_eq!(s.status, StabilityStatus::Converged, "{method:?} {p:?}");
+            assert!(s.certified && !s.stable);
+            assert_eq!(s.n_unstable, count);
+            assert_eq!(s.n_unstable_exact, Some(count));
+            let rm = s.rightmost.unwrap();
+            if re.is_finite() {
+                assert!(
+                    (rm.re - re).abs() < 5e-6 && (rm.im - im).abs() < 5e-5,
+                    "{rm:?}"
+                );
+            }
+            // Every root right of the tolerance is listed, verified, and a root.
+            let listed: Vec<_> = ws
+                .roots()
+                .iter()
+                .filter(|r| r.verified && r.re > 1e-9)
+                .collect();
+            assert_eq!(listed.len(), count);
+            let cm = CharMatrix::new(&Model::with_modes(p, n).unwrap());
+            for r in listed {
+                assert!(cm.relative_residual(C64::new(r.re, r.im)) < 1e-12, "{r:?}");
+            }
+            if method == StabilityMethod::Galerkin {
+                // The Galerkin spectrum at this N misses some: they come from det Delta.
+                assert!(ws.roots().iter().any(|r| r.source == RootSource::Exact));
+            }
+        }
+    }
+}
+
+#[test]
+fn exact_mode_does_not_depend_on_the_number_of_modes() {
+    for p in [
+        point(30e3, 9.425, 6.0),
+        point(30e3, 0.5, 6.0),
+        point(60e3, 3.0, 4.0),
+    ] {
+        let (a, wa) = analyze(p, 2, StabilityMethod::Exact);
+        let (b, wb) = analyze(p, 64, StabilityMethod::Exact);
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        assert_eq!(format!("{:?}", wa.roots()), format!("{:?}", wb.roots()));
+    }
+}
+
+#[test]
+fn the_exact_rightmost_root_is_the_pseudospectral_one() {
+    for p in [
+        point(30e3, 9.425, 6.0),
+        point(20e3, 31.416, 6.0),
+        point(30e3, 4.0, 6.0),
+        point(90e3, 12.0, 6.0),
+        point(15e3, 2.0, 6.0),
+    ] {
+        let (s, ws) = analyze(p, 16, StabilityMethod::Exact);
+        let rm = s.rightmost.unwrap();
+        let ev = pseudospectral(&p, 80);
+        let near = ev
+            .iter()
+            .min_by(|a, b| {
+                (**a - C64::new(rm.re, rm.im))
+                    .norm()
+                    .total_cmp(&(**b - C64::new(rm.re, rm.im)).norm())
+            })
+            .unwrap();
+        assert!(
+            (near - C64::new(rm.re, rm.im)).norm() < 1e-8 * rm.im.abs().max(1.0),
+            "{near} vs {rm:?}"
+        );
+        // Nothing of the discretisation lies right of it within the radius bound.
+        for z in &ev {
+            if z.norm() < 40.0 {
+                assert!(z.re <= rm.re + 1e-8, "{z} right of {rm:?} at {p:?}");
+            }
+        }
+        // And every listed root right of the certified line is an eigenvalue too.
+        for r in ws.roots() {
+            let d = ev
+                .iter()
+                .map(|z| (z - C64::new(r.re, r.im)).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(d < 1e-7 * r.im.abs().max(1.0), "{r:?}: {d}");
+        }
+    }
+}
+
+fn random_params() -> impl Strategy<Value = (Params, usize)> {
+    (
+        8e3..120e3f64,
+        (0.1f64.ln()..60f64.ln()),
+        2usize..=64,
+        (
+            prop::option::of(0.005..0.2f64),
+            prop::option::of(0.005..0.2f64),
+            prop::option::of(1u32..=10),
+            prop::option::of(1e5f64.ln()..4e6f64.ln()),
+            prop::option::of(200f64.ln()..4000f64.ln()),
+        ),
+    )
+        .prop_map(|(w0, lg, n, (xi, kappa, blades, ka, kt))| {
+            let mut p = Params {
+                w0,
+                omega0: lg.exp(),
+                ..Params::default()
+            };
+            if let Some(v) = xi {
+                p.xi = v;
+            }
+            if let Some(v) = kappa {
+                p.kappa = v;
+            }
+            if let Some(v) = blades {
+                p.blades = v as f64;
+            }
+            if let Some(v) = ka {
+                p.ka = v.exp();
+            }
+            if let Some(v) = kt {
+                p.kt = v.exp();
+            }
+            (p, n)
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// On random points the exact count equals the crossing-delay count, both methods
+    /// give a verdict that agrees with it, and `stable` never comes with a root right
+    /// of the tolerance.
+    #[test]
+    fn the_exact_count_matches_an_independent_count((p, n) in random_params()) {
+        prop_assume!(p.validate().is_ok());
+        let reference = crossing_count(&p);
+        // A crossing within 1e-7 of tau0: a root on the axis to this count's precision.
+        prop_assume!(reference.is_some());
+        let reference = reference.unwrap();
+        for method in [StabilityMethod::Galerkin, StabilityMethod::Exact] {
+            let (s, _) = analyze(p, n, method);
+            prop_assert!(!(s.stable && reference > 0), "{method:?}: stable with {reference} unstable roots");
+            if let Some(k) = s.n_unstable_exact {
+                prop_assert_eq!(k, reference, "{:?} at {:?}, N = {}", method, p, n);
+            }
+            if s.status == StabilityStatus::Converged {
+                prop_assert_eq!(s.n_unstable, reference);
+                prop_assert_eq!(s.stable, reference == 0);
+                prop_assert!(s.certified);
+            } else {
+                prop_assert!(!s.stable && !s.certified);
+            }
+            prop_assert!(
+                s.status == StabilityStatus::Converged,
+                "{:?} not certified at {:?}, N = {}: {:?}", method, p, n, s.failure
+            );
+        }
+    }
+}

@@ -375,7 +375,7 @@ pub fn count_in_box(
     w.segment(C64::new(a, 0.0))?;
     let sym = w.finish(PI)?.max(0) as usize;
     let real = count_real(cm, a, bb, stats)?;
-    if real > sym || (sym - real) % 2 != 0 {
+    if real > sym || !(sym - real).is_multiple_of(2) {
         return Err(CountFailure::NearRoot {
             at: C64::new(a, 0.0),
         });

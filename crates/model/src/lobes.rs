@@ -36,8 +36,9 @@
 //! bisection wherever, in coordinates scaled to the window (`Omega0` and `W0` ranges
 //! mapped to [0, 1]), a chord is longer than the resolution or the midpoint leaves the
 //! chord by more than a quarter of it. Samples outside the window are dropped and the
-//! exits and entries are located by bisection on `omega` to 1e-12 relative, so a lobe
-//! inside the window is one or more continuous pieces ([`LobeSample::piece`]).
+//! exits and entries are located by bisection on `omega` to the last bit, so a lobe
+//! inside the window is one or more continuous pieces ([`LobeSample::piece`]), each
+//! starting and ending within a few ulps of `omega` of where it crosses an edge.
 
 use crate::boundary::Direction;
 use crate::charmat::{CharMatrix, C64};
@@ -366,10 +367,11 @@ impl LobeModel {
             let (om, p) = raw[i];
             let now = inside(p);
             if i > 0 && inside(raw[i - 1].1) != now {
-                // Bisect on omega for the edge; keep the end inside the window.
+                // Bisect on omega to the last bit for the edge; keep the end inside
+                // the window.
                 let was = !now;
                 let (mut lo, mut hi) = (raw[i - 1].0, om);
-                while hi - lo > 1e-12 * hi {
+                while hi - lo > 2.0 * f64::EPSILON * hi {
                     let mid = 0.5 * (lo + hi);
                     if self.scaled(mid, k, win).is_some_and(inside) == was {
                         lo = mid;

@@ -277,8 +277,7 @@ impl Locator {
             if depth >= MAX_DEPTH {
                 return Err(LocateFailure::NotIsolated { at: centre });
             }
-            let (lo, hi) = split(cm, &b, n, stats)?;
-            for (c, m) in [lo, hi] {
+            for (c, m) in split(cm, &b, n, stats)? {
                 if m > 0 {
                     self.stack.push((c, m, depth + 1));
                 }
@@ -295,7 +294,7 @@ fn split(
     b: &Rect,
     n: usize,
     stats: &mut ExactStats,
-) -> Result<((Rect, usize), (Rect, usize)), LocateFailure> {
+) -> Result<[(Rect, usize); 2], LocateFailure> {
     let (w, h) = (b.re.1 - b.re.0, b.im.1 - b.im.0);
     let mut last = CountFailure::NearRoot {
         at: C64::new(b.re.0, b.im.0),
@@ -329,7 +328,7 @@ fn split(
         let cx = count_in_box(cm, &x, &mut stats.count);
         let cy = count_in_box(cm, &y, &mut stats.count);
         match (cx, cy) {
-            (Ok(a), Ok(c)) if a + c == n => return Ok(((x, a), (y, c))),
+            (Ok(a), Ok(c)) if a + c == n => return Ok([(x, a), (y, c)]),
             (Ok(a), Ok(c)) => {
                 return Err(LocateFailure::Mismatch {
                     found: a + c,
@@ -373,7 +372,7 @@ fn polish(cm: &CharMatrix, l0: C64, stats: &mut ExactStats) -> Option<ExactRoot>
         }
         prev = s2;
     }
-    if !converged || !(l.re.is_finite() && l.im.is_finite()) {
+    if !(converged && l.re.is_finite() && l.im.is_finite()) {
         return None;
     }
     let residual = cm.relative_residual(l);

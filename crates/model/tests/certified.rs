@@ -1,20 +1,20 @@
 //! Certified stability verdicts against independent references.
 //!
-//! - The number of characteristic roots with `Re > 0` by the crossing-delay count: with
-//!   the coefficients frozen, `det Delta = P(l) - Q(l) exp(-l tau0)` with `P = p_x p_t
-//!   + mix`, `Q = mix` (`mix = k_c p_t - k_q L p_x`). At `tau0 = 0` it is `p_x p_t`, all
-//!   of whose roots are stable, and roots can only enter or leave the right half-plane
-//!   through `l = i omega` with `|P(i omega)| = |Q(i omega)|`, a quartic in `omega^2`
-//!   (roots by faer's eigenvalues of its companion matrix), at the delays `tau = (arg
-//!   Q/P + 2 pi m) / omega`, to the right when `F(omega) = |P|^2 - |Q|^2` increases
-//!   there (Cooke and van den Driessche 1986). So the count at `tau0` is the number of
-//!   crossings before it, twice, signed: polynomial roots and phases, no contour and no
-//!   Newton.
+//! - The number of characteristic roots right of the tolerance by the crossing-delay
+//!   count (`common::crossing_count`): with the coefficients frozen,
+//!   `det Delta = P(l) - Q(l) exp(-l tau0)` with `P = p_x p_t + mix`, `Q = mix`. At `tau0 = 0` it is
+//!   `p_x p_t`, whose roots are all stable, and roots enter or leave the right
+//!   half-plane only through `l = i omega` with `|P(i omega)| = |Q(i omega)|` (a
+//!   quartic in `omega^2`, roots by faer's eigenvalues of its companion matrix), at the
+//!   delays where `exp(-i omega tau) = P / Q`, to the right when `|P|^2 - |Q|^2`
+//!   increases there (Cooke and van den Driessche 1986). Polynomial roots and phases:
+//!   no contour, no Newton.
 //! - The root locations by a Chebyshev pseudospectral discretisation of the delay
-//!   equation's infinitesimal generator (first-order form in `(x, v, theta, w)`,
-//!   Breda, Maset and Vermiglio 2005), eigenvalues by faer, with enough nodes for
-//!   `|l| < R`.
+//!   equation's infinitesimal generator (first-order form in `(x, v, theta, w)`; Breda,
+//!   Maset and Vermiglio 2005), eigenvalues by faer, with enough nodes for `|l| < R`.
 
+mod common;
+use common::crossing_count;
 use drillsweep_model::charmat::{CharMatrix, C64};
 use drillsweep_model::stability::{
     RootSource, Stability, StabilityMethod, StabilityOptions, StabilityStatus, Workspace,
@@ -23,136 +23,6 @@ use drillsweep_model::{Model, Params};
 use faer::Mat;
 use proptest::prelude::*;
 use std::f64::consts::PI;
-
-/// Polynomial product (coefficients in increasing degree).
-fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let mut c = vec![0.0; a.len() + b.len() - 1];
-    for (i, x) in a.iter().enumerate() {
-        for (j, y) in b.iter().enumerate() {
-            c[i + j] += x * y;
-        }
-    }
-    c
-}
-
-fn add(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
-    let mut c = vec![0.0; a.len().max(b.len())];
-    for (i, x) in a.iter().enumerate() {
-        c[i] += x;
-    }
-    for (i, y) in b.iter().enumerate() {
-        c[i] += s * y;
-    }
-    c
-}
-
-fn eval(p: &[f64], l: C64) -> C64 {
-    p.iter()
-        .rev()
-        .fold(C64::new(0.0, 0.0), |acc, &c| acc * l + c)
-}
-
-/// `(P, Q)` of `det Delta = P - Q exp(-l tau0)` as polynomials in `l`.
-fn quasi_polynomial(p: &Params) -> (Vec<f64>, Vec<f64>) {
-    let d = p.derived();
-    let px = [p.ka, d.c_a, p.mass];
-    let pt = [p.kt, d.c_t, p.inertia];
-    let kd = d.k_torque * d.d0 / (2.0 * PI);
-    let mix = add(
-        &pt.iter().map(|c| c * d.k_cut).collect::<Vec<_>>(),
-        &px,
-        -kd,
-    );
-    (add(&mul(&px, &pt), &mix, 1.0), mix)
-}
-
-/// `|A(i omega)|^2` as a polynomial in `s = omega^2`.
-fn modulus_squared(a: &[f64]) -> Vec<f64> {
-    // A(i omega) = sum a_k i^k omega^k: real part in even k, imaginary in odd k.
-    let mut re = vec![0.0; a.len().div_ceil(2)];
-    let mut im = vec![0.0; a.len() / 2];
-    for (k, &c) in a.iter().enumerate() {
-        let sign = if (k / 2) % 2 == 0 { 1.0 } else { -1.0 };
-        if k % 2 == 0 {
-            re[k / 2] = sign * c;
-        } else {
-            im[k / 2] = sign * c;
-        }
-    }
-    // |A|^2 = re(s)^2 + s im(s)^2.
-    let mut out = mul(&re, &re);
-    if !im.is_empty() {
-        let s_im2 = [vec![0.0], mul(&im, &im)].concat();
-        out = add(&out, &s_im2, 1.0);
-    }
-    out
-}
-
-/// Real roots `s > 0` of a polynomial, by faer's eigenvalues of its companion matrix,
-/// polished by Newton in real arithmetic.
-fn positive_roots(c: &[f64]) -> Vec<f64> {
-    let n = c.len() - 1;
-    let lead = c[n];
-    let mut m = Mat::<f64>::zeros(n, n);
-    for i in 1..n {
-        m[(i, i - 1)] = 1.0;
-    }
-    for i in 0..n {
-        m[(i, n - 1)] = -c[i] / lead;
-    }
-    let horner = |x: f64| c.iter().rev().fold(0.0, |a, &k| a * x + k);
-    let dc: Vec<f64> = (1..=n).map(|k| k as f64 * c[k]).collect();
-    let dh = |x: f64| dc.iter().rev().fold(0.0, |a, &k| a * x + k);
-    let mut out = Vec::new();
-    for z in m.eigenvalues().expect("companion eigenvalues") {
-        if z.re > 0.0 && z.im.abs() <= 1e-7 * z.re {
-            let mut s = z.re;
-            for _ in 0..8 {
-                let d = dh(s);
-                if d != 0.0 {
-                    s -= horner(s) / d;
-                }
-            }
-            out.push(s);
-        }
-    }
-    out
-}
-
-/// The number of roots with `Re > 0` by the crossing-delay count, or `None` when
-/// `tau0` is within 1e-7 (relative) of a crossing, where a root is on the axis to the
-/// precision of this count.
-fn crossing_count(p: &Params) -> Option<usize> {
-    let (pp, qq) = quasi_polynomial(p);
-    let f = add(&modulus_squared(&pp), &modulus_squared(&qq), -1.0);
-    let df: Vec<f64> = (1..f.len()).map(|k| k as f64 * f[k]).collect();
-    let tau = p.derived().tau0;
-    let mut n: i64 = 0;
-    for s in positive_roots(&f) {
-        let slope = df.iter().rev().fold(0.0, |a, &k| a * s + k);
-        let om = s.sqrt();
-        let l = C64::new(0.0, om);
-        // exp(-i omega tau) = P / Q.
-        let ratio = eval(&pp, l) / eval(&qq, l);
-        let base = (-ratio.arg()).rem_euclid(2.0 * PI);
-        let period = 2.0 * PI / om;
-        let first = base / om;
-        let mut m = 0.0;
-        while first + m * period <= tau * (1.0 + 1e-7) {
-            let tc = first + m * period;
-            if (tc - tau).abs() <= 1e-7 * tau {
-                return None;
-            }
-            m += 1.0;
-        }
-        n += 2 * (m as i64) * slope.signum() as i64;
-    }
-    assert!(
-        n >= 0,
-        "a negative count: the crossing bookkeeping is broken ({n})"
-    );
-    Some(n as usize)
-}
 
 /// Eigenvalues of the Chebyshev collocation of the delay equation's generator with
 /// `k + 1` nodes on `[-tau0, 0]`.
@@ -178,8 +48,9 @@ fn pseudospectral(p: &Params, k: usize) -> Vec<C64> {
     // Chebyshev differentiation matrix on x_j = cos(j pi / k) (Trefethen), scaled to
     // theta = tau (x - 1) / 2.
     let x: Vec<f64> = (0..=k).map(|j| (j as f64 * PI / k as f64).cos()).collect();
-    let c =
-        |j: usize| (if j == 0 || j == k { 2.0 } else { 1.0 }) * if j % 2 == 0 { 1.0 } else { -1.0 };
+    let c = |j: usize| {
+        (if j == 0 || j == k { 2.0 } else { 1.0 }) * if j.is_multiple_of(2) { 1.0 } else { -1.0 }
+    };
     let mut dm = vec![vec![0.0; k + 1]; k + 1];
     for i in 0..=k {
         for j in 0..=k {

@@ -86,6 +86,13 @@ pub enum LocateFailure {
         /// Roots counted.
         counted: usize,
     },
+    /// A located root lies on the tolerance line to round-off: whether it counts as
+    /// unstable is not decidable in `f64`.
+    #[error("the root {at} lies on the tolerance line to round-off")]
+    OnTheLine {
+        /// The root (1/s).
+        at: C64,
+    },
     /// The subdivision reached its depth limit near `at` without isolating a root (a
     /// multiple or nearly multiple root).
     #[error("no isolated root near {at} after {MAX_DEPTH} subdivisions")]
@@ -465,22 +472,14 @@ pub fn certify(
             continue;
         }
         let n = loc.known_right_of(tolerance);
-        let ambiguous = loc
+        let on_line = loc
             .roots()
             .iter()
-            .any(|r| (r.root.re - tolerance).abs() <= 1e-12 * r.root.norm().max(1.0));
-        if ambiguous {
-            // A root on the tolerance line to round-off: only a count there can tell.
-            return unstable_by_count(
-                cm,
-                tolerance,
-                loc,
-                LocateFailure::Mismatch {
-                    found: n,
-                    counted: c.roots,
-                },
-                stats,
-            );
+            .find(|r| (r.root.re - tolerance).abs() <= 1e-12 * r.root.norm().max(1.0));
+        if let Some(r) = on_line {
+            // Only a count on the tolerance line itself could tell.
+            let at = r.root;
+            return unstable_by_count(cm, tolerance, loc, LocateFailure::OnTheLine { at }, stats);
         }
         return Certification {
             n_unstable: Some(n),

@@ -592,7 +592,11 @@ impl Workspace {
             (Err(e), _, _) => s.failure = Some(e),
             _ => {}
         }
-        if !s.certified && opts.method == StabilityMethod::Galerkin {
+        let unlocated = matches!(
+            s.failure,
+            Some(LocateFailure::Mismatch { .. } | LocateFailure::NotIsolated { .. })
+        );
+        if unlocated && opts.method == StabilityMethod::Galerkin {
             // The fastest root known right of the tolerance sets the resolution needed.
             let omega = self
                 .loc

@@ -143,17 +143,21 @@ pub fn stability_message(s: &Stability) -> Option<String> {
             let why = s
                 .failure
                 .map_or("the roots are not certified".to_string(), |f| f.to_string());
-            let count = s
-                .n_unstable_exact
-                .map_or("the exact count failed".to_string(), |n| {
+            let count = s.n_unstable_exact.map_or(
+                "the count on the tolerance line failed".to_string(),
+                |n| {
                     format!(
                         "the exact count finds {n} roots with Re > {:e}",
                         s.tolerance
                     )
-                });
+                },
+            );
             let fix = match s.suggested_modes {
                 Some(n) => format!("N >= {n} (--modes) or --method exact may resolve them"),
-                None => "the point is within round-off of a root on the tolerance line".into(),
+                None => format!(
+                    "a root lies on the line Re = {:e} to round-off: a slightly different tolerance decides",
+                    s.tolerance
+                ),
             };
             Some(format!("uncertified: {count}, but {why}; {fix}"))
         }

@@ -83,12 +83,15 @@ pub(super) struct LobeLine {
     pub(super) boundary: Vec<bool>,
 }
 
+/// A run of a lobe line in one style: (destabilising, on the boundary, points).
+pub(super) type LobeRun = (bool, bool, Vec<(f64, f64)>);
+
 impl LobeLine {
     /// Runs of consecutive segments with one style: (destabilising, on the boundary,
     /// points). A segment takes the style of its first point, and is on the boundary
     /// when both of its ends are.
-    pub(super) fn runs(&self) -> Vec<(bool, bool, Vec<(f64, f64)>)> {
-        let mut out: Vec<(bool, bool, Vec<(f64, f64)>)> = Vec::new();
+    pub(super) fn runs(&self) -> Vec<LobeRun> {
+        let mut out: Vec<LobeRun> = Vec::new();
         for i in 0..self.points.len().saturating_sub(1) {
             let style = (
                 self.destabilising[i],

@@ -146,11 +146,13 @@ impl CharMatrix {
         let kc = self.k_cut;
         let kd = self.k_torque * self.lead;
         let det = q.px * q.pt + q.e * (q.pt * kc - q.px * kd);
-        let size = (q.px * q.pt).norm() + (q.e * q.pt * kc).norm() + (q.e * q.px * kd).norm();
+        // Moduli without hypot: these magnitudes cannot overflow.
+        let abs = |z: C64| z.norm_sqr().sqrt();
+        let size = abs(q.px * q.pt) + abs(q.e * q.pt * kc) + abs(q.e * q.px * kd);
         if size > 0.0 {
-            det.norm() / size
+            abs(det) / size
         } else {
-            det.norm()
+            abs(det)
         }
     }
 

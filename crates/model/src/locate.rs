@@ -145,6 +145,8 @@ impl Locator {
     }
 
     /// Newton from `l0`; a converged root is added (see [`Locator::add`]) and returned.
+    /// A run that closes in on a known root (within 1e-6 relative) stops there and
+    /// returns it.
     /// A root within 1e-9 of the real axis is polished on the axis, where it stays
     /// real exactly, when that converges.
     pub fn newton(
@@ -153,9 +155,15 @@ impl Locator {
         l0: C64,
         stats: &mut ExactStats,
     ) -> Option<ExactRoot> {
-        let r = polish(cm, l0, stats)?;
+        let r = match polish(cm, l0, &self.roots, stats)? {
+            Polished::Known(i) => return Some(self.roots[i]),
+            Polished::New(r) => r,
+        };
         let r = if r.root.im != 0.0 && r.root.im.abs() <= SAME_ROOT * r.root.norm().max(1.0) {
-            polish(cm, C64::new(r.root.re, 0.0), stats).unwrap_or(r)
+            match polish(cm, C64::new(r.root.re, 0.0), &[], stats) {
+                Some(Polished::New(real)) => real,
+                _ => r,
+            }
         } else {
             r
         };
@@ -348,10 +356,24 @@ fn split(
     Err(last.into())
 }
 
-/// Newton on `det Delta` from `l0`: the root if it converged to the residual bound.
-/// It stops when the step is below [`NEWTON_TOL`] relative, or when it has reached
-/// round-off (the step no longer shrinks once below 1e-9 relative).
-fn polish(cm: &CharMatrix, l0: C64, stats: &mut ExactStats) -> Option<ExactRoot> {
+/// How a Newton run ended.
+enum Polished {
+    /// Converged to a new root.
+    New(ExactRoot),
+    /// Closed in on the known root with this index.
+    Known(usize),
+}
+
+/// Newton on `det Delta` from `l0`: the root if it converged to the residual bound,
+/// or the known root it closed in on. It stops when the step is below [`NEWTON_TOL`]
+/// relative, or when it has reached round-off (the step no longer shrinks once below
+/// 1e-9 relative).
+fn polish(
+    cm: &CharMatrix,
+    l0: C64,
+    known: &[ExactRoot],
+    stats: &mut ExactStats,
+) -> Option<Polished> {
     stats.newton_runs += 1;
     let mut l = l0;
     let mut prev = f64::INFINITY;
@@ -377,17 +399,28 @@ fn polish(cm: &CharMatrix, l0: C64, stats: &mut ExactStats) -> Option<ExactRoot>
             converged = true;
             break;
         }
+        // Newton converges quadratically here: a root within 1e-6 that the step no
+        // longer leaves is the known one.
+        if s2 <= 1e-12 * scale2 {
+            let lc = if l.im < 0.0 { l.conj() } else { l };
+            if let Some(i) = known
+                .iter()
+                .position(|k| (k.root - lc).norm_sqr() <= 1e-12 * scale2)
+            {
+                return Some(Polished::Known(i));
+            }
+        }
         prev = s2;
     }
     if !(converged && l.re.is_finite() && l.im.is_finite()) {
         return None;
     }
     let residual = cm.relative_residual(l);
-    (residual <= ROOT_RESIDUAL).then_some(ExactRoot {
+    (residual <= ROOT_RESIDUAL).then_some(Polished::New(ExactRoot {
         root: l,
         step: last,
         residual,
-    })
+    }))
 }
 
 /// What [`certify`] established.

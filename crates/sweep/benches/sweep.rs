@@ -1,8 +1,11 @@
 //! Sweep benchmarks (issue 4), on this machine's cores:
 //! - a 100 x 100 stability map at N = 16 on 1 and on 2 threads (target <= 1 s on 2
 //!   cores, speed-up >= 1.8);
-//! - the whole NW2013 boundary (`sweeps/nw2013-boundary.toml`: 400 Omega0 values,
-//!   N = 16, 60 scan points) on 2 threads (target <= 2 s);
+//! - the same map with the exact method (`[stability] method = "exact"`) on 1 and 2
+//!   threads (target <= 0.1 s on 2 cores beyond start-up);
+//! - the whole NW2013 lobe diagram (`sweeps/nw2013-boundary.toml`: the exact curves
+//!   over Omega0 0.3-40 rad/s, with the points at 400 Omega0 values and on_boundary by
+//!   the exact count) on 1 and 2 threads (target <= 0.2 s on 2 cores);
 //! - with `--bvs`: the bounce-vs-stick map (`sweeps/bounce-vs-stick.toml`, 100 x 100,
 //!   N = 16, horizon 100 s) on 2 threads (target <= 3 min);
 //! - with `--big`: a 10^6-point stability sweep, reporting the peak RSS of this process
@@ -60,6 +63,26 @@ modes = [16]
     }
     println!("speed-up 2 threads / 1 thread: {:.2}", times[0] / times[1]);
 
+    let exact = plan_from_str(&format!("{map}method = \"exact\"\n")).unwrap();
+    for threads in [1usize, 2] {
+        let mut best = f64::MAX;
+        for _ in 0..5 {
+            let s = run(
+                &exact,
+                &RunOptions {
+                    threads: Some(threads),
+                    output: Some(out.join(format!("exact-{threads}.parquet"))),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            best = best.min(s.seconds);
+        }
+        println!(
+            "100 x 100 stability map, exact method, {threads} thread(s): {best:.3} s (best of 5)"
+        );
+    }
+
     let lobes = plan_from_str(include_str!("../../../sweeps/nw2013-boundary.toml")).unwrap();
     for threads in [1usize, 2] {
         let mut best = f64::MAX;
@@ -75,7 +98,7 @@ modes = [16]
             best = best.min(s.seconds);
             found = s.hopf + s.double_hopf;
         }
-        println!("NW2013 boundary, 400 Omega0 values, N = 16, {threads} thread(s): {best:.3} s (best of 3), {found} points");
+        println!("NW2013 lobe diagram, Omega0 0.3-40 rad/s, {threads} thread(s): {best:.3} s (best of 3), {found} points");
     }
 
     if std::env::args().any(|a| a == "--bvs") {

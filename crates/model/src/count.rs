@@ -40,35 +40,57 @@
 //!
 //! # The step rule
 //!
-//! From a point `z1` of the path, a step of path length `h` is taken only if
+//! From a point `z1` of the path, with `f = det Delta`, a step of path length `h` is
+//! taken only if
 //!
 //! ```text
 //! |f(z1)| - s_f > h (|f'(z1)| + s_f') + h^2 B2 / 2,
 //! ```
 //!
 //! where `s_f`, `s_f'` bound the rounding errors of the computed values
-//! ([`crate::charmat::Eval`]) and `B2` bounds `|f''|` on the disc sector the step
-//! stays in ([`CharMatrix::second_derivative_bound`], from the closed form). Since
-//! `|f(z) - f(z1)| <= h |f'(z1)| + h^2 B2 / 2` for every `z` on the piece (Taylor with
-//! the bound of `f''` along the chord, which stays in the same sector), the image of
-//! the piece lies in the open disc about `f(z1)` of radius `|f(z1)|`, which excludes 0:
-//! it cannot wind around 0 between the samples, and its argument change is the
-//! principal `arg(f(z2) / f(z1))`. The step is 0.9 times the largest `h` the rule
-//! allows, so no evaluation is wasted; it grows at most 4-fold per step.
+//! ([`crate::charmat::Eval`]: 64 machine epsilons times the magnitudes of the terms,
+//! including the rounding of the phase `l tau0`) and `B2` bounds `|f''|` on the piece
+//! ([`CharMatrix::second_derivative_bound`], term by term from the closed form with
+//! `|l| <= r` and `|exp(-l tau0)| <= exp(-s tau0)`, `r` and `s` the largest modulus and
+//! smallest real part on the piece). Since `|f(z) - f(z1)| <= h |f'(z1)| + h^2 B2 / 2`
+//! for every `z` on the piece (Taylor with the bound of `f''` along the chord, which
+//! stays in the same region), the image of the piece lies in the open disc about
+//! `f(z1)` of radius `|f(z1)|`, which excludes 0: the image cannot wind around 0
+//! between the samples, and its argument changes by less than `pi/2`, the principal
+//! `arg(f(z2) / f(z1))`. The step taken is 0.9 times the largest `h` the rule allows
+//! (so no evaluation is ever rejected), and at most 4 times the previous one. On the
+//! arc the path length is the arc length; the chord bound holds as the chord is
+//! shorter and lies in the disc.
 //!
 //! # Certification
 //!
-//! The computed increments differ from the true ones by at most about
-//! `s_f / |f|` at each end (the values are at least 4 slacks from 0), and these bounds
-//! are summed along the walk. The count is certified when the walk reaches the end and
-//! the sum is below 1/4 of `pi`, so that rounding `A / pi` to the nearest integer is
-//! unambiguous. Otherwise the contour passes within round-off of a root (a root on the
-//! line `Re l = sigma`, to the precision of `f64`): the result is
-//! [`CountFailure::NearRoot`], a value, and callers report the point as uncertified.
+//! Every sample must be at least 4 slacks from 0 (`|f| > 4 s_f`), so its computed
+//! argument is within `asin(1/4)` of the true one, and each computed increment stays
+//! below `pi/2 + 0.51 < pi`: it is the true increment plus the difference of the two
+//! end errors, with no multiple of `2 pi` between them. Summed along the walk these
+//! errors telescope, so the computed total differs from the true `A` by the errors at
+//! the two ends only, at most `2 asin(1/4) < pi/4`; rounding `A / pi` to the nearest
+//! integer is then unambiguous. The total is accumulated without a transcendental
+//! per step: the walk counts the times the image crosses the negative real axis (a
+//! chord crosses it when the imaginary part changes sign and the cross product says
+//! so) and adds the arguments of the two ends. When a sample is within 4 slacks of 0,
+//! or the allowed step falls below 1e-13 of `|l|`, the contour passes within
+//! round-off of a root (a root on the line `Re l = sigma` to the precision of `f64`):
+//! the result is [`CountFailure::NearRoot`], a value, and callers report the point as
+//! uncertified.
 //!
 //! The same rule counts roots in rectangles ([`count_in_box`]) for the locator, and
 //! along the real axis ([`count_real`]), where a piece on which `f'` keeps its sign
-//! holds one simple root exactly when `f` changes sign over it.
+//! (`|f'(x1)| - s_f' > h B2`) holds one simple root exactly when `f` changes sign over
+//! it.
+//!
+//! # Cost
+//!
+//! The steps are about `|f| / |f'|`: a fraction of the distance to the nearest root,
+//! and about `1 / tau0` along the line, where `exp(-l tau0)` turns once per `2 pi /
+//! tau0`. A count takes 45-65 evaluations at the NW2013 speeds (Omega0 1-40 rad/s),
+//! about `1.6 R tau0` for long delays (170 at Omega0 = 0.5 rad/s); each evaluation is
+//! one complex exponential and a few dozen flops.
 
 use crate::charmat::{CharMatrix, Eval, C64};
 use serde::{Deserialize, Serialize};

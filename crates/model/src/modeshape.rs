@@ -94,7 +94,7 @@ pub fn exact_kind(cm: &CharMatrix, l: C64) -> RootKind {
 /// as real and imaginary parts into `re` and `im` (length N + 4): `x = X`, `v = l X`,
 /// `theta = Theta`, `w = l Theta` from the null vector, and the cut surface
 /// `Lbar*(s) = -X e^{-l tau0 s} - (d0 / 2 pi) Theta (1 - e^{-l tau0 s})` (the transport
-/// image of the bit's motion, see [`classify`]) as `a0 = -x`, `a1 = Lbar*(1)` and the
+/// image of the bit's motion, as in the surface label of a Galerkin mode) as `a0 = -x`, `a1 = Lbar*(1)` and the
 /// sine coefficients `b_k = 2 int_0^1 (Lbar* - a0 (1 - s) - a1 s) sin(k pi s) ds`, in
 /// closed form. Scaled to unit 2-norm.
 pub fn exact_eigenvector(

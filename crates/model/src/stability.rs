@@ -280,13 +280,14 @@ pub fn evd_params() -> Spec<EvdParams, f64> {
     p
 }
 
-/// A number of Galerkin modes that resolves the roots of a delay `tau0` (s) up to
-/// frequency `omega` (rad/s): the Galerkin eigenvalues of a regenerative root chain
-/// converge once `N >= 2 |omega| tau0` or so (measured, see BENCHMARKS.md), with
-/// `N / tau0 >= 12` per second besides; rounded up to a power of two, at most
-/// [`crate::params::MAX_MODES`].
+/// A number of Galerkin modes whose spectrum resolves the unstable roots of a delay
+/// `tau0` (s) up to frequency `omega` (rad/s): `max(|omega| tau0, 12 tau0)` rounded up
+/// to a power of two, at most [`crate::params::MAX_MODES`]. Measured on 360 points
+/// (W0 10-100 kN, Omega0 0.15-10 rad/s, 3 and 6 blades, N = 4 ... 256): the smallest
+/// sufficient power of two never exceeded `0.85 |omega| tau0`, and every point short of
+/// roots had `N / tau0 <= 11.5` per second (see BENCHMARKS.md).
 pub fn suggested_modes(tau0: f64, omega: f64) -> usize {
-    let need = (2.0 * omega.abs() * tau0).max(12.0 * tau0).max(4.0);
+    let need = (omega.abs() * tau0).max(12.0 * tau0).max(4.0);
     (need.ceil() as usize)
         .next_power_of_two()
         .min(crate::params::MAX_MODES)

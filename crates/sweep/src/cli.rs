@@ -33,7 +33,8 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Run a sweep spec over its grid and write a Parquet map.
     Run(RunArgs),
-    /// The stability boundary W0*(Omega0) of a spec's [lobes] table, refined on det Delta.
+    /// The exact lobe diagram of a spec's `[lobes]` table: every Hopf curve in closed
+    /// form, the stability boundary marked, and the double Hopf points.
     Lobes(SpecArgs),
     /// The bounce-first / stick-first frontier of a sweep spec, refined by bisection.
     Frontier(SpecArgs),

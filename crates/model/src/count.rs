@@ -254,6 +254,9 @@ impl<'a> Walk<'a> {
 
     /// Walks the straight segment from the current point to `to`.
     fn segment(&mut self, to: C64) -> Result<(), CountFailure> {
+        if self.z.re == to.re && to.im == 0.0 && self.z.im > 0.0 {
+            return self.down_to_axis();
+        }
         let vertical = self.z.re == to.re;
         let eb_line = self.cm.decay_bound(self.z.re);
         loop {
@@ -288,6 +291,27 @@ impl<'a> Walk<'a> {
             };
             self.advance(next)?;
         }
+    }
+
+    /// Walks the line `Re l = sigma` from the current point down to the real axis: the
+    /// largest `|l|` of a step is at its top, the current point, and the decay bound
+    /// is that of the line.
+    fn down_to_axis(&mut self) -> Result<(), CountFailure> {
+        let sigma = self.z.re;
+        let eb = self.cm.decay_bound(sigma);
+        while self.z.im > 0.0 {
+            let y = self.z.im;
+            let r = (sigma * sigma + y * y).sqrt();
+            let allowed = self.allowed(self.cm.second_derivative_bound_e(r, eb));
+            let h = allowed.min(y).min(4.0 * self.h);
+            if self.too_small(h) {
+                return Err(CountFailure::NearRoot { at: self.z });
+            }
+            self.h = if h >= y { allowed } else { h };
+            let next = if h >= y { 0.0 } else { y - h };
+            self.advance(C64::new(sigma, next))?;
+        }
+        Ok(())
     }
 
     /// Walks the arc `radius e^{i phi}` from the current angle `phi0` to `phi1 >

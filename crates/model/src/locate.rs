@@ -435,13 +435,57 @@ pub struct Certification {
     pub certified: Result<f64, LocateFailure>,
 }
 
-/// The gap left of the rightmost known root where the certifying line goes (1/s).
+/// The smallest gap left of the rightmost known root where a certifying line goes
+/// (1/s), and the step by which a line that failed moves left.
 fn gap(s: f64) -> f64 {
     1e-3 * s.abs().max(1e-3)
 }
 
+/// Where the certifying line goes when a known root lies right of the tolerance: at
+/// the tolerance, or midway between the known real parts on either side of it when
+/// that is left of it (every root right of the line is then known, so the number
+/// right of the tolerance is exact; the line keeps clear of the known roots).
+fn line_at(loc: &Locator, tolerance: f64) -> f64 {
+    let (mut below, mut above) = (f64::NEG_INFINITY, f64::INFINITY);
+    for r in loc.roots() {
+        let x = r.root.re;
+        if x <= tolerance {
+            below = below.max(x);
+        } else {
+            above = above.min(x);
+        }
+    }
+    if below.is_finite() {
+        tolerance.min(0.5 * (below + above)).max(tolerance - 1.0)
+    } else {
+        tolerance
+    }
+}
+
+/// Where the certifying line goes left of the rightmost known root `s`: midway to the
+/// next known real part below it, at most `|s| / 2` (and 1/s) away, at least
+/// [`gap`]. The walk slows down near roots close to the line (its steps are about the
+/// distance to the nearest root), so the line keeps clear of the known ones; a root
+/// the seeds missed between the line and `s` shows in the count like any other.
+fn line_left_of(loc: &Locator, s: f64) -> f64 {
+    let below = loc
+        .roots()
+        .iter()
+        .map(|r| r.root.re)
+        .filter(|&x| x < s - gap(s))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let half = (0.5 * s.abs()).min(1.0);
+    let mid = if below.is_finite() {
+        0.5 * (s - below)
+    } else {
+        half
+    };
+    s - mid.min(half).max(gap(s))
+}
+
 /// Certifies the roots in `loc` with one count: on the line `sigma_c = min(tolerance,
-/// s - gap)` left of the rightmost known root `s`, the count must equal the known
+/// s - gap)` left of the rightmost known root `s` (the gap keeps the line clear of
+/// the known roots, see `line_left_of`), the count must equal the known
 /// roots right of it. When it is larger, `extra` starts are tried with Newton, then the
 /// closed-form seeds ([`Locator::seed`], unless `seeded`), then the missing roots are
 /// located by subdivision ([`Locator::complete`]). Every root with
@@ -464,7 +508,8 @@ pub fn certify(
     for _ in 0..16 {
         let s = loc.rightmost().map(|r| r.root.re);
         let mut sigma = match s {
-            Some(s) => tolerance.min(s - gap(s)),
+            Some(s) if s <= tolerance => line_left_of(loc, s),
+            Some(_) => line_at(loc, tolerance),
             None => tolerance.min(probe),
         };
         // A line within round-off of an unknown root: move it left, up to 3 times.

@@ -359,7 +359,11 @@ impl Workspace {
     /// analysis's roots.
     pub fn eigenvector(&self, root: &Root, re: &mut [f64], im: &mut [f64]) -> bool {
         if root.source == RootSource::Exact {
-            let known = self.roots.iter().any(|r| r == root);
+            // By value: the NaN Galerkin fields make `==` false.
+            let known = self
+                .roots
+                .iter()
+                .any(|r| r.source == RootSource::Exact && r.re == root.re && r.im == root.im);
             return match (&self.last, known) {
                 (Some((p, d)), true) => {
                     exact_eigenvector(p, d, self.dim - 4, C64::new(root.re, root.im), re, im);

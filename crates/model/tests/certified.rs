@@ -291,3 +291,78 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_exact_eigenvector_is_the_galerkin_one_where_both_exist() {
+    // The slow torsional pair at the defaults, resolved by the Galerkin model at N = 64.
+    let p = point(30e3, 9.425, 6.0);
+    let n = 64;
+    let m = Model::with_modes(p, n).unwrap();
+    let mut ws = Workspace::new(n);
+    ws.analyze(&m, &StabilityOptions::default());
+    let g = *ws
+        .roots()
+        .iter()
+        .find(|r| r.verified && r.im > 0.0)
+        .unwrap();
+    let (mut gr, mut gi) = (vec![0.0; n + 4], vec![0.0; n + 4]);
+    assert!(ws.eigenvector(&g, &mut gr, &mut gi));
+    let mut ex = drillsweep_model::stability::Root {
+        source: RootSource::Exact,
+        ..g
+    };
+    ex.galerkin_re = f64::NAN;
+    ex.galerkin_im = f64::NAN;
+    let (mut er, mut ei) = (vec![0.0; n + 4], vec![0.0; n + 4]);
+    drillsweep_model::modeshape::exact_eigenvector(
+        &m.params,
+        &m.derived,
+        n,
+        C64::new(g.re, g.im),
+        &mut er,
+        &mut ei,
+    );
+    let gv: Vec<C64> = gr.iter().zip(&gi).map(|(a, b)| C64::new(*a, *b)).collect();
+    // faer's scaling is its own: both to unit 2-norm.
+    let gn = gv.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+    let gv: Vec<C64> = gv.iter().map(|z| z / gn).collect();
+    let ev: Vec<C64> = er.iter().zip(&ei).map(|(a, b)| C64::new(*a, *b)).collect();
+    // Align the phases, then compare the bit's motion and the whole state (the
+    // surface's sine coefficients included): 2.3e-9 apart at N = 64.
+    let dot: C64 = gv.iter().zip(&ev).map(|(a, b)| a.conj() * b).sum();
+    let c = dot.conj() / dot.norm();
+    let diff = |k: std::ops::Range<usize>| {
+        k.map(|i| (gv[i] - ev[i] * c).norm_sqr())
+            .sum::<f64>()
+            .sqrt()
+    };
+    let norm = gv.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+    assert!(diff(0..4) < 1e-7 * norm, "{}", diff(0..4));
+    assert!(diff(0..n + 4) < 1e-7 * norm, "{}", diff(0..n + 4));
+    // And the workspace hands it out for a root the Galerkin spectrum missed.
+    let low = point(30e3, 0.5, 6.0);
+    let m4 = Model::with_modes(low, 4).unwrap();
+    let mut w4 = Workspace::new(4);
+    let s = w4.analyze(&m4, &StabilityOptions::default());
+    let rm = s.rightmost.unwrap();
+    assert_eq!(rm.source, RootSource::Exact);
+    let (mut a, mut b) = (vec![0.0; 8], vec![0.0; 8]);
+    assert!(w4.eigenvector(&rm, &mut a, &mut b));
+    assert!(a.iter().chain(&b).all(|v| v.is_finite()) && a.iter().any(|v| *v != 0.0));
+}
+
+#[test]
+fn an_eigenvector_start_follows_the_certified_rightmost_root() {
+    // At N = 4 the Galerkin spectrum misses every unstable root at 0.5 rad/s; the
+    // eigenvector perturbation still starts along the rightmost one.
+    use drillsweep_model::simulate::{Perturbation, Simulator};
+    let m = Model::with_modes(point(30e3, 0.5, 6.0), 4).unwrap();
+    let mut sim = Simulator::new(4);
+    let mut u = vec![0.0; 8];
+    sim.initial_state(&m, &Perturbation::Eigenvector { amplitude: 1e-4 }, &mut u)
+        .expect("a leading eigenvector");
+    let steady = m.steady_state();
+    let dx = (u[0] - steady[0]).abs();
+    let dth = (u[2] - steady[2]).abs() * m.params.a;
+    assert!(((dx.max(dth)) - 1e-4 * m.derived.c0).abs() < 1e-12 * m.derived.c0);
+}

@@ -307,12 +307,6 @@ fn the_exact_eigenvector_is_the_galerkin_one_where_both_exist() {
         .unwrap();
     let (mut gr, mut gi) = (vec![0.0; n + 4], vec![0.0; n + 4]);
     assert!(ws.eigenvector(&g, &mut gr, &mut gi));
-    let mut ex = drillsweep_model::stability::Root {
-        source: RootSource::Exact,
-        ..g
-    };
-    ex.galerkin_re = f64::NAN;
-    ex.galerkin_im = f64::NAN;
     let (mut er, mut ei) = (vec![0.0; n + 4], vec![0.0; n + 4]);
     drillsweep_model::modeshape::exact_eigenvector(
         &m.params,

@@ -99,6 +99,9 @@ fn count_only(spec: &str) {
 }
 
 fn main() {
+    if std::env::var_os("STABILITY_BENCH_EXACT_FIRST").is_some() {
+        exact();
+    }
     if let Ok(spec) = std::env::var("STABILITY_BENCH_POINT") {
         return count_only(&spec);
     }

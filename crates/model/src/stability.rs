@@ -465,6 +465,7 @@ impl Workspace {
             self.params,
         )
         .ok()?;
+        clear_upper_registers();
         let mut k = 0;
         while k < n {
             let (re, im) = (self.s_re[k], self.s_im[k]);
@@ -613,6 +614,25 @@ impl Workspace {
             s.suggested_modes = Some(suggested_modes(cm.tau0(), omega).max(2 * (self.dim - 4)));
         }
         s
+    }
+}
+
+/// Clears the upper halves of the AVX registers after faer's eigen call (`vzeroupper`).
+///
+/// From N = 32 on faer's kernels leave them dirty, and every SSE-encoded instruction
+/// that follows (this crate's baseline x86-64 code and libm's) then pays a false
+/// dependency on them: the polishing, labelling and count after the eigen call, and
+/// `exp`/`sin` everywhere in the thread, ran about 20 times slower (measured: a libm
+/// loop 0.039 s before, 0.82 s after an N = 32 analysis, 0.042 s after `vzeroupper`).
+/// Never inlined, so that no caller holds values in the upper halves across it (they
+/// are caller-saved in the x86-64 calling conventions).
+#[inline(never)]
+fn clear_upper_registers() {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: vzeroupper only zeroes bits 128.. of the vector registers, which no
+        // live value occupies at this call boundary; the CPU supports it (checked).
+        unsafe { std::arch::asm!("vzeroupper", options(nomem, nostack, preserves_flags)) }
     }
 }
 

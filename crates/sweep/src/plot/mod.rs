@@ -36,12 +36,14 @@ use std::time::Instant;
 pub mod colour;
 pub mod data;
 mod draw;
+mod draw_lobes;
 pub mod grid;
 pub mod table;
 
 pub use colour::*;
 pub use data::*;
 use draw::*;
+use draw_lobes::*;
 // Explicit, so that it wins over the `DrawResult` of plotters' prelude.
 use draw::DrawResult;
 pub use grid::*;

@@ -7,6 +7,9 @@
 //! - [`galerkin`]: the projection matrices, one set per N;
 //! - [`system`]: the switched vector field and its Jacobian;
 //! - [`charmat`]: the exact characteristic matrix of the linearised delay equation;
+//! - [`count`]: the certified number of its roots right of a line (argument principle);
+//! - [`locate`]: every root right of a line, found by Newton and certified by the count;
+//! - [`lobes`]: the exact lobe diagram, every Hopf curve in closed form;
 //! - [`stability`]: Galerkin eigenvalues, their verification and the stability verdict;
 //! - [`criticality`]: the first Lyapunov coefficient at a Hopf point of the Galerkin ODE,
 //!   the verdict (super-, subcritical, degenerate) and the amplitude law of the cycle;
@@ -15,10 +18,14 @@
 
 pub mod boundary;
 pub mod charmat;
+pub mod count;
 pub mod criticality;
 pub mod events;
 pub mod galerkin;
 pub mod integrate;
+pub mod lobes;
+pub mod locate;
+pub mod modeshape;
 pub mod params;
 pub mod simulate;
 pub mod stability;

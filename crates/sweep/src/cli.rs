@@ -5,6 +5,7 @@ use crate::error::{Error, Result};
 use clap::{Args, Parser, Subcommand};
 use drillsweep_model::integrate::Method;
 use drillsweep_model::params::validate_modes;
+use drillsweep_model::stability::StabilityMethod;
 use drillsweep_model::Params;
 use std::path::PathBuf;
 
@@ -32,7 +33,8 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Run a sweep spec over its grid and write a Parquet map.
     Run(RunArgs),
-    /// The stability boundary W0*(Omega0) of a spec's [lobes] table, refined on det Delta.
+    /// The exact lobe diagram of a spec's `[lobes]` table: every Hopf curve in closed
+    /// form, the stability boundary marked, and the double Hopf points.
     Lobes(SpecArgs),
     /// The bounce-first / stick-first frontier of a sweep spec, refined by bisection.
     Frontier(SpecArgs),
@@ -192,7 +194,7 @@ pub struct StabilityArgs {
     /// The point.
     #[command(flatten)]
     pub point: PointArgs,
-    /// A verified root with Re > TOL (1/s) counts as unstable.
+    /// A root with Re > TOL (1/s) counts as unstable.
     #[arg(
         long,
         default_value_t = 1e-9,
@@ -200,6 +202,11 @@ pub struct StabilityArgs {
         allow_hyphen_values = true
     )]
     pub tolerance: f64,
+    /// How the roots are found: galerkin (the Galerkin eigenvalues, verified on det
+    /// Delta and certified by the exact count) or exact (det Delta alone, independent
+    /// of --modes).
+    #[arg(long, default_value = "galerkin", value_name = "METHOD")]
+    pub method: StabilityMethod,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,

@@ -234,6 +234,11 @@ where
                     }
                 }
             }
+            let dark = RGBColor(40, 40, 40);
+            draw_lobe_lines(&mut chart, &b.lobes, &inside, |destab, bold| {
+                let (c, w) = if bold { (BLACK, 3) } else { (dark, 1) };
+                (c, w, !destab)
+            })?;
             let dh: Vec<(f64, f64)> = b.double_hopf.iter().copied().filter(inside).collect();
             chart.draw_series(
                 dh.iter()
@@ -249,7 +254,14 @@ where
                 .map(|n| n.to_string())
                 .collect::<Vec<_>>()
                 .join(", ");
-            legend.push(Legend::Line(BLACK, 2, format!("boundary, det Δ (N = {n})")));
+            if b.lobes.is_empty() {
+                legend.push(Legend::Line(BLACK, 2, format!("boundary, det Δ (N = {n})")));
+            } else {
+                legend.push(Legend::Line(BLACK, 3, "boundary, det Δ (exact)".into()));
+                legend.push(Legend::Line(dark, 1, "other Hopf curves".into()));
+                legend.push(Legend::Line(dark, 1, "solid: destabilising".into()));
+                legend.push(Legend::Dashed(dark, "dashed: stabilising".into()));
+            }
             if !b.double_hopf.is_empty() {
                 legend.push(Legend::Triangle(
                     RGBColor(255, 221, 0),
@@ -494,89 +506,6 @@ where
     legend.push(Legend::Dashed(BLACK, "∝ N⁻² reference".into()));
     let (top, _) = plot_rows(chart.plotting_area(), &side);
     draw_legend(&side, 8, top + 8, &legend)?;
-    Ok(())
-}
-
-pub(super) fn draw_lobes<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    b: &Boundary,
-) -> DrawResult
-where
-    DB::ErrorType: 'static,
-{
-    let (main, side) = layout(root, title, 190)?;
-    let pts = b
-        .curves
-        .iter()
-        .flat_map(|c| c.1.iter())
-        .chain(b.double_hopf.iter());
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for &(x, y) in pts {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    let pad = |a: f64, b: f64| {
-        if b > a {
-            (b - a) * 0.04
-        } else {
-            a.abs().max(1.0) * 0.05
-        }
-    };
-    let (px, py) = (pad(x0, x1), pad(y0, y1));
-    let mut chart = ChartBuilder::on(&main)
-        .margin(12)
-        .x_label_area_size(48)
-        .y_label_area_size(64)
-        .build_cartesian_2d(x0 - px..x1 + px, y0 - py..y1 + py)?;
-    chart
-        .configure_mesh()
-        .x_desc("Omega0, top-drive speed (rad/s)")
-        .y_desc("W0*, boundary weight on bit (kN)")
-        .x_label_formatter(&kn_label)
-        .y_label_formatter(&kn_label)
-        .label_style(font(13))
-        .axis_desc_style(font(15))
-        .light_line_style(RGBColor(238, 238, 238))
-        .bold_line_style(RGBColor(218, 218, 218))
-        .draw()?;
-    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
-    for (dir, pts) in &b.curves {
-        *counts.entry(dir.as_str()).or_insert(0) += pts.len();
-        let col = direction_colour(dir);
-        if pts.len() > 1 {
-            chart.draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2)))?;
-        }
-        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 2, col.filled())))?;
-    }
-    // A black triangle under a smaller yellow one: the outline.
-    let dh = &b.double_hopf;
-    chart.draw_series(
-        dh.iter()
-            .map(|&p| TriangleMarker::new(p, 11, BLACK.filled())),
-    )?;
-    chart.draw_series(
-        dh.iter()
-            .map(|&p| TriangleMarker::new(p, 7, RGBColor(255, 221, 0).filled())),
-    )?;
-    let mut legend: Vec<Legend> = counts
-        .iter()
-        .map(|(d, n)| Legend::Line(direction_colour(d), 2, format!("{d} ({n})")))
-        .collect();
-    legend.push(Legend::Triangle(
-        RGBColor(255, 221, 0),
-        format!("double Hopf ({})", b.double_hopf.len()),
-    ));
-    legend.push(Legend::Note("direction: as W0 grows".into()));
-    let (top, _) = plot_rows(chart.plotting_area(), &side);
-    draw_legend(&side, 12, top + 8, &legend)?;
     Ok(())
 }
 

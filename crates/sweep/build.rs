@@ -1,9 +1,17 @@
-// Records the git revision the binary was built from (for the output metadata), when
-// the source is a git checkout and git is installed; otherwise nothing.
+// Records the git revision the library was built from (for the output metadata):
+// `DRILLSWEEP_GIT_REV` from the environment when set (so that two builds of different
+// commits can be compared byte for byte), else `git rev-parse HEAD` when the source is
+// a git checkout and git is installed, else nothing.
 use std::process::Command;
 
 fn main() {
+    println!("cargo:rerun-if-env-changed=DRILLSWEEP_GIT_REV");
+    println!("cargo:rerun-if-changed=build.rs");
     let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_default();
+    if let Ok(rev) = std::env::var("DRILLSWEEP_GIT_REV") {
+        println!("cargo:rustc-env=DRILLSWEEP_GIT_REV={}", rev.trim());
+        return;
+    }
     let rev = Command::new("git")
         .args(["rev-parse", "HEAD"])
         .current_dir(&dir)
@@ -26,5 +34,4 @@ fn main() {
             println!("cargo:rerun-if-changed={}", g.join("refs").display());
         }
     }
-    println!("cargo:rerun-if-changed=build.rs");
 }

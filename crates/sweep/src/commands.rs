@@ -5,7 +5,7 @@ use crate::cli::{
     Cli, Command, MergeArgs, RunArgs, SimulateArgs, SlurmArgs, SpecArgs, StabilityArgs,
 };
 use crate::error::{Error, Result};
-use crate::report::{params_map, SimulateReport, StabilityReport};
+use crate::report::{SimulateReport, StabilityReport};
 use drillsweep_model::simulate::{Perturbation, SimError, SimOptions, Simulator, Trajectory};
 use drillsweep_model::stability::{StabilityOptions, Workspace};
 use drillsweep_model::Model;
@@ -81,7 +81,13 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     let shard = a
         .shard
         .as_deref()
-        .map(crate::merge::parse_shard)
+        .map(|s| {
+            s.parse::<crate::shard::Shard>().map_err(|e| Error::Flag {
+                flag: "--shard",
+                value: s.to_string(),
+                rule: e.0,
+            })
+        })
         .transpose()?;
     let plan = load_plan(a.spec.as_deref())?;
     if plan.stability.is_none() && plan.simulation.is_none() {
@@ -92,7 +98,7 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     }
     // A shard goes to `<output stem>/part-K-of-N.parquet` unless --output says otherwise.
     let output = match (&a.output, shard) {
-        (None, Some(s)) => Some(crate::runner::shard_output(&plan.output, s)),
+        (None, Some(s)) => Some(crate::shard::shard_output(&plan.output, s)),
         (o, _) => o.clone(),
     };
     let opts = crate::runner::RunOptions {
@@ -100,7 +106,7 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
         resume: a.resume,
         progress: !a.quiet,
         output,
-        shard: shard.unwrap_or(crate::runner::Shard::WHOLE),
+        shard: shard.unwrap_or(crate::shard::Shard::WHOLE),
     };
     let s = crate::runner::run(&plan, &opts)?;
     let mut msg = format!(
@@ -211,36 +217,16 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
         .map_err(|e| sim_flag_error(e, a))?;
     let mut report = SimulateReport::new(&model, &pert, &opts, &r, sim.events());
     if let Some(path) = &a.trajectory {
-        let mut meta: Vec<(String, String)> = vec![
-            (
-                "drillsweep.params".to_string(),
-                serde_json::to_string(&params_map(&params)).expect("params serialize"),
-            ),
-            ("drillsweep.modes".to_string(), n.to_string()),
-            (
-                "drillsweep.perturbation".to_string(),
-                serde_json::to_string(&report.perturbation).expect("perturbation serializes"),
-            ),
-            ("drillsweep.rtol".to_string(), opts.rtol.to_string()),
-            (
-                "drillsweep.method".to_string(),
-                opts.method.as_str().to_string(),
-            ),
-            ("drillsweep.horizon".to_string(), opts.horizon.to_string()),
-            (
-                "drillsweep.sample_dt".to_string(),
-                sample_dt.unwrap_or(0.0).to_string(),
-            ),
-            ("drillsweep.outcome".to_string(), report.outcome.to_string()),
-            (
-                "drillsweep.termination".to_string(),
-                report.termination.to_string(),
-            ),
-        ];
-        for (name, value) in params.entries() {
-            meta.push((format!("param.{name}"), value.to_string()));
+        let meta = crate::io::TrajectoryRun {
+            params: &params,
+            modes: n,
+            perturbation: &pert,
+            options: &opts,
+            outcome: report.outcome,
+            termination: report.termination,
         }
-        crate::trajectory::write_trajectory(path, &tr, n, &meta)?;
+        .metadata();
+        crate::io::write_trajectory(path, &tr, n, &meta)?;
         report.trajectory = Some(path.display().to_string());
         report.samples = tr.len();
     }

@@ -42,12 +42,28 @@ pub enum Error {
         source: std::io::Error,
     },
     /// A Parquet file could not be written or read.
-    #[error("{}: {message}", path.display())]
+    #[error("{}: {source}", path.display())]
     Parquet {
         /// The file.
         path: PathBuf,
         /// The cause.
-        message: String,
+        source: parquet::errors::ParquetError,
+    },
+    /// Arrow data read from or written to a file is not what was expected.
+    #[error("{}: {source}", path.display())]
+    Arrow {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: arrow_schema::ArrowError,
+    },
+    /// A file holds something it should not: what, in words.
+    #[error("{}: {problem}", path.display())]
+    Damaged {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        problem: String,
     },
 }
 
@@ -56,7 +72,10 @@ impl Error {
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::Param(_) | Error::Flag { .. } | Error::Spec { .. } => EXIT_USAGE,
-            Error::Io { .. } | Error::Parquet { .. } => EXIT_FAILURE,
+            Error::Io { .. }
+            | Error::Parquet { .. }
+            | Error::Arrow { .. }
+            | Error::Damaged { .. } => EXIT_FAILURE,
         }
     }
 
@@ -65,6 +84,32 @@ impl Error {
         Error::Io {
             path: path.into(),
             source,
+        }
+    }
+}
+
+impl Error {
+    /// Wraps a Parquet error with its path.
+    pub fn parquet(path: impl Into<PathBuf>, source: parquet::errors::ParquetError) -> Self {
+        Error::Parquet {
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// Wraps an Arrow error with its path.
+    pub fn arrow(path: impl Into<PathBuf>, source: arrow_schema::ArrowError) -> Self {
+        Error::Arrow {
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// A damaged or unexpected file.
+    pub fn damaged(path: impl Into<PathBuf>, problem: impl Into<String>) -> Self {
+        Error::Damaged {
+            path: path.into(),
+            problem: problem.into(),
         }
     }
 }

@@ -7,9 +7,10 @@
 //! outcome, the bracket follows the low side (so every row brackets exactly one change).
 
 use crate::error::{Error, Result};
+use crate::io::{write_file, Metadata};
 use crate::progress::Progress;
-use crate::runner::{metadata, pool, Shard};
-use crate::sink::write_file;
+use crate::runner::{metadata, pool};
+use crate::shard::Shard;
 use crate::spec::Plan;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
@@ -204,7 +205,7 @@ pub fn frontier(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<V
 
 /// The Arrow batch of frontier points: `omega0`, `w0_low`, `w0_high`, `outcome_low`,
 /// `outcome_high`, `modes`, every other swept parameter, and `simulations`.
-pub fn batch(plan: &Plan, points: &[FrontierPoint], meta: &[(String, String)]) -> RecordBatch {
+pub fn batch(plan: &Plan, points: &[FrontierPoint], meta: &Metadata) -> RecordBatch {
     let others: Vec<&'static str> = plan
         .grid
         .axis_names()
@@ -224,10 +225,7 @@ pub fn batch(plan: &Plan, points: &[FrontierPoint], meta: &[(String, String)]) -
         fields.push(f(o, DataType::Float64));
     }
     fields.push(f("simulations", DataType::UInt32));
-    let schema = Arc::new(Schema::new_with_metadata(
-        fields,
-        meta.iter().cloned().collect::<HashMap<_, _>>(),
-    ));
+    let schema = Arc::new(Schema::new_with_metadata(fields, meta.to_map()));
     let mut cols: Vec<ArrayRef> = vec![
         Arc::new(Float64Array::from_iter_values(
             points.iter().map(|p| p.params.omega0),

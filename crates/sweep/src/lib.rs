@@ -9,6 +9,7 @@ pub mod commands;
 pub mod error;
 pub mod frontier;
 pub mod grid;
+pub mod io;
 pub mod lobes;
 pub mod merge;
 pub mod plot;
@@ -16,9 +17,8 @@ pub mod progress;
 pub mod report;
 pub mod row;
 pub mod runner;
-pub mod sink;
+pub mod shard;
 pub mod slurm;
 pub mod spec;
-pub mod trajectory;
 
 pub use error::{Error, Result};

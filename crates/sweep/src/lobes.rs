@@ -5,9 +5,10 @@
 //! parallel; the rows do not depend on the number of threads.
 
 use crate::error::{Error, Result};
+use crate::io::{write_file, Metadata};
 use crate::progress::Progress;
-use crate::runner::{metadata, Shard};
-use crate::sink::write_file;
+use crate::runner::metadata;
+use crate::shard::Shard;
 use crate::spec::Plan;
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
@@ -138,7 +139,7 @@ pub fn boundary(
 /// The Arrow batch of boundary points: `omega0`, `w0`, `omega`, `omega2`, `kind`,
 /// `direction`, `residual`, `iterations`, `modes`, `lobe`, `lobe2`, `piece`,
 /// `on_boundary`.
-pub fn batch(points: &[BoundaryPoint], modes: usize, meta: &[(String, String)]) -> RecordBatch {
+pub fn batch(points: &[BoundaryPoint], modes: usize, meta: &Metadata) -> RecordBatch {
     let f = |n: &str, t: DataType, null: bool| Field::new(n, t, null);
     let schema = Arc::new(Schema::new_with_metadata(
         vec![
@@ -156,9 +157,7 @@ pub fn batch(points: &[BoundaryPoint], modes: usize, meta: &[(String, String)]) 
             f("piece", DataType::UInt32, true),
             f("on_boundary", DataType::Boolean, true),
         ],
-        meta.iter()
-            .cloned()
-            .collect::<std::collections::HashMap<_, _>>(),
+        meta.to_map(),
     ));
     let f64s = |g: fn(&BoundaryPoint) -> f64| -> ArrayRef {
         Arc::new(Float64Array::from_iter_values(points.iter().map(g)))

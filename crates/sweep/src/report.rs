@@ -1,6 +1,7 @@
 //! Serializable reports of single-point commands (`stability`, `simulate`): the JSON
 //! contract and the human-readable tables.
 
+use crate::io::PerturbationRecord;
 use drillsweep_model::locate::ExactStats;
 use drillsweep_model::simulate::{
     Perturbation, SimEvent, SimOptions, SimResult, SimStats, SimTermination,
@@ -306,42 +307,6 @@ pub struct EventEntry {
     pub t: f64,
 }
 
-/// The initial perturbation, as reported.
-#[derive(Debug, Clone, Serialize)]
-pub struct PerturbationEntry {
-    /// `offsets` or `eigenvector`.
-    pub kind: &'static str,
-    /// Axial position offset (m); null for an eigenvector start.
-    pub dx: Option<f64>,
-    /// Axial speed offset (m/s); null for an eigenvector start.
-    pub dv: Option<f64>,
-    /// Bit speed offset (rad/s); null for an eigenvector start.
-    pub dw: Option<f64>,
-    /// Eigenvector amplitude relative to c0 (-); null for offsets.
-    pub eigenvector: Option<f64>,
-}
-
-impl From<&Perturbation> for PerturbationEntry {
-    fn from(p: &Perturbation) -> Self {
-        match *p {
-            Perturbation::Offsets { dx, dv, dw } => PerturbationEntry {
-                kind: "offsets",
-                dx: Some(dx),
-                dv: Some(dv),
-                dw: Some(dw),
-                eigenvector: None,
-            },
-            Perturbation::Eigenvector { amplitude } => PerturbationEntry {
-                kind: "eigenvector",
-                dx: None,
-                dv: None,
-                dw: None,
-                eigenvector: Some(amplitude),
-            },
-        }
-    }
-}
-
 /// The JSON object of `drillsweep simulate --json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct SimulateReport {
@@ -352,7 +317,7 @@ pub struct SimulateReport {
     /// The steady state.
     pub steady: Steady,
     /// The initial perturbation.
-    pub perturbation: PerturbationEntry,
+    pub perturbation: PerturbationRecord,
     /// Horizon (s).
     pub horizon: f64,
     /// Relative tolerance (-).
@@ -398,7 +363,7 @@ impl SimulateReport {
             params: params_map(&model.params),
             modes: model.modes(),
             steady: Steady::from(&model.derived),
-            perturbation: PerturbationEntry::from(pert),
+            perturbation: PerturbationRecord::from(pert),
             horizon: opts.horizon,
             rtol: opts.rtol,
             atol: opts.atol_or_default(),

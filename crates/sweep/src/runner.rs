@@ -6,69 +6,20 @@
 //! plan therefore gives identical rows, bit for bit, for any number of threads.
 
 use crate::error::{Error, Result};
+use crate::io::metadata::{self, RunInfo};
+use crate::io::{fingerprint, Checkpoints, Metadata, ParquetFile, RowGroups};
 use crate::progress::Progress;
 use crate::row::{Layout, Row, SimulationCols, StabilityCols, Status};
-use crate::sink::{fingerprint, AtomicParquet, Checkpoints};
+use crate::shard::Shard;
 use crate::spec::Plan;
 use drillsweep_model::simulate::{EventKind, Outcome, SimOptions, Simulator};
 use drillsweep_model::stability::{StabilityStatus, Workspace};
 use drillsweep_model::{Galerkin, Model};
 use rayon::prelude::*;
-use std::collections::{BTreeMap, HashMap};
-use std::path::{Path, PathBuf};
+use std::collections::HashMap;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
-
-/// A deterministic share of a grid: the points with `id % count == index`.
-/// Interleaving keeps shares balanced when the cost varies along any axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Shard {
-    /// This shard, `0 <= index < count`.
-    pub index: u64,
-    /// Number of shards.
-    pub count: u64,
-}
-
-impl Shard {
-    /// The whole grid.
-    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
-
-    /// Number of the grid's `total` points in this shard.
-    pub fn len(&self, total: u64) -> u64 {
-        if total > self.index {
-            (total - self.index).div_ceil(self.count)
-        } else {
-            0
-        }
-    }
-
-    /// Whether the shard is empty for a grid of `total` points.
-    pub fn is_empty(&self, total: u64) -> bool {
-        self.len(total) == 0
-    }
-
-    /// The point id of this shard's `i`-th point.
-    pub fn point_id(&self, i: u64) -> u64 {
-        self.index + i * self.count
-    }
-}
-
-/// The file name of a shard inside its dataset directory: `part-K-of-N.parquet`.
-pub fn part_file_name(shard: Shard) -> String {
-    format!("part-{}-of-{}.parquet", shard.index, shard.count)
-}
-
-/// The dataset directory of a sharded run whose whole-run file is `output`: the path
-/// without its extension (`results/ci-small.parquet` -> `results/ci-small/`).
-pub fn shard_dir(output: &Path) -> PathBuf {
-    output.with_extension("")
-}
-
-/// Where a shard of a run whose whole-run file is `output` is written:
-/// `<shard_dir>/part-K-of-N.parquet`.
-pub fn shard_output(output: &Path, shard: Shard) -> PathBuf {
-    shard_dir(output).join(part_file_name(shard))
-}
 
 /// How to run.
 #[derive(Debug, Clone)]
@@ -122,39 +73,29 @@ pub struct RunSummary {
     pub threads: usize,
 }
 
-/// The file-level metadata of a plan's output: the spec as TOML, the resolved base
-/// parameters (JSON), the drillsweep version, the git revision when known, and a hash
-/// of the spec (used to match checkpoints and shards).
-pub fn metadata(plan: &Plan, shard: Shard) -> Vec<(String, String)> {
-    let params: BTreeMap<&str, f64> = plan.base.entries().into_iter().collect();
-    let mut m = vec![
-        ("drillsweep.name".to_string(), plan.name.clone()),
-        ("drillsweep.spec".to_string(), plan.source.clone()),
-        (
-            "drillsweep.spec_hash".to_string(),
-            fingerprint(&plan.source),
-        ),
-        (
-            "drillsweep.params".to_string(),
-            serde_json::to_string(&params).unwrap_or_default(),
-        ),
-        (
-            "drillsweep.version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-        ("drillsweep.points".to_string(), plan.grid.len().to_string()),
-    ];
-    let rev = env!("DRILLSWEEP_GIT_REV");
-    if !rev.is_empty() {
-        m.push(("drillsweep.git_revision".to_string(), rev.to_string()));
-    }
-    if shard != Shard::WHOLE {
-        m.push((
-            "drillsweep.shard".to_string(),
-            format!("{}/{}", shard.index, shard.count),
-        ));
-    }
-    m
+/// The file-level metadata of a plan's output (see [`Metadata::of_run`]), computed by
+/// this build of drillsweep.
+pub fn metadata(plan: &Plan, shard: Shard) -> Metadata {
+    metadata_by(
+        plan,
+        shard,
+        metadata::THIS_VERSION,
+        metadata::this_revision(),
+    )
+}
+
+/// The file-level metadata of a plan's output, computed by drillsweep `version` at
+/// `revision`.
+pub fn metadata_by(plan: &Plan, shard: Shard, version: &str, revision: Option<&str>) -> Metadata {
+    Metadata::of_run(RunInfo {
+        name: &plan.name,
+        spec: &plan.source,
+        params: &plan.base,
+        points: plan.grid.len(),
+        version,
+        revision,
+        shard,
+    })
 }
 
 /// A rayon pool of `threads` workers (default: every core).
@@ -313,10 +254,10 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary> {
         .map(|&n| (n, Arc::new(Galerkin::new(n))))
         .collect();
     let meta = metadata(plan, shard);
-    let layout = Layout::new(plan, meta.iter().cloned().collect());
-    let hash = fingerprint(&format!("{}\n{:?}", plan.source, shard));
+    let layout = Layout::new(plan, meta.to_map());
+    let hash = fingerprint(&shard.run_key(&plan.source));
     let checkpoints = Checkpoints::open(&output, &hash, opts.resume)?;
-    let mut file = AtomicParquet::create(&output, layout.schema.clone(), &meta)?;
+    let mut file = ParquetFile::create(&output, layout.schema.clone(), &meta, RowGroups::PerWrite)?;
 
     let pool = pool(opts.threads)?;
     let threads = pool.current_num_threads();
@@ -340,9 +281,11 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary> {
             Some(b) => {
                 sum.reused_chunks += 1;
                 arrow_array::RecordBatch::try_new(layout.schema.clone(), b.columns().to_vec())
-                    .map_err(|e| Error::Parquet {
-                        path: output.clone(),
-                        message: format!("checkpoint {c} does not match this spec's columns: {e}"),
+                    .map_err(|e| {
+                        Error::damaged(
+                            &output,
+                            format!("checkpoint {c} does not match this spec's columns: {e}"),
+                        )
                     })?
             }
             None => {
@@ -363,7 +306,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary> {
             }
         };
         count(&batch, &mut sum);
-        file.write_row_group(&batch)?;
+        file.write(&batch)?;
         progress.advance(hi - lo);
     }
     file.finish()?;

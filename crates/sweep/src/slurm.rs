@@ -7,8 +7,8 @@
 //! the jobs behave the same wherever SLURM starts them.
 
 use crate::error::{Error, Result};
-use crate::runner::shard_dir;
-use crate::sink::tmp_path;
+use crate::io::AtomicFile;
+use crate::shard::dataset_dir;
 use crate::spec::Plan;
 use std::path::{Path, PathBuf};
 
@@ -231,7 +231,7 @@ pub fn scripts(j: &Job) -> Result<Scripts> {
         .collect();
     let array_path = dir.join(format!("{stem}.slurm.sh"));
     let merge_path = dir.join(format!("{stem}.merge.slurm.sh"));
-    let dataset = shard_dir(&j.output);
+    let dataset = dataset_dir(&j.output);
     let merged = j.output.clone();
     let version = env!("CARGO_PKG_VERSION");
     let submit = submit_command(&array_path, &merge_path);
@@ -319,25 +319,15 @@ pub fn submit_command(array: &Path, merge: &Path) -> String {
     )
 }
 
-/// Writes a script atomically (temporary file, then rename), executable.
+/// Writes a script atomically, executable.
 fn write_script(path: &Path, text: &str) -> Result<()> {
-    if let Some(d) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
-    }
-    let tmp = tmp_path(path);
-    let done = (|| {
-        std::fs::write(&tmp, text)?;
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            std::fs::set_permissions(&tmp, std::fs::Permissions::from_mode(0o755))?;
-        }
-        std::fs::rename(&tmp, path)
-    })();
-    done.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
+    use std::io::Write;
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(text.as_bytes())
+        .map_err(|e| Error::io(f.tmp(), e))?;
+    #[cfg(unix)]
+    f.set_mode(0o755)?;
+    f.commit()
 }
 
 /// Writes both scripts.

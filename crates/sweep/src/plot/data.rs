@@ -285,10 +285,7 @@ pub(super) fn pick_modes(
 }
 
 pub(super) fn grid_err(t: &Table) -> impl Fn(String) -> Error + '_ {
-    move |m| Error::Parquet {
-        path: t.path.clone(),
-        message: m,
-    }
+    move |m| Error::damaged(&t.path, m)
 }
 
 pub(super) fn stability_chart(
@@ -533,10 +530,10 @@ pub(super) fn convergence_chart(t: &Table, a: &PlotArgs) -> Result<(ChartData, S
         .collect();
     let (series, quantity) = convergence_series(&rows);
     if series.is_empty() {
-        return Err(Error::Parquet {
-            path: t.path.clone(),
-            message: "no (W0, Omega0) point has a positive rightmost_error or a change of rightmost_re at two N or more: nothing to draw on log axes".into(),
-        });
+        return Err(Error::damaged(
+            &t.path,
+            "no (W0, Omega0) point has a positive rightmost_error or a change of rightmost_re at two N or more: nothing to draw on log axes",
+        ));
     }
     let series = series
         .into_iter()

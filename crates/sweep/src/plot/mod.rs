@@ -24,7 +24,7 @@
 //! the kind detection, rendering and the atomic write.
 
 use crate::error::{Error, Result};
-use crate::sink::{read_file, tmp_path, ReadBack};
+use crate::io::{read_file, write_atomic, ReadBack};
 use arrow_array::{Array, Float64Array, StringArray, UInt32Array};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -264,28 +264,6 @@ fn render(
     }
 }
 
-/// Writes `bytes` to `target` atomically: `.<name>.tmp` beside it, synced, renamed.
-pub fn write_atomic(target: &Path, bytes: &[u8]) -> Result<()> {
-    use std::io::Write;
-    if let Some(dir) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    let tmp = tmp_path(target);
-    let res = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()
-    })();
-    if let Err(e) = res {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(&tmp, e));
-    }
-    std::fs::rename(&tmp, target).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(target, e)
-    })
-}
-
 /// The default chart path: FILE with the extension `.svg`.
 pub fn default_output(input: &Path) -> PathBuf {
     input.with_extension("svg")
@@ -491,16 +469,5 @@ mod tests {
         assert_eq!(short(-3.8586), "-3.859");
         assert_eq!(short(1e-8), "1e-8");
         assert_eq!(short(2.5e6), "2.5e6");
-    }
-
-    #[test]
-    fn atomic_write_leaves_only_the_finished_file() {
-        let dir = std::env::temp_dir().join(format!("drillsweep-plot-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let target = dir.join("sub/chart.svg");
-        write_atomic(&target, b"<svg/>").unwrap();
-        assert_eq!(std::fs::read(&target).unwrap(), b"<svg/>");
-        assert!(!tmp_path(&target).exists());
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -39,18 +39,11 @@ impl Table {
     }
 
     pub(super) fn meta(&self, key: &str) -> Option<&str> {
-        self.rb
-            .metadata
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v.as_str())
+        self.rb.metadata.get(key)
     }
 
     pub(super) fn bad(&self, column: &str, rule: String) -> Error {
-        Error::Parquet {
-            path: self.path.clone(),
-            message: format!("column `{column}`: {rule}"),
-        }
+        Error::damaged(&self.path, format!("column `{column}`: {rule}"))
     }
 
     pub(super) fn arrays<'a, A: Array + 'static>(

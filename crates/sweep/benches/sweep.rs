@@ -13,9 +13,14 @@
 //!
 //! `cargo bench -p drillsweep-sweep --bench sweep [-- --bvs --big]`
 
+use drillsweep_sweep::plan::SweepPlan;
 use drillsweep_sweep::runner::{run, RunOptions};
-use drillsweep_sweep::spec::plan_from_str;
+use drillsweep_sweep::spec::Spec;
 use std::path::PathBuf;
+
+fn plan_from_str(text: &str) -> SweepPlan {
+    Spec::parse(text).unwrap().sweep().unwrap()
+}
 
 fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
@@ -42,7 +47,7 @@ omega0 = { from = 1.0, to = 40.0, steps = 100 }
 modes = [16]
 [stability]
 "#;
-    let plan = plan_from_str(map).unwrap();
+    let plan = plan_from_str(map);
     let mut times = Vec::new();
     for threads in [1usize, 2] {
         let mut best = f64::MAX;
@@ -63,7 +68,7 @@ modes = [16]
     }
     println!("speed-up 2 threads / 1 thread: {:.2}", times[0] / times[1]);
 
-    let exact = plan_from_str(&format!("{map}method = \"exact\"\n")).unwrap();
+    let exact = plan_from_str(&format!("{map}method = \"exact\"\n"));
     for threads in [1usize, 2] {
         let mut best = f64::MAX;
         for _ in 0..5 {
@@ -83,7 +88,10 @@ modes = [16]
         );
     }
 
-    let lobes = plan_from_str(include_str!("../../../sweeps/nw2013-boundary.toml")).unwrap();
+    let lobes = Spec::parse(include_str!("../../../sweeps/nw2013-boundary.toml"))
+        .unwrap()
+        .lobes()
+        .unwrap();
     for threads in [1usize, 2] {
         let mut best = f64::MAX;
         let mut found = 0;
@@ -102,7 +110,7 @@ modes = [16]
     }
 
     if std::env::args().any(|a| a == "--bvs") {
-        let plan = plan_from_str(include_str!("../../../sweeps/bounce-vs-stick.toml")).unwrap();
+        let plan = plan_from_str(include_str!("../../../sweeps/bounce-vs-stick.toml"));
         let s = run(
             &plan,
             &RunOptions {
@@ -127,7 +135,7 @@ omega0 = { from = 1.0, to = 40.0, steps = 1000 }
 modes = [16]
 [stability]
 "#;
-        let plan = plan_from_str(spec).unwrap();
+        let plan = plan_from_str(spec);
         let path: PathBuf = out.join("million.parquet");
         let s = run(
             &plan,

@@ -2,10 +2,11 @@
 //! The commands themselves live in [`crate::commands`].
 
 use crate::error::{Error, Result};
+use crate::settings::{self, InvalidSetting, Setting, DEFAULT_MODES};
 use clap::{Args, Parser, Subcommand};
 use drillsweep_model::integrate::Method;
-use drillsweep_model::params::validate_modes;
-use drillsweep_model::stability::StabilityMethod;
+use drillsweep_model::simulate::SimOptions;
+use drillsweep_model::stability::{StabilityMethod, StabilityOptions};
 use drillsweep_model::Params;
 use std::path::PathBuf;
 
@@ -133,7 +134,7 @@ pub struct PointArgs {
     #[arg(long, value_name = "RAD_PER_S", allow_hyphen_values = true)]
     pub omega0: Option<f64>,
     /// Number of Galerkin modes N (state dimension N + 4).
-    #[arg(long, default_value_t = 16, value_name = "N")]
+    #[arg(long, default_value_t = DEFAULT_MODES as u32, value_name = "N")]
     pub modes: u32,
     /// Override a model parameter by name, in SI units (repeatable), e.g. `--set xi=0.05`.
     /// Names: ka, mass, kt, inertia, a, l, eps, sigma, mu, zeta, xi, kappa, blades,
@@ -143,7 +144,7 @@ pub struct PointArgs {
 }
 
 impl PointArgs {
-    /// The resolved, validated parameters and N: the defaults of MODEL.md, then every
+    /// The resolved, validated parameters and N: the model defaults, then every
     /// `--set` in order, then `--w0` and `--omega0`.
     pub fn resolve(&self) -> Result<(Params, usize)> {
         let mut p = Params::default();
@@ -158,7 +159,7 @@ impl PointArgs {
             p.omega0 = om;
         }
         p.validate()?;
-        let n = validate_modes(self.modes as f64)?;
+        let n = settings::modes(self.modes as f64, Setting::Modes).map_err(flag_error)?;
         Ok((p, n))
     }
 }
@@ -197,7 +198,7 @@ pub struct StabilityArgs {
     /// A root with Re > TOL (1/s) counts as unstable.
     #[arg(
         long,
-        default_value_t = 1e-9,
+        default_value_t = StabilityOptions::default().tolerance,
         value_name = "TOL",
         allow_hyphen_values = true
     )]
@@ -235,7 +236,7 @@ pub struct SimulateArgs {
     /// End time of the run (s).
     #[arg(
         long,
-        default_value_t = 100.0,
+        default_value_t = SimOptions::default().horizon,
         value_name = "S",
         allow_hyphen_values = true
     )]
@@ -244,7 +245,7 @@ pub struct SimulateArgs {
     /// scales c0, V0, c0/a, V0/a, is the same number).
     #[arg(
         long,
-        default_value_t = 1e-8,
+        default_value_t = SimOptions::default().rtol,
         value_name = "RTOL",
         allow_hyphen_values = true
     )]
@@ -263,4 +264,36 @@ pub struct SimulateArgs {
     /// Trajectory sampling interval (s); needs --trajectory. Default 0.01 s.
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub sample_dt: Option<f64>,
+}
+
+/// The flag of a setting (or, for a setting of a spec only, its key).
+pub fn flag_of(setting: Setting) -> &'static str {
+    use Setting::*;
+    match setting {
+        Tolerance => "--tolerance",
+        StabilityMethod | SimulationMethod => "--method",
+        Horizon => "--horizon",
+        Rtol => "--rtol",
+        Perturbation | Eigenvector => "--eigenvector",
+        Dx => "--dx",
+        Dv => "--dv",
+        Dw => "--dw",
+        SampleDt => "--sample-dt",
+        Modes => "--modes",
+        Threads => "--threads",
+        Output => "--output",
+        ShardDir => "DIR",
+        Shard => "--shard",
+        Resume => "--resume",
+        other => other.name(),
+    }
+}
+
+/// An invalid setting, worded as its flag: `--rtol "0.5": ...`.
+pub fn flag_error(e: InvalidSetting) -> Error {
+    Error::Flag {
+        flag: flag_of(e.setting),
+        value: e.value,
+        rule: e.message,
+    }
 }

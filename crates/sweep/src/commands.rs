@@ -1,13 +1,18 @@
 //! The commands behind the CLI. Each takes its parsed arguments and writes its output
 //! to a writer, so that it can be tested without a process.
 
+use crate::cli::flag_error;
 use crate::cli::{
     Cli, Command, MergeArgs, RunArgs, SimulateArgs, SlurmArgs, SpecArgs, StabilityArgs,
 };
 use crate::error::{Error, Result};
 use crate::report::{SimulateReport, StabilityReport};
-use drillsweep_model::simulate::{Perturbation, SimError, SimOptions, Simulator, Trajectory};
-use drillsweep_model::stability::{StabilityOptions, Workspace};
+use crate::settings::{
+    InvalidSetting, PerturbationInput, SimulationInput, StabilityInput, DEFAULT_SAMPLE_DT,
+};
+use crate::spec::{Spec, SpecError, DEFAULT_SPEC, DEFAULT_SPEC_PATH};
+use drillsweep_model::simulate::{Perturbation, SimError, Simulator, Trajectory};
+use drillsweep_model::stability::Workspace;
 use drillsweep_model::Model;
 use std::io::Write;
 
@@ -34,16 +39,13 @@ fn write_out(out: &mut dyn Write, s: &str) -> Result<()> {
 /// `drillsweep stability`: one point's verified spectrum.
 pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<()> {
     let (params, n) = a.point.resolve()?;
-    let opts = StabilityOptions {
-        tolerance: a.tolerance,
-        method: a.method,
-        ..StabilityOptions::default()
-    };
-    opts.validate().map_err(|rule| Error::Flag {
-        flag: "--tolerance",
-        value: a.tolerance.to_string(),
-        rule,
-    })?;
+    let opts = StabilityInput {
+        tolerance: Some(a.tolerance),
+        method: Some(a.method),
+        ..StabilityInput::default()
+    }
+    .options()
+    .map_err(flag_error)?;
     let model = Model::with_modes(params, n)?;
     let mut ws = Workspace::new(n);
     let s = ws.analyze(&model, &opts);
@@ -57,22 +59,22 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<()> {
     }
 }
 
-/// Reads and validates a spec file (or the embedded default).
-pub fn load_plan(path: Option<&std::path::Path>) -> Result<crate::spec::Plan> {
+/// Reads and validates a spec file (or the embedded default), and takes the plan of a
+/// command from it.
+fn load<T>(
+    path: Option<&std::path::Path>,
+    plan: impl FnOnce(Spec) -> std::result::Result<T, SpecError>,
+) -> Result<T> {
     let (name, text) = match path {
         Some(p) => (
             p.display().to_string(),
             std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?,
         ),
-        None => (
-            crate::spec::DEFAULT_SPEC_PATH.to_string(),
-            crate::spec::DEFAULT_SPEC.to_string(),
-        ),
+        None => (DEFAULT_SPEC_PATH.to_string(), DEFAULT_SPEC.to_string()),
     };
-    crate::spec::plan_from_str(&text).map_err(|e| Error::Spec {
-        path: name,
-        message: e.to_string(),
-    })
+    Spec::parse(&text)
+        .and_then(plan)
+        .map_err(|e| Error::spec(name, e))
 }
 
 /// `drillsweep run`: a whole sweep to one Parquet file.
@@ -89,16 +91,10 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
             })
         })
         .transpose()?;
-    let plan = load_plan(a.spec.as_deref())?;
-    if plan.stability.is_none() && plan.simulation.is_none() {
-        return Err(Error::Spec {
-            path: a.spec.as_ref().map_or(crate::spec::DEFAULT_SPEC_PATH.into(), |p| p.display().to_string()),
-            message: "nothing for `drillsweep run` to compute: add a [stability] and/or a [simulation] table".into(),
-        });
-    }
+    let plan = load(a.spec.as_deref(), Spec::sweep)?;
     // A shard goes to `<output stem>/part-K-of-N.parquet` unless --output says otherwise.
     let output = match (&a.output, shard) {
-        (None, Some(s)) => Some(crate::shard::shard_output(&plan.output, s)),
+        (None, Some(s)) => Some(crate::shard::shard_output(&plan.study.output, s)),
         (o, _) => o.clone(),
     };
     let opts = crate::runner::RunOptions {
@@ -117,7 +113,7 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
         s.invalid,
         s.failed
     );
-    if plan.stability.is_some() {
+    if plan.analyses.stability().is_some() {
         msg.push_str(&format!(", {} stable", s.stable));
     }
     let plural = if s.threads == 1 { "" } else { "s" };
@@ -130,7 +126,7 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
             "; shard {}/{} of {} points",
             sh.index,
             sh.count,
-            plan.grid.len()
+            plan.study.grid.len()
         ));
     }
     if s.reused_chunks > 0 {
@@ -144,26 +140,11 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     write_out(out, &msg)
 }
 
-/// Default trajectory sampling interval (s) of `drillsweep simulate --trajectory`.
-pub const DEFAULT_SAMPLE_DT: f64 = 0.01;
-
 /// Maps a simulation setup error to the flag that caused it.
 fn sim_flag_error(e: SimError, a: &SimulateArgs) -> Error {
-    let flag = |field: &str| -> &'static str {
-        match field {
-            "horizon" => "--horizon",
-            "rtol" | "atol" => "--rtol",
-            "sample_dt" => "--sample-dt",
-            "dx" => "--dx",
-            "dv" => "--dv",
-            "dw" => "--dw",
-            "eigenvector" => "--eigenvector",
-            _ => "--modes",
-        }
-    };
-    let (f, value) = match &e {
-        SimError::Option { field, value, .. } | SimError::Perturbation { field, value, .. } => {
-            (flag(field), value.to_string())
+    let (flag, value) = match &e {
+        SimError::Option { .. } | SimError::Perturbation { .. } => {
+            return flag_error(InvalidSetting::of_simulation(&e))
         }
         SimError::NoInitialRotation { .. } => ("--dw", a.dw.unwrap_or(0.0).to_string()),
         SimError::NoLeadingEigenvector { .. } => {
@@ -172,7 +153,7 @@ fn sim_flag_error(e: SimError, a: &SimulateArgs) -> Error {
         SimError::ModesMismatch { .. } => ("--modes", a.point.modes.to_string()),
     };
     Error::Flag {
-        flag: f,
+        flag,
         value,
         rule: e.to_string(),
     }
@@ -188,27 +169,29 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
             rule: "needs --trajectory PATH".to_string(),
         });
     }
-    let pert = match a.eigenvector {
-        Some(amplitude) => Perturbation::Eigenvector { amplitude },
-        None => Perturbation::Offsets {
-            dx: a.dx.unwrap_or(0.0),
-            dv: a.dv.unwrap_or(0.0),
-            dw: a.dw.unwrap_or(0.0),
-        },
-    };
-    let sample_dt = a
-        .trajectory
-        .as_ref()
-        .map(|_| a.sample_dt.unwrap_or(DEFAULT_SAMPLE_DT));
-    let opts = SimOptions {
-        horizon: a.horizon,
-        rtol: a.rtol,
-        sample_dt,
-        method: a.method,
-        ..SimOptions::default()
-    };
-    opts.validate().map_err(|e| sim_flag_error(e, a))?;
-    pert.validate().map_err(|e| sim_flag_error(e, a))?;
+    let opts = SimulationInput {
+        horizon: Some(a.horizon),
+        rtol: Some(a.rtol),
+        method: Some(a.method),
+        sample_dt: a
+            .trajectory
+            .as_ref()
+            .map(|_| a.sample_dt.unwrap_or(DEFAULT_SAMPLE_DT)),
+    }
+    .options()
+    .map_err(flag_error)?;
+    let pert = PerturbationInput {
+        dx: a.dx,
+        dv: a.dv,
+        dw: a.dw,
+        eigenvector: a.eigenvector,
+    }
+    .resolve(Perturbation::Offsets {
+        dx: 0.0,
+        dv: 0.0,
+        dw: 0.0,
+    })
+    .map_err(flag_error)?;
     let model = Model::with_modes(params, n)?;
     let mut sim = Simulator::new(n);
     let mut tr = Trajectory::default();
@@ -240,26 +223,14 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
 }
 
 fn check_threads(threads: Option<usize>) -> Result<()> {
-    if threads == Some(0) {
-        return Err(Error::Flag {
-            flag: "--threads",
-            value: "0".into(),
-            rule: "must be >= 1".into(),
-        });
-    }
+    crate::settings::threads(threads).map_err(flag_error)?;
     Ok(())
 }
 
 /// `drillsweep lobes`: the stability boundary to Parquet.
 pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
     check_threads(a.threads)?;
-    let plan = load_plan(Some(&a.spec))?;
-    if plan.lobes.is_none() {
-        return Err(Error::Spec {
-            path: a.spec.display().to_string(),
-            message: "no [lobes] table: `drillsweep lobes` needs one (see the README)".into(),
-        });
-    }
+    let plan = load(Some(&a.spec), Spec::lobes)?;
     let s = crate::lobes::run(&plan, a.output.clone(), a.threads, !a.quiet)?;
     write_out(
         out,
@@ -280,13 +251,7 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
 /// `drillsweep frontier`: the first-event frontier to Parquet.
 pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
     check_threads(a.threads)?;
-    let plan = load_plan(Some(&a.spec))?;
-    if plan.simulation.is_none() || plan.frontier_tolerance.is_none() {
-        return Err(Error::Spec {
-            path: a.spec.display().to_string(),
-            message: "`drillsweep frontier` needs a [simulation] table and a [frontier] table with `tolerance` (N)".into(),
-        });
-    }
+    let plan = load(Some(&a.spec), Spec::frontier)?;
     let s = crate::frontier::run(&plan, a.output.clone(), a.threads, !a.quiet)?;
     write_out(
         out,
@@ -320,7 +285,7 @@ pub fn merge(a: &MergeArgs, out: &mut dyn Write) -> Result<()> {
 
 /// `drillsweep slurm`: the sbatch scripts of a sharded run (and, with --submit, the jobs).
 pub fn slurm(a: &SlurmArgs, out: &mut dyn Write) -> Result<()> {
-    let plan = load_plan(Some(&a.spec))?;
+    let study = load(Some(&a.spec), |s| Ok(s.study))?;
     let options = crate::slurm::SlurmOptions {
         shards: a.shards,
         partition: a.partition.clone(),
@@ -329,7 +294,7 @@ pub fn slurm(a: &SlurmArgs, out: &mut dyn Write) -> Result<()> {
     };
     let cwd = std::env::current_dir().map_err(|e| Error::io(".", e))?;
     let exe = std::env::current_exe().map_err(|e| Error::io("<current executable>", e))?;
-    let job = crate::slurm::job(&plan, &a.spec, &exe, &cwd, options)?;
+    let job = crate::slurm::job(&study, &a.spec, &exe, &cwd, options)?;
     let scripts = crate::slurm::scripts(&job)?;
     crate::slurm::write(&scripts)?;
     let mut msg = format!(

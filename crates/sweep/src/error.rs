@@ -1,5 +1,6 @@
 //! The error type of the sweep crate and its mapping to process exit codes.
 
+use crate::spec::SpecError;
 use drillsweep_model::ParamError;
 use std::path::PathBuf;
 
@@ -26,12 +27,12 @@ pub enum Error {
         rule: String,
     },
     /// A sweep spec is invalid (its path, and the field with its rule).
-    #[error("{path}: {message}")]
+    #[error("{path}: {source}")]
     Spec {
-        /// The spec's path, or `<embedded>`.
+        /// The spec's path, or `<embedded ...>`.
         path: String,
         /// What is wrong, naming the field (and line and column when known).
-        message: String,
+        source: SpecError,
     },
     /// Reading or writing a file failed.
     #[error("{}: {source}", path.display())]
@@ -101,6 +102,14 @@ impl Error {
     pub fn arrow(path: impl Into<PathBuf>, source: arrow_schema::ArrowError) -> Self {
         Error::Arrow {
             path: path.into(),
+            source,
+        }
+    }
+
+    /// An invalid spec, named by `path`.
+    pub fn spec(path: impl std::fmt::Display, source: SpecError) -> Self {
+        Error::Spec {
+            path: path.to_string(),
             source,
         }
     }

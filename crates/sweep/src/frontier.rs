@@ -6,12 +6,12 @@
 //! it is narrower than `[frontier].tolerance` (N). Where the midpoint shows a third
 //! outcome, the bracket follows the low side (so every row brackets exactly one change).
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::io::{write_file, Metadata};
+use crate::plan::FrontierPlan;
 use crate::progress::Progress;
-use crate::runner::{metadata, pool};
+use crate::runner::pool;
 use crate::shard::Shard;
-use crate::spec::Plan;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
 use drillsweep_model::simulate::{SimOptions, Simulator};
@@ -56,7 +56,7 @@ pub struct FrontierSummary {
 }
 
 struct Ctx<'a> {
-    plan: &'a Plan,
+    plan: &'a FrontierPlan,
     galerkin: HashMap<usize, Arc<Galerkin>>,
     opts: SimOptions,
 }
@@ -74,7 +74,7 @@ impl Ctx<'_> {
             return "invalid_params";
         };
         let sim = sims.entry(modes).or_insert_with(|| Simulator::new(modes));
-        let pert = &self.plan.simulation.as_ref().expect("checked").perturbation;
+        let pert = &self.plan.simulation.perturbation;
         match sim.run(&m, pert, &self.opts, None) {
             Ok(r) => r.outcome.as_str(),
             Err(_) => "error",
@@ -87,48 +87,31 @@ fn comparable(o: &str) -> bool {
 }
 
 /// Every frontier point of the plan, ordered like the grid.
-pub fn frontier(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<Vec<FrontierPoint>> {
-    let (sim, tol) = match (&plan.simulation, plan.frontier_tolerance) {
-        (Some(s), Some(t)) => (s, t),
-        _ => {
-            return Err(Error::Spec {
-                path: plan.name.clone(),
-                message: "`drillsweep frontier` needs a [simulation] table and a [frontier] table with `tolerance` (N)".into(),
-            })
-        }
-    };
-    let w_axis = plan.grid.axes.iter().position(|a| a.name == "w0");
-    let Some(w_axis) = w_axis.filter(|&i| plan.grid.axes[i].values.len() >= 2) else {
-        return Err(Error::Spec {
-            path: plan.name.clone(),
-            message: "`drillsweep frontier` needs a `w0` axis with at least 2 values in [axes]"
-                .into(),
-        });
-    };
+pub fn frontier(
+    plan: &FrontierPlan,
+    threads: Option<usize>,
+    progress: bool,
+) -> Result<Vec<FrontierPoint>> {
+    let (study, tol, w_axis) = (&plan.study, plan.tolerance, plan.w_axis);
     let cx = Ctx {
         plan,
-        galerkin: plan
+        galerkin: study
             .grid
             .modes
             .iter()
             .map(|&n| (n, Arc::new(Galerkin::new(n))))
             .collect(),
-        opts: SimOptions {
-            horizon: sim.horizon,
-            rtol: sim.rtol,
-            method: sim.method,
-            ..SimOptions::default()
-        },
+        opts: plan.simulation.options,
     };
     let pool = pool(threads)?;
-    let total = plan.grid.len();
+    let total = study.grid.len();
     let bar = Progress::new(total, progress);
     // 1. The grid's outcomes, in point order.
     let outcomes: Vec<&'static str> = pool.install(|| {
         (0..total)
             .into_par_iter()
             .map_init(HashMap::new, |sims, id| {
-                let p = plan.grid.point(id, &plan.base);
+                let p = study.grid.point(id, &study.base);
                 bar.advance(1);
                 cx.outcome(sims, p.modes, p.params)
             })
@@ -136,11 +119,11 @@ pub fn frontier(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<V
     });
     bar.finish();
     // 2. Neighbours along W0: ids differ by the product of the faster axes' lengths.
-    let stride: u64 = plan.grid.axes[w_axis + 1..]
+    let stride: u64 = study.grid.axes[w_axis + 1..]
         .iter()
         .map(|a| a.values.len() as u64)
         .product();
-    let nw = plan.grid.axes[w_axis].values.len() as u64;
+    let nw = study.grid.axes[w_axis].values.len() as u64;
     let mut brackets = Vec::new();
     for id in 0..total {
         let k = (id / stride) % nw;
@@ -157,8 +140,8 @@ pub fn frontier(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<V
         brackets
             .par_iter()
             .map_init(HashMap::new, |sims, &(lo_id, hi_id)| {
-                let lo = plan.grid.point(lo_id, &plan.base);
-                let hi = plan.grid.point(hi_id, &plan.base);
+                let lo = study.grid.point(lo_id, &study.base);
+                let hi = study.grid.point(hi_id, &study.base);
                 let (mut wl, mut wh) = (lo.params.w0, hi.params.w0);
                 let ol = outcomes[lo_id as usize];
                 let mut oh = outcomes[hi_id as usize];
@@ -205,8 +188,9 @@ pub fn frontier(plan: &Plan, threads: Option<usize>, progress: bool) -> Result<V
 
 /// The Arrow batch of frontier points: `omega0`, `w0_low`, `w0_high`, `outcome_low`,
 /// `outcome_high`, `modes`, every other swept parameter, and `simulations`.
-pub fn batch(plan: &Plan, points: &[FrontierPoint], meta: &Metadata) -> RecordBatch {
+pub fn batch(plan: &FrontierPlan, points: &[FrontierPoint], meta: &Metadata) -> RecordBatch {
     let others: Vec<&'static str> = plan
+        .study
         .grid
         .axis_names()
         .into_iter()
@@ -259,20 +243,20 @@ pub fn batch(plan: &Plan, points: &[FrontierPoint], meta: &Metadata) -> RecordBa
 
 /// Runs the frontier search and writes it to `output` (default: the plan's path).
 pub fn run(
-    plan: &Plan,
+    plan: &FrontierPlan,
     output: Option<PathBuf>,
     threads: Option<usize>,
     progress: bool,
 ) -> Result<FrontierSummary> {
     let t = Instant::now();
     let pts = frontier(plan, threads, progress)?;
-    let output = output.unwrap_or_else(|| plan.output.clone());
-    let meta = metadata(plan, Shard::WHOLE);
+    let output = output.unwrap_or_else(|| plan.study.output.clone());
+    let meta = plan.study.metadata(Shard::WHOLE);
     let b = batch(plan, &pts, &meta);
     write_file(&output, b.schema(), &meta, &[b])?;
     Ok(FrontierSummary {
         output,
-        grid_points: plan.grid.len(),
+        grid_points: plan.study.grid.len(),
         points: pts.len(),
         seconds: t.elapsed().as_secs_f64(),
     })

@@ -4,12 +4,11 @@
 //! points where lobes cross, to one Parquet file. The points are evaluated in
 //! parallel; the rows do not depend on the number of threads.
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::io::{write_file, Metadata};
+use crate::plan::LobesPlan;
 use crate::progress::Progress;
-use crate::runner::metadata;
 use crate::shard::Shard;
-use crate::spec::Plan;
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
 use drillsweep_model::boundary::{BoundaryPoint, Direction, PointKind};
@@ -48,14 +47,11 @@ pub struct LobesSummary {
 
 /// The diagram of `[lobes]`: rows in Omega0 order (then W0), and the counts' work.
 pub fn boundary(
-    plan: &Plan,
+    plan: &LobesPlan,
     threads: Option<usize>,
     progress: bool,
 ) -> Result<(Vec<BoundaryPoint>, u64)> {
-    let l = plan.lobes.as_ref().ok_or_else(|| Error::Spec {
-        path: plan.name.clone(),
-        message: "no [lobes] table: `drillsweep lobes` needs one (see the README)".into(),
-    })?;
+    let l = &plan.lobes;
     let lo = l.omega0.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = l.omega0.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let win = LobeWindow {
@@ -63,7 +59,7 @@ pub fn boundary(
         w0: l.w0_range,
         resolution: l.resolution,
     };
-    let model = LobeModel::new(&plan.base);
+    let model = LobeModel::new(&plan.study.base);
     let lobes = model.trace(&win, &l.omega0);
     let jobs: Vec<(u32, drillsweep_model::lobes::LobeSample)> = lobes
         .iter()
@@ -203,16 +199,16 @@ pub fn batch(points: &[BoundaryPoint], modes: usize, meta: &Metadata) -> RecordB
 
 /// Runs `[lobes]` and writes the diagram to `output` (default: the plan's path).
 pub fn run(
-    plan: &Plan,
+    plan: &LobesPlan,
     output: Option<PathBuf>,
     threads: Option<usize>,
     progress: bool,
 ) -> Result<LobesSummary> {
     let t = Instant::now();
     let (pts, evaluations) = boundary(plan, threads, progress)?;
-    let l = plan.lobes.as_ref().expect("checked by boundary");
-    let output = output.unwrap_or_else(|| plan.output.clone());
-    let meta = metadata(plan, Shard::WHOLE);
+    let l = &plan.lobes;
+    let output = output.unwrap_or_else(|| plan.study.output.clone());
+    let meta = plan.study.metadata(Shard::WHOLE);
     let b = batch(&pts, l.modes, &meta);
     write_file(&output, b.schema(), &meta, &[b])?;
     let dh = pts

@@ -8,13 +8,12 @@
 //! `first_stick`, `n_events`, `termination`, `steps`, `rhs_calls` (plus
 //! `n_bounces`, `rejected_steps`, `t_end`).
 
-use crate::grid::Grid;
-use crate::spec::Plan;
+use crate::io::Metadata;
+use crate::plan::{Study, SweepPlan};
 use arrow_array::{
     ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
 };
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
-use std::collections::HashMap;
 use std::sync::Arc;
 
 /// What happened at a point.
@@ -123,8 +122,8 @@ pub struct Layout {
 
 impl Layout {
     /// The layout of `plan`'s output, with `metadata` in the Arrow schema.
-    pub fn new(plan: &Plan, metadata: HashMap<String, String>) -> Self {
-        let mut params: Vec<&'static str> = plan.grid.axis_names();
+    pub fn new(plan: &SweepPlan, metadata: &Metadata) -> Self {
+        let mut params: Vec<&'static str> = plan.study.grid.axis_names();
         for always in ["w0", "omega0"] {
             if !params.contains(&always) {
                 params.push(always);
@@ -146,7 +145,7 @@ impl Layout {
             f("phi_s", DataType::Float64, true),
             f("tau0", DataType::Float64, true),
         ]);
-        let stability = plan.stability.is_some();
+        let stability = plan.analyses.stability().is_some();
         if stability {
             fields.extend([
                 f("stable", DataType::Boolean, true),
@@ -163,7 +162,7 @@ impl Layout {
                 f("certified", DataType::Boolean, true),
             ]);
         }
-        let simulation = plan.simulation.is_some();
+        let simulation = plan.analyses.simulation().is_some();
         if simulation {
             fields.extend([
                 f("outcome", DataType::Utf8, true),
@@ -179,19 +178,19 @@ impl Layout {
             ]);
         }
         Layout {
-            schema: Arc::new(Schema::new_with_metadata(fields, metadata)),
+            schema: Arc::new(Schema::new_with_metadata(fields, metadata.to_map())),
             params,
             stability,
             simulation,
         }
     }
 
-    /// An Arrow batch of `rows` (in order), with axis values from `grid` and `plan`.
-    pub fn batch(&self, rows: &[Row], grid: &Grid, plan: &Plan) -> RecordBatch {
+    /// An Arrow batch of `rows` (in order), with the axis values of `study`'s grid.
+    pub fn batch(&self, rows: &[Row], study: &Study) -> RecordBatch {
         let mut cols: Vec<ArrayRef> = Vec::with_capacity(self.schema.fields().len());
         let points: Vec<_> = rows
             .iter()
-            .map(|r| grid.point(r.point_id, &plan.base))
+            .map(|r| study.grid.point(r.point_id, &study.base))
             .collect();
         cols.push(Arc::new(UInt64Array::from_iter_values(
             rows.iter().map(|r| r.point_id),

@@ -6,13 +6,12 @@
 //! plan therefore gives identical rows, bit for bit, for any number of threads.
 
 use crate::error::{Error, Result};
-use crate::io::metadata::{self, RunInfo};
-use crate::io::{fingerprint, Checkpoints, Metadata, ParquetFile, RowGroups};
+use crate::io::{fingerprint, Checkpoints, ParquetFile, RowGroups};
+use crate::plan::SweepPlan;
 use crate::progress::Progress;
 use crate::row::{Layout, Row, SimulationCols, StabilityCols, Status};
 use crate::shard::Shard;
-use crate::spec::Plan;
-use drillsweep_model::simulate::{EventKind, Outcome, SimOptions, Simulator};
+use drillsweep_model::simulate::{EventKind, Outcome, Simulator};
 use drillsweep_model::stability::{StabilityStatus, Workspace};
 use drillsweep_model::{Galerkin, Model};
 use rayon::prelude::*;
@@ -73,31 +72,6 @@ pub struct RunSummary {
     pub threads: usize,
 }
 
-/// The file-level metadata of a plan's output (see [`Metadata::of_run`]), computed by
-/// this build of drillsweep.
-pub fn metadata(plan: &Plan, shard: Shard) -> Metadata {
-    metadata_by(
-        plan,
-        shard,
-        metadata::THIS_VERSION,
-        metadata::this_revision(),
-    )
-}
-
-/// The file-level metadata of a plan's output, computed by drillsweep `version` at
-/// `revision`.
-pub fn metadata_by(plan: &Plan, shard: Shard, version: &str, revision: Option<&str>) -> Metadata {
-    Metadata::of_run(RunInfo {
-        name: &plan.name,
-        spec: &plan.source,
-        params: &plan.base,
-        points: plan.grid.len(),
-        version,
-        revision,
-        shard,
-    })
-}
-
 /// A rayon pool of `threads` workers (default: every core).
 pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     let threads =
@@ -127,12 +101,12 @@ thread_local! {
 
 /// Computes one grid point.
 fn compute(
-    plan: &Plan,
+    plan: &SweepPlan,
     galerkin: &HashMap<usize, Arc<Galerkin>>,
     buf: &mut Buffers,
     id: u64,
 ) -> Row {
-    let gp = plan.grid.point(id, &plan.base);
+    let gp = plan.study.grid.point(id, &plan.study.base);
     let g = galerkin[&gp.modes].clone();
     let model = match Model::new(gp.params, g) {
         Ok(m) => m,
@@ -156,7 +130,7 @@ fn compute(
         stability: None,
         simulation: None,
     };
-    if let Some(opts) = &plan.stability {
+    if let Some(opts) = plan.analyses.stability() {
         let ws = buf
             .stability
             .entry(gp.modes)
@@ -184,18 +158,12 @@ fn compute(
             row.message = Some(format!("stability: {}: {why}", s.status.as_str()));
         }
     }
-    if let Some(sim) = &plan.simulation {
+    if let Some(sim) = plan.analyses.simulation() {
         let simulator = buf
             .simulators
             .entry(gp.modes)
             .or_insert_with(|| Simulator::new(gp.modes));
-        let opts = SimOptions {
-            horizon: sim.horizon,
-            rtol: sim.rtol,
-            method: sim.method,
-            ..SimOptions::default()
-        };
-        match simulator.run(&model, &sim.perturbation, &opts, None) {
+        match simulator.run(&model, &sim.perturbation, &sim.options, None) {
             Ok(r) => {
                 let ev = simulator.events();
                 row.simulation = Some(SimulationCols {
@@ -239,23 +207,24 @@ fn compute(
 }
 
 /// Runs `plan` (or one shard of it) and writes its Parquet file.
-pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary> {
+pub fn run(plan: &SweepPlan, opts: &RunOptions) -> Result<RunSummary> {
     let start = Instant::now();
+    let study = &plan.study;
     let shard = opts.shard;
-    let output = opts.output.clone().unwrap_or_else(|| plan.output.clone());
-    let total = shard.len(plan.grid.len());
-    let rg = plan.row_group as u64;
+    let output = opts.output.clone().unwrap_or_else(|| study.output.clone());
+    let total = shard.len(study.grid.len());
+    let rg = study.row_group as u64;
     let n_chunks = total.div_ceil(rg);
 
-    let galerkin: HashMap<usize, Arc<Galerkin>> = plan
+    let galerkin: HashMap<usize, Arc<Galerkin>> = study
         .grid
         .modes
         .iter()
         .map(|&n| (n, Arc::new(Galerkin::new(n))))
         .collect();
-    let meta = metadata(plan, shard);
-    let layout = Layout::new(plan, meta.to_map());
-    let hash = fingerprint(&shard.run_key(&plan.source));
+    let meta = study.metadata(shard);
+    let layout = Layout::new(plan, &meta);
+    let hash = fingerprint(&shard.run_key(&study.source));
     let checkpoints = Checkpoints::open(&output, &hash, opts.resume)?;
     let mut file = ParquetFile::create(&output, layout.schema.clone(), &meta, RowGroups::PerWrite)?;
 
@@ -299,7 +268,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary> {
                         })
                         .collect()
                 });
-                let b = layout.batch(&rows, &plan.grid, plan);
+                let b = layout.batch(&rows, study);
                 checkpoints.store(c, &b)?;
                 sum.computed_chunks += 1;
                 b

@@ -8,8 +8,9 @@
 
 use crate::error::{Error, Result};
 use crate::io::AtomicFile;
+use crate::plan::Study;
 use crate::shard::dataset_dir;
-use crate::spec::Plan;
+use crate::spec::SpecError;
 use std::path::{Path, PathBuf};
 
 /// The scheduling choices of `drillsweep slurm`.
@@ -154,20 +155,29 @@ fn directive_path(j: &Job, p: &Path, pattern: &str) -> Result<String> {
     if s.chars()
         .any(|c| c.is_whitespace() || "%'\"\\$`".contains(c))
     {
-        return Err(Error::Spec {
-            path: j.spec.display().to_string(),
-            message: format!(
+        return Err(Error::spec(
+            j.spec.display(),
+            SpecError {
+                location: None,
+                message: format!(
                 "`output.path` gives the job log {s:?}, which an #SBATCH line cannot carry: \
                  the working directory and [output].path must not contain whitespace, quotes, '\\', '$', '`' or '%'"
-            ),
-        });
+                ),
+            },
+        ));
     }
     Ok(s + pattern)
 }
 
 /// Builds the job from a plan: `spec` and the plan's relative output path are made
 /// absolute against `cwd`.
-pub fn job(plan: &Plan, spec: &Path, exe: &Path, cwd: &Path, options: SlurmOptions) -> Result<Job> {
+pub fn job(
+    plan: &Study,
+    spec: &Path,
+    exe: &Path,
+    cwd: &Path,
+    options: SlurmOptions,
+) -> Result<Job> {
     validate(&options, plan.grid.len())?;
     Ok(Job {
         exe: cwd.join(exe),
@@ -391,10 +401,11 @@ mod tests {
     use super::*;
 
     fn test_job(options: SlurmOptions) -> Job {
-        let plan = crate::spec::plan_from_str(
+        let plan = crate::spec::Spec::parse(
             "name = \"t\"\n[axes]\nw0 = [2e4, 3e4, 4e4]\nomega0 = [4.0, 9.0]\n[stability]\n[output]\npath = \"results/t.parquet\"\n",
         )
-        .unwrap();
+        .unwrap()
+        .study;
         job(
             &plan,
             Path::new("sweeps/t.toml"),
@@ -477,10 +488,11 @@ mod tests {
 
     #[test]
     fn optional_directives_are_left_out_and_paths_are_quoted() {
-        let plan = crate::spec::plan_from_str(
+        let plan = crate::spec::Spec::parse(
             "name = \"t\"\n[stability]\n[output]\npath = \"r/t.parquet\"\n",
         )
-        .unwrap();
+        .unwrap()
+        .study;
         let o = SlurmOptions {
             shards: 1,
             partition: None,

@@ -13,10 +13,10 @@ mod select;
 use crate::error::{Error, Result};
 use crate::io::metadata::{GIT_REVISION, SHARD, SPEC, SPEC_HASH, VERSION};
 use crate::io::{fingerprint, Metadata, ParquetFile, RowGroups};
+use crate::plan::SweepPlan;
 use crate::row::Layout;
-use crate::runner::metadata_by;
 use crate::shard::Shard;
-use crate::spec::{plan_from_str, Plan};
+use crate::spec::Spec;
 use arrow_array::cast::AsArray;
 use arrow_array::types::UInt64Type;
 use arrow_array::{Array, RecordBatch};
@@ -64,9 +64,8 @@ pub struct MergeSummary {
 
 /// The metadata of the whole run that the shards are parts of: the plan's, with the
 /// version and revision of the binary that computed the rows.
-fn whole_metadata(plan: &Plan, first: &Candidate) -> Metadata {
-    metadata_by(
-        plan,
+fn whole_metadata(plan: &SweepPlan, first: &Candidate) -> Metadata {
+    plan.study.metadata_by(
         Shard::WHOLE,
         first.get(VERSION).unwrap_or_default(),
         first.get(GIT_REVISION),
@@ -86,7 +85,7 @@ impl Reader {
     /// those of its share of the run.
     fn open(
         c: &Candidate,
-        plan: &Plan,
+        plan: &SweepPlan,
         layout: &Layout,
         expected: &Metadata,
         rows: u64,
@@ -125,12 +124,12 @@ impl Reader {
                 &c.path,
                 format!(
                     "holds {have} rows, but its shard of the {} points has {rows}: the file is incomplete or damaged",
-                    plan.grid.len()
+                    plan.study.grid.len()
                 ),
             ));
         }
         let inner = b
-            .with_batch_size(plan.row_group.max(1))
+            .with_batch_size(plan.study.row_group.max(1))
             .build()
             .map_err(|e| Error::parquet(&c.path, e))?;
         Ok(Reader {
@@ -216,7 +215,7 @@ fn check_ids(batch: &RecordBatch, lo: u64, shards: &[(Shard, Candidate)]) -> Res
 }
 
 /// The plan the shards were computed from: their spec, checked against its hash.
-fn plan_of(first: &Candidate) -> Result<Plan> {
+fn plan_of(first: &Candidate) -> Result<SweepPlan> {
     let spec = first
         .get(SPEC)
         .ok_or_else(|| Error::damaged(&first.path, "has no drillsweep.spec metadata"))?;
@@ -227,10 +226,9 @@ fn plan_of(first: &Candidate) -> Result<Plan> {
             format!("its drillsweep.spec does not hash to its drillsweep.spec_hash {hash}: the metadata is damaged"),
         ));
     }
-    plan_from_str(spec).map_err(|e| Error::Spec {
-        path: format!("{} (drillsweep.spec)", first.path.display()),
-        message: e.to_string(),
-    })
+    Spec::parse(spec)
+        .and_then(Spec::sweep)
+        .map_err(|e| Error::spec(format!("{} (drillsweep.spec)", first.path.display()), e))
 }
 
 /// Merges the shard files of `dir` into `output` (default `<DIR>.parquet`): the file
@@ -241,7 +239,7 @@ pub fn merge(dir: &Path, output: Option<&Path>) -> Result<MergeSummary> {
     let shards = select(dir, cands, &interrupted)?;
     let first = &shards[0].1;
     let plan = plan_of(first)?;
-    let total = plan.grid.len();
+    let total = plan.study.grid.len();
     let output = match output {
         Some(p) => p.to_path_buf(),
         None => default_output(dir)?,
@@ -254,13 +252,13 @@ pub fn merge(dir: &Path, output: Option<&Path>) -> Result<MergeSummary> {
         });
     }
     let meta = whole_metadata(&plan, first);
-    let layout = Layout::new(&plan, meta.to_map());
+    let layout = Layout::new(&plan, &meta);
     let mut readers = shards
         .iter()
         .map(|(s, c)| Reader::open(c, &plan, &layout, &meta, s.len(total)))
         .collect::<Result<Vec<_>>>()?;
     let mut file = ParquetFile::create(&output, layout.schema.clone(), &meta, RowGroups::PerWrite)?;
-    let rg = plan.row_group.max(1) as u64;
+    let rg = plan.study.row_group.max(1) as u64;
     let mut row_groups = 0;
     for lo in (0..total).step_by(rg as usize) {
         let hi = (lo + rg).min(total);

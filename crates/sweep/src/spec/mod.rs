@@ -1,0 +1,428 @@
+//! Sweep specs: TOML in, a validated [`Spec`] out, and from it the typed plan of each
+//! command ([`Spec::sweep`], [`Spec::lobes`], [`Spec::frontier`]).
+//!
+//! Parsing and validation are two steps: serde reads the raw spec ([`raw::RawSpec`];
+//! unknown keys are rejected with their line and column), then every value goes
+//! through the one validator of its setting ([`crate::settings`]). Every error names
+//! the field, the value and the rule, with the line and column of the value.
+
+mod axes;
+pub mod raw;
+mod tables;
+
+use crate::error::{Error, Result};
+use crate::grid::{Axis, Grid};
+use crate::plan::{Analyses, FrontierPlan, LobesPlan, SimulationPlan, Study, SweepPlan};
+use crate::settings::{self, LobesSettings, Setting, DEFAULT_MODES, MAX_POINTS};
+use axes::axis_values;
+use drillsweep_model::stability::StabilityOptions;
+use drillsweep_model::Params;
+use raw::RawSpec;
+use std::ops::Range;
+use std::path::Path;
+use toml::{Spanned, Value};
+
+/// The spec `drillsweep run` uses without a SPEC argument: the NW2013 stability map.
+pub const DEFAULT_SPEC: &str = include_str!("../../../../sweeps/nw2013-lobes.toml");
+/// The name shown for the embedded spec in messages.
+pub const DEFAULT_SPEC_PATH: &str = "<embedded nw2013-lobes.toml>";
+
+/// A spec error: where, and what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}{message}", location.map(|(l, c)| format!("line {l}, column {c}: ")).unwrap_or_default())]
+pub struct SpecError {
+    /// 1-based line and column of the offending value, when known.
+    pub location: Option<(usize, usize)>,
+    /// What is wrong, naming the field, the value and the rule.
+    pub message: String,
+}
+
+impl SpecError {
+    /// An error about the spec as a whole (no location).
+    fn whole(message: &str) -> Self {
+        SpecError {
+            location: None,
+            message: message.to_string(),
+        }
+    }
+}
+
+/// 1-based (line, column) of a byte offset.
+pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
+    let before = &src[..offset.min(src.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// The spec text, for the locations of its errors.
+struct Ctx<'a> {
+    src: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, span: Option<Range<usize>>, message: String) -> SpecError {
+        SpecError {
+            location: span.map(|s| line_col(self.src, s.start)),
+            message,
+        }
+    }
+}
+
+fn as_f64(v: &Value) -> Option<f64> {
+    match v {
+        Value::Float(f) => Some(*f),
+        Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// A validated spec: its shared part and every table it has.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spec {
+    /// Name, base parameters, grid, output, text.
+    pub study: Study,
+    /// `[stability]`, if present.
+    pub stability: Option<StabilityOptions>,
+    /// `[simulation]`, if present.
+    pub simulation: Option<SimulationPlan>,
+    /// `[lobes]`, if present.
+    pub lobes: Option<LobesSettings>,
+    /// `[frontier] tolerance` (N), if present.
+    pub frontier: Option<f64>,
+}
+
+impl Spec {
+    /// Parses and validates spec text (unknown keys rejected, every value checked).
+    pub fn parse(src: &str) -> std::result::Result<Spec, SpecError> {
+        let raw = toml::from_str::<RawSpec>(src).map_err(|e| SpecError {
+            location: e.span().map(|s| line_col(src, s.start)),
+            message: e.message().trim().replace('\n', "; "),
+        })?;
+        validate(&raw, src)
+    }
+
+    /// Reads and validates the spec file `path`; errors name the file.
+    pub fn read(path: &Path) -> Result<Spec> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Spec::parse(&text).map_err(|e| Error::spec(path.display(), e))
+    }
+
+    /// The plan of `drillsweep run`: needs `[stability]` and/or `[simulation]`.
+    pub fn sweep(self) -> std::result::Result<SweepPlan, SpecError> {
+        let analyses = Analyses::of(self.stability, self.simulation).ok_or_else(|| {
+            SpecError::whole("nothing for `drillsweep run` to compute: add a [stability] and/or a [simulation] table")
+        })?;
+        Ok(SweepPlan {
+            study: self.study,
+            analyses,
+        })
+    }
+
+    /// The plan of `drillsweep lobes`: needs `[lobes]`.
+    pub fn lobes(self) -> std::result::Result<LobesPlan, SpecError> {
+        let lobes = self.lobes.ok_or_else(|| {
+            SpecError::whole("no [lobes] table: `drillsweep lobes` needs one (see the README)")
+        })?;
+        Ok(LobesPlan {
+            study: self.study,
+            lobes,
+        })
+    }
+
+    /// The plan of `drillsweep frontier`: needs `[simulation]`, `[frontier]` and a `w0`
+    /// axis with at least 2 values.
+    pub fn frontier(self) -> std::result::Result<FrontierPlan, SpecError> {
+        let (Some(simulation), Some(tolerance)) = (self.simulation, self.frontier) else {
+            return Err(SpecError::whole("`drillsweep frontier` needs a [simulation] table and a [frontier] table with `tolerance` (N)"));
+        };
+        let axes = &self.study.grid.axes;
+        let w_axis = axes
+            .iter()
+            .position(|a| a.name == "w0")
+            .filter(|&i| axes[i].values.len() >= 2)
+            .ok_or_else(|| {
+                SpecError::whole(
+                    "`drillsweep frontier` needs a `w0` axis with at least 2 values in [axes]",
+                )
+            })?;
+        Ok(FrontierPlan {
+            study: self.study,
+            simulation,
+            tolerance,
+            w_axis,
+        })
+    }
+}
+
+/// Validates the raw spec; `src` is its text (for locations and the metadata).
+fn validate(raw: &RawSpec, src: &str) -> std::result::Result<Spec, SpecError> {
+    let cx = Ctx { src };
+    let name = settings::name(raw.name.get_ref())
+        .map_err(|e| cx.err(Some(raw.name.span()), e.spec_message()))?;
+    let base = model(&cx, raw)?;
+    let grid = grid(&cx, raw)?;
+    let stability = raw
+        .stability
+        .as_ref()
+        .map(|s| tables::stability(&cx, s))
+        .transpose()?;
+    let simulation = raw
+        .simulation
+        .as_ref()
+        .map(|s| tables::simulation(&cx, s))
+        .transpose()?;
+    let lobes = raw
+        .lobes
+        .as_ref()
+        .map(|l| tables::lobes(&cx, l))
+        .transpose()?;
+    let frontier = raw
+        .frontier
+        .as_ref()
+        .map(|f| tables::frontier(&cx, &f.tolerance))
+        .transpose()?;
+    if stability.is_none() && simulation.is_none() && lobes.is_none() {
+        return Err(SpecError::whole(
+            "nothing to compute: add a [stability], [simulation] or [lobes] table",
+        ));
+    }
+    let out = raw.output.clone().unwrap_or_default();
+    let (output, row_group) = tables::output(&cx, &out, &name, simulation.is_some())?;
+    Ok(Spec {
+        study: Study {
+            name,
+            base,
+            grid,
+            output,
+            row_group,
+            source: src.to_string(),
+        },
+        stability,
+        simulation,
+        lobes,
+        frontier,
+    })
+}
+
+/// The model defaults with `[model]` applied.
+fn model(cx: &Ctx, raw: &RawSpec) -> std::result::Result<Params, SpecError> {
+    let mut base = Params::default();
+    for (key, v) in &raw.model {
+        let at = |m: String| cx.err(Some(v.span()), m);
+        if key == "modes" {
+            return Err(at(
+                "`model.modes`: N is swept, put it in [axes] as `modes = [16]`".into(),
+            ));
+        }
+        let x = as_f64(v.get_ref()).ok_or_else(|| {
+            at(format!(
+                "`model.{key}` = {} must be a number (SI units)",
+                v.get_ref()
+            ))
+        })?;
+        base.set(key, x)
+            .map_err(|e| at(format!("`model.{key}`: {e}")))?;
+    }
+    Ok(base)
+}
+
+/// The grid of `[axes]`: N values (default one, [`DEFAULT_MODES`]) and the parameter
+/// axes in the canonical order of [`Params::NAMES`].
+fn grid(cx: &Ctx, raw: &RawSpec) -> std::result::Result<Grid, SpecError> {
+    let mut axes = Vec::new();
+    let mut modes = vec![DEFAULT_MODES];
+    for (key, v) in &raw.axes {
+        let values = axis_values(cx, &format!("axes.{key}"), v)?;
+        if key == "modes" {
+            modes = values
+                .iter()
+                .map(|&m| {
+                    settings::modes(m, Setting::Modes)
+                        .map_err(|e| cx.err(Some(v.span()), e.spec_message()))
+                })
+                .collect::<std::result::Result<_, _>>()?;
+        } else {
+            axes.push(Axis {
+                name: axis_name(cx, key, v)?,
+                values,
+            });
+        }
+    }
+    axes.sort_by_key(|a| Params::NAMES.iter().position(|n| *n == a.name));
+    let grid = Grid::new(modes, axes);
+    if grid.len() > MAX_POINTS {
+        return Err(SpecError::whole(&format!(
+            "the grid has {} points, more than the limit {MAX_POINTS}",
+            grid.len()
+        )));
+    }
+    Ok(grid)
+}
+
+/// The parameter an axis key names.
+fn axis_name(
+    cx: &Ctx,
+    key: &str,
+    v: &Spanned<Value>,
+) -> std::result::Result<&'static str, SpecError> {
+    Params::NAMES
+        .iter()
+        .find(|n| **n == key)
+        .copied()
+        .ok_or_else(|| {
+            cx.err(
+                Some(v.span()),
+                format!(
+                    "`axes.{key}`: unknown axis (known: modes, {})",
+                    Params::NAMES.join(", ")
+                ),
+            )
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drillsweep_model::integrate::Method;
+    use std::path::PathBuf;
+
+    const OK: &str = r#"
+name = "t"
+[model]
+xi = 0.02
+[axes]
+w0 = { from = 10e3, to = 100e3, steps = 4 }
+omega0 = [1, 2.5]
+modes = [8, 16]
+[stability]
+tolerance = 1e-9
+"#;
+
+    #[test]
+    fn plan_of_a_valid_spec() {
+        let s = Spec::parse(OK).unwrap();
+        assert!(s.simulation.is_none());
+        let p = s.study;
+        assert_eq!(p.name, "t");
+        assert_eq!(p.grid.len(), 4 * 2 * 2);
+        assert_eq!(p.output, PathBuf::from("results/t.parquet"));
+        assert_eq!(p.grid.axes[0].name, "w0");
+        assert_eq!(p.grid.axes[0].values, vec![10e3, 40e3, 70e3, 100e3]);
+        assert_eq!(p.grid.axes[1].name, "omega0");
+        assert_eq!(p.row_group, 4096);
+    }
+
+    fn err(src: &str) -> String {
+        Spec::parse(src).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected_with_location() {
+        let e = err("name = \"t\"\n[stability]\ntolerence = 1e-9\n");
+        assert!(e.starts_with("line 3, column 1:"), "{e}");
+        assert!(e.contains("tolerence"), "{e}");
+        let e = err("name = \"t\"\nfoo = 1\n[stability]\n");
+        assert!(e.starts_with("line 2"), "{e}");
+    }
+
+    #[test]
+    fn bad_values_name_field_value_and_rule() {
+        let e = err("name = \"t\"\n[axes]\nw0 = { from = 1, to = 2, steps = 0 }\n[stability]\n");
+        assert!(
+            e.contains("line 3") && e.contains("`axes.w0.steps` = 0"),
+            "{e}"
+        );
+        let e = err("name = \"t\"\n[axes]\nspeed = [1]\n[stability]\n");
+        assert!(e.contains("`axes.speed`: unknown axis"), "{e}");
+        let e = err("name = \"t\"\n[model]\nxi = \"a\"\n[stability]\n");
+        assert!(e.contains("`model.xi`"), "{e}");
+        let e = err("name = \"t\"\n[model]\nzeta2 = 1\n[stability]\n");
+        assert!(e.contains("unknown parameter `zeta2`"), "{e}");
+        let e = err("name = \"t\"\n[axes]\nmodes = [0]\n[stability]\n");
+        assert!(e.contains("`axes.modes` value 0"), "{e}");
+        let e = err("name = \"t\"\n[axes]\nomega0 = { from = 0, to = 2, steps = 3, spacing = \"log\" }\n[stability]\n");
+        assert!(e.contains("log spacing"), "{e}");
+        let e = err("name = \"t\"\n");
+        assert!(e.contains("nothing to compute"), "{e}");
+        let e =
+            err("name = \"t\"\n[simulation]\nperturbation = { dv = 0.01, eigenvector = 1e-4 }\n");
+        assert!(e.contains("not both"), "{e}");
+        let e = err("name = \"t\"\n[simulation]\nrtol = 0.5\n");
+        assert!(e.contains("`simulation.rtol` = 0.5"), "{e}");
+        let e = err("name = \"t\"\n[simulation]\nmethod = \"rk4\"\n");
+        assert!(
+            e.starts_with("line 3")
+                && e.contains("`simulation.method` = \"rk4\"")
+                && e.contains("dopri5"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn simulation_method_defaults_to_dop853() {
+        let plan = |extra: &str| {
+            Spec::parse(&format!("name = \"t\"\n[simulation]\n{extra}"))
+                .unwrap()
+                .simulation
+                .unwrap()
+                .options
+                .method
+        };
+        assert_eq!(plan(""), Method::Dop853);
+        assert_eq!(plan("method = \"dopri5\"\n"), Method::Dopri5);
+        assert_eq!(plan("method = \"dop853\"\n"), Method::Dop853);
+    }
+
+    #[test]
+    fn stability_method_defaults_to_galerkin_and_is_checked() {
+        use drillsweep_model::stability::StabilityMethod;
+        let plan = |extra: &str| {
+            Spec::parse(&format!("name = \"t\"\n[stability]\n{extra}"))
+                .map(|p| p.stability.unwrap().method)
+        };
+        assert_eq!(plan("").unwrap(), StabilityMethod::Galerkin);
+        assert_eq!(
+            plan("method = \"exact\"\n").unwrap(),
+            StabilityMethod::Exact
+        );
+        let e = plan("method = \"qr\"\n").unwrap_err().to_string();
+        assert!(
+            e.starts_with("line 3") && e.contains("`stability.method` = \"qr\""),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn embedded_default_spec_is_valid() {
+        let p = Spec::parse(DEFAULT_SPEC).unwrap().sweep().unwrap();
+        assert!(p.analyses.stability().is_some());
+        assert!(p.study.grid.len() > 1000);
+    }
+
+    #[test]
+    fn each_command_takes_the_tables_it_needs() {
+        let only_lobes = "name = \"t\"\n[lobes]\nomega0 = [1.0]\nw0 = { from = 1e4, to = 2e4 }\n";
+        let e = Spec::parse(only_lobes).unwrap().sweep().unwrap_err();
+        assert!(e.message.contains("nothing for `drillsweep run`"), "{e}");
+        assert_eq!(
+            Spec::parse(only_lobes)
+                .unwrap()
+                .lobes()
+                .unwrap()
+                .lobes
+                .modes,
+            16
+        );
+        let e = Spec::parse(OK).unwrap().lobes().unwrap_err();
+        assert!(e.message.contains("no [lobes] table"), "{e}");
+        let e = Spec::parse(OK).unwrap().frontier().unwrap_err();
+        assert!(e.message.contains("[frontier]"), "{e}");
+        let f = "name = \"t\"\n[axes]\nw0 = [1e4, 2e4]\nomega0 = [3.0]\n[simulation]\n[frontier]\ntolerance = 5\n";
+        let p = Spec::parse(f).unwrap().frontier().unwrap();
+        assert_eq!((p.w_axis, p.tolerance, p.study.row_group), (0, 5.0, 256));
+        let one = f.replace("w0 = [1e4, 2e4]", "w0 = [1e4]");
+        let e = Spec::parse(&one).unwrap().frontier().unwrap_err();
+        assert!(e.message.contains("at least 2 values"), "{e}");
+    }
+}

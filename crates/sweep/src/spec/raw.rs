@@ -1,0 +1,106 @@
+//! The spec as written: serde reads the TOML into these tables, rejecting unknown keys
+//! with their line and column, and keeping the span of every value for messages.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use toml::{Spanned, Value};
+
+/// The raw spec (see the README for every key).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSpec {
+    /// Name of the sweep (free text, stored in the output's metadata).
+    pub name: Spanned<String>,
+    /// Fixed overrides of the model defaults (docs/model.md), by parameter name (SI).
+    #[serde(default)]
+    pub model: BTreeMap<String, Spanned<Value>>,
+    /// The axes: each a list, or an inclusive range `{ from, to, steps, spacing }`.
+    #[serde(default)]
+    pub axes: BTreeMap<String, Spanned<Value>>,
+    /// Present: stability analysis on.
+    pub stability: Option<RawStability>,
+    /// Present: simulation on.
+    pub simulation: Option<RawSimulation>,
+    /// Output settings.
+    pub output: Option<RawOutput>,
+    /// Lobe diagram settings (`drillsweep lobes`).
+    pub lobes: Option<RawLobes>,
+    /// Frontier search settings (`drillsweep frontier`).
+    pub frontier: Option<RawFrontier>,
+}
+
+/// `[lobes]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLobes {
+    /// The Omega0 values (rad/s): a list or `{ from, to, steps, spacing }`.
+    pub omega0: Spanned<Value>,
+    /// The W0 window (N): `{ from, to }`.
+    pub w0: Spanned<Value>,
+    /// Galerkin modes, written to the `modes` column (the curves do not depend on N).
+    pub modes: Option<Spanned<i64>>,
+    /// Coarse W0 scan points per Omega0 of the former scan; accepted, not used.
+    pub scan: Option<Spanned<i64>>,
+    /// Real-part tolerance of `on_boundary` (1/s).
+    pub tolerance: Option<Spanned<f64>>,
+    /// Longest chord between samples, as a fraction of each axis of the window.
+    pub resolution: Option<Spanned<f64>>,
+}
+
+/// `[frontier]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFrontier {
+    /// Bisection stops when the W0 bracket is narrower than this (N).
+    pub tolerance: Spanned<f64>,
+}
+
+/// `[stability]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStability {
+    /// Real-part tolerance (1/s).
+    pub tolerance: Option<Spanned<f64>>,
+    /// Verification radius, a fraction of the root-chain spacing `2 pi / tau0`.
+    pub verify_radius: Option<Spanned<f64>>,
+    /// How the roots are found: `"galerkin"` (default) or `"exact"`.
+    pub method: Option<Spanned<String>>,
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSimulation {
+    /// Simulated time (s).
+    pub horizon: Option<Spanned<f64>>,
+    /// Relative tolerance of the integrator.
+    pub rtol: Option<Spanned<f64>>,
+    /// The Runge-Kutta pair: `"dop853"` (default) or `"dopri5"`.
+    pub method: Option<Spanned<String>>,
+    /// Initial perturbation: `{ dv = .. }`, `{ dx, dv, dw }` or `{ eigenvector = .. }`.
+    pub perturbation: Option<Spanned<RawPerturbation>>,
+}
+
+/// `[simulation].perturbation`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPerturbation {
+    /// Axial position offset (m).
+    pub dx: Option<f64>,
+    /// Axial speed offset (m/s).
+    pub dv: Option<f64>,
+    /// Bit speed offset (rad/s).
+    pub dw: Option<f64>,
+    /// Amplitude of the leading eigenvector, relative to the chip per blade c0.
+    pub eigenvector: Option<f64>,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    /// Output Parquet path, relative to the working directory.
+    pub path: Option<Spanned<String>>,
+    /// Rows per Parquet row group (and per resume checkpoint).
+    pub row_group: Option<Spanned<i64>>,
+}

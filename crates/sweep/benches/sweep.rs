@@ -1,4 +1,4 @@
-//! Sweep benchmarks (issue 4), on this machine's cores:
+//! Sweep benchmarks, on this machine's cores:
 //! - a 100 x 100 stability map at N = 16 on 1 and on 2 threads (target <= 1 s on 2
 //!   cores, speed-up >= 1.8);
 //! - the same map with the exact method (`[stability] method = "exact"`) on 1 and 2
@@ -13,10 +13,23 @@
 //!
 //! `cargo bench -p drillsweep-sweep --bench sweep [-- --bvs --big]`
 
+use drillsweep_sweep::exec::Executor;
+use drillsweep_sweep::observer::NoProgress;
 use drillsweep_sweep::plan::SweepPlan;
-use drillsweep_sweep::runner::{run, RunOptions};
+use drillsweep_sweep::shard::Shard;
+use drillsweep_sweep::sink::ParquetSink;
 use drillsweep_sweep::spec::Spec;
-use std::path::PathBuf;
+use drillsweep_sweep::sweep::{self, SweepSummary};
+use std::path::{Path, PathBuf};
+
+const MAP: &str = r#"
+name = "bench-map"
+[axes]
+w0 = { from = 10e3, to = 100e3, steps = 100 }
+omega0 = { from = 1.0, to = 40.0, steps = 100 }
+modes = [16]
+[stability]
+"#;
 
 fn plan_from_str(text: &str) -> SweepPlan {
     Spec::parse(text).unwrap().sweep().unwrap()
@@ -35,59 +48,46 @@ fn peak_rss_mb() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
-fn main() {
-    let big = std::env::args().any(|a| a == "--big");
-    let out = std::env::temp_dir().join("drillsweep-bench");
-    std::fs::create_dir_all(&out).unwrap();
-    let map = r#"
-name = "bench-map"
-[axes]
-w0 = { from = 10e3, to = 100e3, steps = 100 }
-omega0 = { from = 1.0, to = 40.0, steps = 100 }
-modes = [16]
-[stability]
-"#;
-    let plan = plan_from_str(map);
-    let mut times = Vec::new();
-    for threads in [1usize, 2] {
-        let mut best = f64::MAX;
-        for _ in 0..5 {
-            let s = run(
-                &plan,
-                &RunOptions {
-                    threads: Some(threads),
-                    output: Some(out.join(format!("map-{threads}.parquet"))),
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-            best = best.min(s.seconds);
-        }
-        println!("100 x 100 stability map, N = 16, {threads} thread(s): {best:.3} s (best of 5)");
-        times.push(best);
-    }
-    println!("speed-up 2 threads / 1 thread: {:.2}", times[0] / times[1]);
+/// One whole run of `plan` on `threads` threads (default: every core) into `path`, with
+/// checkpoints as `drillsweep run` keeps them.
+fn run(plan: &SweepPlan, threads: Option<usize>, path: &Path) -> SweepSummary {
+    let exec = Executor::new(threads, &NoProgress).unwrap();
+    let mut sink = ParquetSink::with_checkpoints(path, plan.run_hash(Shard::WHOLE), false);
+    sweep::run(plan, Shard::WHOLE, &exec, &mut sink).unwrap()
+}
 
-    let exact = plan_from_str(&format!("{map}method = \"exact\"\n"));
-    for threads in [1usize, 2] {
-        let mut best = f64::MAX;
-        for _ in 0..5 {
-            let s = run(
-                &exact,
-                &RunOptions {
-                    threads: Some(threads),
-                    output: Some(out.join(format!("exact-{threads}.parquet"))),
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-            best = best.min(s.seconds);
-        }
+/// The best of five runs on 1 and on 2 threads.
+fn best_of_five(plan: &SweepPlan, out: &Path, name: &str) -> [f64; 2] {
+    [1usize, 2].map(|threads| {
+        (0..5)
+            .map(|_| {
+                run(
+                    plan,
+                    Some(threads),
+                    &out.join(format!("{name}-{threads}.parquet")),
+                )
+                .seconds
+            })
+            .fold(f64::MAX, f64::min)
+    })
+}
+
+fn maps(out: &Path) {
+    let t = best_of_five(&plan_from_str(MAP), out, "map");
+    for (threads, best) in [1, 2].iter().zip(t) {
+        println!("100 x 100 stability map, N = 16, {threads} thread(s): {best:.3} s (best of 5)");
+    }
+    println!("speed-up 2 threads / 1 thread: {:.2}", t[0] / t[1]);
+    let exact = plan_from_str(&format!("{MAP}method = \"exact\"\n"));
+    let t = best_of_five(&exact, out, "exact");
+    for (threads, best) in [1, 2].iter().zip(t) {
         println!(
             "100 x 100 stability map, exact method, {threads} thread(s): {best:.3} s (best of 5)"
         );
     }
+}
 
+fn lobe_diagram(out: &Path) {
     let lobes = Spec::parse(include_str!("../../../sweeps/nw2013-boundary.toml"))
         .unwrap()
         .lobes()
@@ -96,38 +96,27 @@ modes = [16]
         let mut best = f64::MAX;
         let mut found = 0;
         for _ in 0..3 {
-            let s = drillsweep_sweep::lobes::run(
-                &lobes,
-                Some(out.join("lobes.parquet")),
-                Some(threads),
-                false,
-            )
-            .unwrap();
+            let exec = Executor::new(Some(threads), &NoProgress).unwrap();
+            let mut sink = ParquetSink::new(out.join("lobes.parquet"));
+            let s = drillsweep_sweep::lobes::run(&lobes, &exec, &mut sink).unwrap();
             best = best.min(s.seconds);
             found = s.hopf + s.double_hopf;
         }
         println!("NW2013 lobe diagram, Omega0 0.3-40 rad/s, {threads} thread(s): {best:.3} s (best of 3), {found} points");
     }
+}
 
-    if std::env::args().any(|a| a == "--bvs") {
-        let plan = plan_from_str(include_str!("../../../sweeps/bounce-vs-stick.toml"));
-        let s = run(
-            &plan,
-            &RunOptions {
-                threads: Some(2),
-                output: Some(out.join("bvs.parquet")),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        println!(
-            "bounce-vs-stick map, 100 x 100, N = 16, horizon 100 s, 2 threads: {:.1} s",
-            s.seconds
-        );
-    }
+fn bounce_vs_stick(out: &Path) {
+    let plan = plan_from_str(include_str!("../../../sweeps/bounce-vs-stick.toml"));
+    let s = run(&plan, Some(2), &out.join("bvs.parquet"));
+    println!(
+        "bounce-vs-stick map, 100 x 100, N = 16, horizon 100 s, 2 threads: {:.1} s",
+        s.seconds
+    );
+}
 
-    if big {
-        let spec = r#"
+fn million(out: &Path) {
+    let spec = r#"
 name = "bench-million"
 [axes]
 w0 = { from = 10e3, to = 100e3, steps = 1000 }
@@ -135,23 +124,27 @@ omega0 = { from = 1.0, to = 40.0, steps = 1000 }
 modes = [16]
 [stability]
 "#;
-        let plan = plan_from_str(spec);
-        let path: PathBuf = out.join("million.parquet");
-        let s = run(
-            &plan,
-            &RunOptions {
-                output: Some(path.clone()),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-        println!(
-            "10^6-point stability sweep, N = 16, {} threads: {:.1} s, file {:.1} MB, peak RSS {:.1} MB",
-            s.threads,
-            s.seconds,
-            size as f64 / 1e6,
-            peak_rss_mb()
-        );
+    let path: PathBuf = out.join("million.parquet");
+    let s = run(&plan_from_str(spec), None, &path);
+    let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+    println!(
+        "10^6-point stability sweep, N = 16, {} threads: {:.1} s, file {:.1} MB, peak RSS {:.1} MB",
+        s.threads,
+        s.seconds,
+        size as f64 / 1e6,
+        peak_rss_mb()
+    );
+}
+
+fn main() {
+    let out = std::env::temp_dir().join("drillsweep-bench");
+    std::fs::create_dir_all(&out).unwrap();
+    maps(&out);
+    lobe_diagram(&out);
+    if std::env::args().any(|a| a == "--bvs") {
+        bounce_vs_stick(&out);
+    }
+    if std::env::args().any(|a| a == "--big") {
+        million(&out);
     }
 }

@@ -94,20 +94,20 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     let plan = load(a.spec.as_deref(), Spec::sweep)?;
     // A shard goes to `<output stem>/part-K-of-N.parquet` unless --output says otherwise.
     let output = match (&a.output, shard) {
-        (None, Some(s)) => Some(crate::shard::shard_output(&plan.study.output, s)),
-        (o, _) => o.clone(),
+        (Some(o), _) => o.clone(),
+        (None, Some(s)) => crate::shard::shard_output(&plan.study.output, s),
+        (None, None) => plan.study.output.clone(),
     };
-    let opts = crate::runner::RunOptions {
-        threads: a.threads,
-        resume: a.resume,
-        progress: !a.quiet,
-        output,
-        shard: shard.unwrap_or(crate::shard::Shard::WHOLE),
-    };
-    let s = crate::runner::run(&plan, &opts)?;
+    let sharded = shard.is_some();
+    let shard = shard.unwrap_or(crate::shard::Shard::WHOLE);
+    let progress = crate::progress::Progress::new(!a.quiet);
+    let exec = crate::exec::Executor::new(a.threads, &progress)?;
+    let mut sink =
+        crate::sink::ParquetSink::with_checkpoints(&output, plan.run_hash(shard), a.resume);
+    let s = crate::sweep::run(&plan, shard, &exec, &mut sink)?;
     let mut msg = format!(
         "{}: {} points ({} ok, {} invalid_params, {} failed",
-        s.output.display(),
+        output.display(),
         s.points,
         s.ok,
         s.invalid,
@@ -121,11 +121,11 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
         ") in {:.2} s on {} thread{plural}",
         s.seconds, s.threads
     ));
-    if let Some(sh) = shard {
+    if sharded {
         msg.push_str(&format!(
             "; shard {}/{} of {} points",
-            sh.index,
-            sh.count,
+            shard.index,
+            shard.count,
             plan.study.grid.len()
         ));
     }
@@ -231,12 +231,18 @@ fn check_threads(threads: Option<usize>) -> Result<()> {
 pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
     check_threads(a.threads)?;
     let plan = load(Some(&a.spec), Spec::lobes)?;
-    let s = crate::lobes::run(&plan, a.output.clone(), a.threads, !a.quiet)?;
+    let output = a
+        .output
+        .clone()
+        .unwrap_or_else(|| plan.study.output.clone());
+    let progress = crate::progress::Progress::new(!a.quiet);
+    let exec = crate::exec::Executor::new(a.threads, &progress)?;
+    let s = crate::lobes::run(&plan, &exec, &mut crate::sink::ParquetSink::new(&output))?;
     write_out(
         out,
         &format!(
             "{}: {} Hopf points on {} lobes ({} on the stability boundary) and {} double Hopf points, Omega0 {}-{} rad/s, in {:.2} s\n",
-            s.output.display(),
+            output.display(),
             s.hopf,
             s.lobes,
             s.on_boundary,
@@ -252,12 +258,18 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
 pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
     check_threads(a.threads)?;
     let plan = load(Some(&a.spec), Spec::frontier)?;
-    let s = crate::frontier::run(&plan, a.output.clone(), a.threads, !a.quiet)?;
+    let output = a
+        .output
+        .clone()
+        .unwrap_or_else(|| plan.study.output.clone());
+    let progress = crate::progress::Progress::new(!a.quiet);
+    let exec = crate::exec::Executor::new(a.threads, &progress)?;
+    let s = crate::frontier::run(&plan, &exec, &mut crate::sink::ParquetSink::new(&output))?;
     write_out(
         out,
         &format!(
             "{}: {} frontier points from {} grid points in {:.2} s\n",
-            s.output.display(),
+            output.display(),
             s.points,
             s.grid_points,
             s.seconds

@@ -16,6 +16,9 @@ pub enum Error {
     /// A model parameter is invalid.
     #[error(transparent)]
     Param(#[from] ParamError),
+    /// A setting's value breaks its rule.
+    #[error("{} {:?}: {}", crate::cli::flag_of(.0.setting), .0.value, .0.message)]
+    Setting(#[from] crate::settings::InvalidSetting),
     /// A command-line value is malformed (the flag, the value and the rule).
     #[error("{flag} {value:?}: {rule}")]
     Flag {
@@ -72,7 +75,9 @@ impl Error {
     /// The process exit code for this error: 2 for bad input, 1 for a failure.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Error::Param(_) | Error::Flag { .. } | Error::Spec { .. } => EXIT_USAGE,
+            Error::Param(_) | Error::Setting(_) | Error::Flag { .. } | Error::Spec { .. } => {
+                EXIT_USAGE
+            }
             Error::Io { .. }
             | Error::Parquet { .. }
             | Error::Arrow { .. }

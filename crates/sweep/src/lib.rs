@@ -7,20 +7,24 @@
 pub mod cli;
 pub mod commands;
 pub mod error;
+pub mod exec;
 pub mod frontier;
 pub mod grid;
 pub mod io;
 pub mod lobes;
 pub mod merge;
+pub mod observer;
 pub mod plan;
 pub mod plot;
+pub mod point;
 pub mod progress;
 pub mod report;
 pub mod row;
-pub mod runner;
 pub mod settings;
 pub mod shard;
+pub mod sink;
 pub mod slurm;
 pub mod spec;
+pub mod sweep;
 
 pub use error::{Error, Result};

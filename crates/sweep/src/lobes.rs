@@ -1,34 +1,29 @@
 //! `drillsweep lobes`: the exact lobe diagram of a `[lobes]` table (every Hopf curve in
 //! closed form, [`drillsweep_model::lobes`]), with each point's kind, direction and
 //! whether it is on the stability boundary (the exact count), and the double Hopf
-//! points where lobes cross, to one Parquet file. The points are evaluated in
-//! parallel; the rows do not depend on the number of threads.
+//! points where lobes cross. The points are evaluated by the [`Executor`]; the rows do
+//! not depend on the number of threads.
 
-use crate::error::Result;
-use crate::io::{write_file, Metadata};
+use crate::error::{Error, Result};
+use crate::exec::Executor;
+use crate::io::Metadata;
 use crate::plan::LobesPlan;
-use crate::progress::Progress;
 use crate::shard::Shard;
+use crate::sink::Sink;
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array};
-use arrow_schema::{DataType, Field, Schema};
+use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
 use drillsweep_model::boundary::{BoundaryPoint, Direction, PointKind};
 use drillsweep_model::charmat::{CharMatrix, C64};
 use drillsweep_model::count::{count_right_of, CountStats};
-use drillsweep_model::lobes::{crossings, hopf_facts, LobeModel, LobeWindow};
-use rayon::prelude::*;
-use std::path::PathBuf;
+use drillsweep_model::lobes::{
+    crossings, hopf_facts, LobeCrossing, LobeModel, LobeSample, LobeWindow,
+};
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Relative residual a refined boundary point must reach (the former scan's
-/// refinement; the closed-form points are exact to the conditioning of the phase).
-pub const RESIDUAL_TOL: f64 = 1e-12;
-
 /// What `lobes` computed.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LobesSummary {
-    /// The file written.
-    pub output: PathBuf,
     /// The Omega0 range of the diagram (rad/s).
     pub omega0_range: (f64, f64),
     /// Lobes (Hopf curves) that enter the window.
@@ -45,15 +40,69 @@ pub struct LobesSummary {
     pub seconds: f64,
 }
 
-/// The diagram of `[lobes]`: rows in Omega0 order (then W0), and the counts' work.
-pub fn boundary(
-    plan: &LobesPlan,
-    threads: Option<usize>,
-    progress: bool,
-) -> Result<(Vec<BoundaryPoint>, u64)> {
+/// The smallest and largest of the listed Omega0 values (rad/s).
+fn omega0_range(plan: &LobesPlan) -> (f64, f64) {
+    let om = &plan.lobes.omega0;
+    (
+        om.iter().copied().fold(f64::INFINITY, f64::min),
+        om.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    )
+}
+
+/// The Hopf point of lobe `id` at sample `s`: kind, direction and `on_boundary`.
+fn hopf_point(model: &LobeModel, tolerance: f64, id: u32, s: LobeSample) -> (BoundaryPoint, u64) {
+    let mut st = CountStats::default();
+    let f = hopf_facts(model, s.omega0, s.w0, s.omega, tolerance, &mut st);
+    let p = BoundaryPoint {
+        omega0: s.omega0,
+        w0: s.w0,
+        omega: s.omega,
+        omega2: f64::NAN,
+        kind: PointKind::Hopf(f.kind),
+        direction: f.direction,
+        residual: f.residual,
+        iterations: 0,
+        lobe: Some(id),
+        lobe2: None,
+        piece: Some(s.piece),
+        on_boundary: f.on_boundary,
+    };
+    (p, st.evaluations)
+}
+
+/// The double Hopf point where two lobes cross, with `on_boundary` by the exact count.
+fn double_hopf_point(model: &LobeModel, tolerance: f64, c: &LobeCrossing) -> (BoundaryPoint, u64) {
+    let p = model.params(c.at.0, c.at.1);
+    let cm = CharMatrix::from_params(&p, &p.derived());
+    let residual = cm
+        .relative_residual(C64::new(0.0, c.omega.0))
+        .max(cm.relative_residual(C64::new(0.0, c.omega.1)));
+    let mut st = CountStats::default();
+    let on = count_right_of(&cm, tolerance, &mut st)
+        .ok()
+        .map(|n| n.roots == 0);
+    let p = BoundaryPoint {
+        omega0: c.at.0,
+        w0: c.at.1,
+        omega: c.omega.0,
+        omega2: c.omega.1,
+        kind: PointKind::DoubleHopf,
+        direction: Direction::None,
+        residual,
+        iterations: 0,
+        lobe: Some(c.lobes.0),
+        lobe2: Some(c.lobes.1),
+        piece: None,
+        on_boundary: on,
+    };
+    (p, st.evaluations)
+}
+
+/// The diagram of `plan`: its points in Omega0 order (then W0, then omega), and the
+/// evaluations of `det Delta` the counts took.
+pub fn diagram(plan: &LobesPlan, exec: &Executor) -> (Vec<BoundaryPoint>, u64) {
     let l = &plan.lobes;
-    let lo = l.omega0.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = l.omega0.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = omega0_range(plan);
     let win = LobeWindow {
         omega0: (lo, hi),
         w0: l.w0_range,
@@ -61,7 +110,7 @@ pub fn boundary(
     };
     let model = LobeModel::new(&plan.study.base);
     let lobes = model.trace(&win, &l.omega0);
-    let jobs: Vec<(u32, drillsweep_model::lobes::LobeSample)> = lobes
+    let samples: Vec<(u32, LobeSample)> = lobes
         .iter()
         .flat_map(|lobe| lobe.samples.iter().map(move |s| (lobe.id, *s)))
         .collect();
@@ -70,74 +119,33 @@ pub fn boundary(
     } else {
         Vec::new()
     };
-    let pool = crate::runner::pool(threads)?;
-    let bar = Progress::new((jobs.len() + cross.len()) as u64, progress);
-    let (mut out, evals): (Vec<BoundaryPoint>, Vec<u64>) = pool.install(|| {
-        let hopf = jobs.par_iter().map(|&(id, s)| {
-            let mut st = CountStats::default();
-            let f = hopf_facts(&model, s.omega0, s.w0, s.omega, l.tolerance, &mut st);
-            bar.advance(1);
-            let p = BoundaryPoint {
-                omega0: s.omega0,
-                w0: s.w0,
-                omega: s.omega,
-                omega2: f64::NAN,
-                kind: PointKind::Hopf(f.kind),
-                direction: f.direction,
-                residual: f.residual,
-                iterations: 0,
-                lobe: Some(id),
-                lobe2: None,
-                piece: Some(s.piece),
-                on_boundary: f.on_boundary,
-            };
-            (p, st.evaluations)
-        });
-        let dh = cross.par_iter().map(|c| {
-            let p = model.params(c.at.0, c.at.1);
-            let cm = CharMatrix::from_params(&p, &p.derived());
-            let res = cm
-                .relative_residual(C64::new(0.0, c.omega.0))
-                .max(cm.relative_residual(C64::new(0.0, c.omega.1)));
-            let mut st = CountStats::default();
-            let on = count_right_of(&cm, l.tolerance, &mut st)
-                .ok()
-                .map(|n| n.roots == 0);
-            bar.advance(1);
-            let p = BoundaryPoint {
-                omega0: c.at.0,
-                w0: c.at.1,
-                omega: c.omega.0,
-                omega2: c.omega.1,
-                kind: PointKind::DoubleHopf,
-                direction: Direction::None,
-                residual: res,
-                iterations: 0,
-                lobe: Some(c.lobes.0),
-                lobe2: Some(c.lobes.1),
-                piece: None,
-                on_boundary: on,
-            };
-            (p, st.evaluations)
-        });
-        hopf.chain(dh).unzip()
+    exec.observer()
+        .begin("points", (samples.len() + cross.len()) as u64);
+    let scratch = exec.scratch::<()>();
+    let mut out = exec.map(&scratch, 0..samples.len() as u64, |_, i| {
+        let (id, s) = samples[i as usize];
+        hopf_point(&model, l.tolerance, id, s)
     });
-    bar.finish();
-    out.sort_by(|a, b| {
+    out.extend(exec.map(&scratch, 0..cross.len() as u64, |_, i| {
+        double_hopf_point(&model, l.tolerance, &cross[i as usize])
+    }));
+    exec.observer().end();
+    let evaluations = out.iter().map(|p| p.1).sum();
+    let mut points: Vec<BoundaryPoint> = out.into_iter().map(|p| p.0).collect();
+    points.sort_by(|a, b| {
         a.omega0
             .total_cmp(&b.omega0)
             .then(a.w0.total_cmp(&b.w0))
             .then(a.omega.total_cmp(&b.omega))
     });
-    Ok((out, evals.iter().sum()))
+    (points, evaluations)
 }
 
-/// The Arrow batch of boundary points: `omega0`, `w0`, `omega`, `omega2`, `kind`,
-/// `direction`, `residual`, `iterations`, `modes`, `lobe`, `lobe2`, `piece`,
-/// `on_boundary`.
-pub fn batch(points: &[BoundaryPoint], modes: usize, meta: &Metadata) -> RecordBatch {
+/// The schema of a lobes file: `omega0`, `w0`, `omega`, `omega2`, `kind`, `direction`,
+/// `residual`, `iterations`, `modes`, `lobe`, `lobe2`, `piece`, `on_boundary`.
+pub fn schema(meta: &Metadata) -> SchemaRef {
     let f = |n: &str, t: DataType, null: bool| Field::new(n, t, null);
-    let schema = Arc::new(Schema::new_with_metadata(
+    Arc::new(Schema::new_with_metadata(
         vec![
             f("omega0", DataType::Float64, false),
             f("w0", DataType::Float64, false),
@@ -154,12 +162,23 @@ pub fn batch(points: &[BoundaryPoint], modes: usize, meta: &Metadata) -> RecordB
             f("on_boundary", DataType::Boolean, true),
         ],
         meta.to_map(),
-    ));
+    ))
+}
+
+/// The Arrow batch of boundary points (`modes` for its column) in `schema`.
+pub fn batch(
+    points: &[BoundaryPoint],
+    modes: usize,
+    schema: SchemaRef,
+) -> std::result::Result<RecordBatch, ArrowError> {
     let f64s = |g: fn(&BoundaryPoint) -> f64| -> ArrayRef {
         Arc::new(Float64Array::from_iter_values(points.iter().map(g)))
     };
     let u32s = |g: fn(&BoundaryPoint) -> Option<u32>| -> ArrayRef {
         Arc::new(points.iter().map(g).collect::<UInt32Array>())
+    };
+    let strs = |g: fn(&BoundaryPoint) -> &'static str| -> ArrayRef {
+        Arc::new(StringArray::from_iter_values(points.iter().map(g)))
     };
     let cols: Vec<ArrayRef> = vec![
         f64s(|p| p.omega0),
@@ -171,12 +190,8 @@ pub fn batch(points: &[BoundaryPoint], modes: usize, meta: &Metadata) -> RecordB
                 .map(|p| (!p.omega2.is_nan()).then_some(p.omega2))
                 .collect::<Float64Array>(),
         ),
-        Arc::new(StringArray::from_iter_values(
-            points.iter().map(|p| p.kind.as_str()),
-        )),
-        Arc::new(StringArray::from_iter_values(
-            points.iter().map(|p| p.direction.as_str()),
-        )),
+        strs(|p| p.kind.as_str()),
+        strs(|p| p.direction.as_str()),
         f64s(|p| p.residual),
         Arc::new(UInt32Array::from_iter_values(
             points.iter().map(|p| p.iterations),
@@ -194,42 +209,36 @@ pub fn batch(points: &[BoundaryPoint], modes: usize, meta: &Metadata) -> RecordB
                 .collect::<BooleanArray>(),
         ),
     ];
-    RecordBatch::try_new(schema, cols).expect("columns match the schema")
+    RecordBatch::try_new(schema, cols)
 }
 
-/// Runs `[lobes]` and writes the diagram to `output` (default: the plan's path).
-pub fn run(
-    plan: &LobesPlan,
-    output: Option<PathBuf>,
-    threads: Option<usize>,
-    progress: bool,
-) -> Result<LobesSummary> {
+/// Computes the diagram of `plan` on `exec` and writes it to `sink` as one batch.
+pub fn run(plan: &LobesPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<LobesSummary> {
     let t = Instant::now();
-    let (pts, evaluations) = boundary(plan, threads, progress)?;
-    let l = &plan.lobes;
-    let output = output.unwrap_or_else(|| plan.study.output.clone());
     let meta = plan.study.metadata(Shard::WHOLE);
-    let b = batch(&pts, l.modes, &meta);
-    write_file(&output, b.schema(), &meta, &[b])?;
-    let dh = pts
+    let schema = schema(&meta);
+    sink.open(&schema, &meta)?;
+    let (pts, evaluations) = diagram(plan, exec);
+    let b =
+        batch(&pts, plan.lobes.modes, schema).map_err(|e| Error::arrow(&plan.study.output, e))?;
+    sink.write(0, &b, false)?;
+    sink.finish()?;
+    let double_hopf = pts
         .iter()
         .filter(|p| p.kind == PointKind::DoubleHopf)
         .count();
     let mut ids: Vec<u32> = pts.iter().filter_map(|p| p.lobe).collect();
     ids.sort_unstable();
     ids.dedup();
-    let lo = l.omega0.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = l.omega0.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     Ok(LobesSummary {
-        output,
-        omega0_range: (lo, hi),
+        omega0_range: omega0_range(plan),
         lobes: ids.len(),
-        hopf: pts.len() - dh,
+        hopf: pts.len() - double_hopf,
         on_boundary: pts
             .iter()
             .filter(|p| p.kind != PointKind::DoubleHopf && p.on_boundary == Some(true))
             .count(),
-        double_hopf: dh,
+        double_hopf,
         evaluations,
         seconds: t.elapsed().as_secs_f64(),
     })

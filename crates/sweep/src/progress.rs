@@ -1,45 +1,53 @@
-//! Progress on stderr: an indicatif bar (points done, rate, ETA) when stderr is a
+//! Progress on stderr: an indicatif bar (tasks done, rate, ETA) when stderr is a
 //! terminal, nothing otherwise or with `--quiet`.
 
+use crate::observer::Observer;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::Mutex;
 
-/// A progress reporter; cheap to share across threads.
-#[derive(Clone)]
+/// A progress bar per phase of a run.
 pub struct Progress {
-    bar: Option<ProgressBar>,
+    enabled: bool,
+    bar: Mutex<Option<ProgressBar>>,
 }
 
 impl Progress {
-    /// A bar over `total` points, shown only if `enabled` and stderr is a terminal.
-    pub fn new(total: u64, enabled: bool) -> Self {
-        if !(enabled && std::io::stderr().is_terminal()) {
-            return Progress::hidden();
+    /// Bars shown only if `enabled` and stderr is a terminal.
+    pub fn new(enabled: bool) -> Self {
+        Progress {
+            enabled: enabled && std::io::stderr().is_terminal(),
+            bar: Mutex::new(None),
+        }
+    }
+
+    fn bar(&self) -> Option<ProgressBar> {
+        self.bar.lock().unwrap_or_else(|p| p.into_inner()).clone()
+    }
+}
+
+impl Observer for Progress {
+    fn begin(&self, what: &'static str, total: u64) {
+        if !self.enabled {
+            return;
         }
         let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-        let style = ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} points ({per_sec}, ETA {eta})",
-        )
+        let style = ProgressStyle::with_template(&format!(
+            "{{spinner}} [{{elapsed_precise}}] {{wide_bar}} {{human_pos}}/{{human_len}} {what} ({{per_sec}}, ETA {{eta}})"
+        ))
         .unwrap_or_else(|_| ProgressStyle::default_bar());
         bar.set_style(style);
-        Progress { bar: Some(bar) }
+        *self.bar.lock().unwrap_or_else(|p| p.into_inner()) = Some(bar);
     }
 
-    /// A reporter that shows nothing.
-    pub fn hidden() -> Self {
-        Progress { bar: None }
-    }
-
-    /// `n` more points are done.
-    pub fn advance(&self, n: u64) {
-        if let Some(b) = &self.bar {
+    fn advance(&self, n: u64) {
+        if let Some(b) = self.bar() {
             b.inc(n);
         }
     }
 
-    /// Clears the bar.
-    pub fn finish(&self) {
-        if let Some(b) = &self.bar {
+    fn end(&self) {
+        if let Some(b) = self.bar.lock().unwrap_or_else(|p| p.into_inner()).take() {
             b.finish_and_clear();
         }
     }

@@ -135,37 +135,6 @@ pub struct StabilityReport {
     pub work: ExactStats,
 }
 
-/// Why a stability analysis has no verdict, and what would give one (None with a
-/// verdict).
-pub fn stability_message(s: &Stability) -> Option<String> {
-    match s.status {
-        StabilityStatus::Converged => None,
-        StabilityStatus::Uncertified => {
-            let why = s
-                .failure
-                .map_or("the roots are not certified".to_string(), |f| f.to_string());
-            let count = s.n_unstable_exact.map_or(
-                "the count on the tolerance line failed".to_string(),
-                |n| {
-                    format!(
-                        "the exact count finds {n} roots with Re > {:e}",
-                        s.tolerance
-                    )
-                },
-            );
-            let fix = match s.suggested_modes {
-                Some(n) => format!("N >= {n} (--modes) or --method exact may resolve them"),
-                None => format!(
-                    "a root lies on the line Re = {:e} to round-off: a slightly different tolerance decides",
-                    s.tolerance
-                ),
-            };
-            Some(format!("uncertified: {count}, but {why}; {fix}"))
-        }
-        other => Some(format!("no verdict: {}", other.as_str())),
-    }
-}
-
 /// The parameters as an ordered name -> value map.
 pub fn params_map(p: &Params) -> BTreeMap<&'static str, f64> {
     p.entries().into_iter().collect()
@@ -186,7 +155,7 @@ impl StabilityReport {
             n_unstable_exact: s.n_unstable_exact,
             certified: s.certified,
             complete_right_of: s.certified.then_some(s.complete_right_of),
-            message: stability_message(s),
+            message: crate::point::stability_message(s),
             spectral_abscissa: s.spectral_abscissa,
             tolerance: s.tolerance,
             rightmost: s.rightmost.map(|r| Rightmost {

@@ -3,17 +3,20 @@
 //! The columns are a contract (see the README's "Parquet schema"): `point_id`, `modes`,
 //! `w0`, `omega0` and every other swept parameter, `status`, `message`, `d0`, `phi_s`,
 //! `tau0`; with stability `stable`, `n_unstable`, `spectral_abscissa`, `rightmost_re`,
-//! `rightmost_im`, `rightmost_kind`, `rightmost_error` (plus `stability_status`,
-//! `n_verified`, `n_spurious`, `n_unstable_exact`, `certified`); with simulation `outcome`, `first_bounce`,
-//! `first_stick`, `n_events`, `termination`, `steps`, `rhs_calls` (plus
-//! `n_bounces`, `rejected_steps`, `t_end`).
+//! `rightmost_im`, `rightmost_kind`, `rightmost_error`, `stability_status`,
+//! `n_verified`, `n_spurious`, `n_unstable_exact`, `certified`; with simulation
+//! `outcome`, `first_bounce`, `first_stick`, `n_events`, `n_bounces`, `termination`,
+//! `steps`, `rejected_steps`, `rhs_calls`, `t_end`. Each group of columns is one list
+//! ([`Column`]: the field and how to fill it from rows), so a column is added in one
+//! place.
 
 use crate::io::Metadata;
 use crate::plan::{Study, SweepPlan};
 use arrow_array::{
     ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
 };
-use arrow_schema::{DataType, Field, Schema, SchemaRef};
+use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
+use drillsweep_model::Params;
 use std::sync::Arc;
 
 /// What happened at a point.
@@ -110,18 +113,136 @@ pub struct Row {
     pub simulation: Option<SimulationCols>,
 }
 
-/// The columns of a plan's output, and how to fill them.
+/// One column of a sweep file: its field, and how its array is made from rows.
+#[derive(Debug, Clone)]
+struct Column {
+    field: Field,
+    build: fn(&[Row]) -> ArrayRef,
+}
+
+fn column(name: &str, ty: DataType, build: fn(&[Row]) -> ArrayRef) -> Column {
+    Column {
+        field: Field::new(name, ty, true),
+        build,
+    }
+}
+
+fn f64s(rows: &[Row], f: impl Fn(&Row) -> Option<f64>) -> ArrayRef {
+    Arc::new(rows.iter().map(f).collect::<Float64Array>())
+}
+
+fn u32s(rows: &[Row], f: impl Fn(&Row) -> Option<u32>) -> ArrayRef {
+    Arc::new(rows.iter().map(f).collect::<UInt32Array>())
+}
+
+fn u64s(rows: &[Row], f: impl Fn(&Row) -> Option<u64>) -> ArrayRef {
+    Arc::new(rows.iter().map(f).collect::<UInt64Array>())
+}
+
+fn bools(rows: &[Row], f: impl Fn(&Row) -> Option<bool>) -> ArrayRef {
+    Arc::new(rows.iter().map(f).collect::<BooleanArray>())
+}
+
+fn strs<'a>(rows: &'a [Row], f: impl Fn(&'a Row) -> Option<&'a str>) -> ArrayRef {
+    Arc::new(rows.iter().map(f).collect::<StringArray>())
+}
+
+/// `message`, `d0`, `phi_s`, `tau0` (after the required `status`).
+fn point_columns() -> Vec<Column> {
+    use DataType::*;
+    vec![
+        column("message", Utf8, |r| strs(r, |r| r.message.as_deref())),
+        column("d0", Float64, |r| f64s(r, |r| r.steady.map(|s| s.0))),
+        column("phi_s", Float64, |r| f64s(r, |r| r.steady.map(|s| s.1))),
+        column("tau0", Float64, |r| f64s(r, |r| r.steady.map(|s| s.2))),
+    ]
+}
+
+/// The stability columns.
+fn stability_columns() -> Vec<Column> {
+    use DataType::*;
+    fn st(r: &Row) -> Option<StabilityCols> {
+        r.stability
+    }
+    vec![
+        column("stable", Boolean, |r| bools(r, |r| st(r)?.stable)),
+        column("n_unstable", UInt32, |r| u32s(r, |r| st(r)?.n_unstable)),
+        column("spectral_abscissa", Float64, |r| {
+            f64s(r, |r| st(r)?.spectral_abscissa)
+        }),
+        column("rightmost_re", Float64, |r| {
+            f64s(r, |r| st(r)?.rightmost_re)
+        }),
+        column("rightmost_im", Float64, |r| {
+            f64s(r, |r| st(r)?.rightmost_im)
+        }),
+        column("rightmost_kind", Utf8, |r| {
+            strs(r, |r| st(r)?.rightmost_kind)
+        }),
+        column("rightmost_error", Float64, |r| {
+            f64s(r, |r| st(r)?.rightmost_error)
+        }),
+        column("stability_status", Utf8, |r| {
+            strs(r, |r| Some(st(r)?.status))
+        }),
+        column("n_verified", UInt32, |r| {
+            u32s(r, |r| Some(st(r)?.n_verified))
+        }),
+        column("n_spurious", UInt32, |r| {
+            u32s(r, |r| Some(st(r)?.n_spurious))
+        }),
+        column("n_unstable_exact", UInt32, |r| {
+            u32s(r, |r| st(r)?.n_unstable_exact)
+        }),
+        column("certified", Boolean, |r| {
+            bools(r, |r| Some(st(r)?.certified))
+        }),
+    ]
+}
+
+/// The simulation columns.
+fn simulation_columns() -> Vec<Column> {
+    use DataType::*;
+    fn sim(r: &Row) -> Option<SimulationCols> {
+        r.simulation
+    }
+    vec![
+        column("outcome", Utf8, |r| strs(r, |r| Some(sim(r)?.outcome))),
+        column("first_bounce", Float64, |r| {
+            f64s(r, |r| sim(r)?.first_bounce)
+        }),
+        column("first_stick", Float64, |r| f64s(r, |r| sim(r)?.first_stick)),
+        column("n_events", UInt32, |r| u32s(r, |r| Some(sim(r)?.n_events))),
+        column("n_bounces", UInt32, |r| {
+            u32s(r, |r| Some(sim(r)?.n_bounces))
+        }),
+        column("termination", Utf8, |r| {
+            strs(r, |r| Some(sim(r)?.termination))
+        }),
+        column("steps", UInt64, |r| u64s(r, |r| Some(sim(r)?.steps))),
+        column("rejected_steps", UInt64, |r| {
+            u64s(r, |r| Some(sim(r)?.rejected_steps))
+        }),
+        column("rhs_calls", UInt64, |r| {
+            u64s(r, |r| Some(sim(r)?.rhs_calls))
+        }),
+        column("t_end", Float64, |r| f64s(r, |r| Some(sim(r)?.t_end))),
+    ]
+}
+
+/// The columns of a sweep's output, and how to fill them.
 #[derive(Debug, Clone)]
 pub struct Layout {
-    /// The Arrow schema, with the metadata.
+    /// The Arrow schema, with the file metadata.
     pub schema: SchemaRef,
     params: Vec<&'static str>,
-    stability: bool,
-    simulation: bool,
+    columns: Vec<Column>,
 }
 
 impl Layout {
-    /// The layout of `plan`'s output, with `metadata` in the Arrow schema.
+    /// The layout of `plan`'s output, with `metadata` in the Arrow schema. Required
+    /// columns come first: `point_id`, `modes`, the parameters (`w0`, `omega0` and
+    /// every other swept one, in the order of [`Params::NAMES`]) and `status`.
     pub fn new(plan: &SweepPlan, metadata: &Metadata) -> Self {
         let mut params: Vec<&'static str> = plan.study.grid.axis_names();
         for always in ["w0", "omega0"] {
@@ -129,69 +250,36 @@ impl Layout {
                 params.push(always);
             }
         }
-        params.sort_by_key(|n| drillsweep_model::Params::NAMES.iter().position(|x| x == n));
-        let f = |n: &str, t: DataType, null: bool| Field::new(n, t, null);
+        params.sort_by_key(|n| Params::NAMES.iter().position(|x| x == n));
+        let mut columns = point_columns();
+        if plan.analyses.stability().is_some() {
+            columns.extend(stability_columns());
+        }
+        if plan.analyses.simulation().is_some() {
+            columns.extend(simulation_columns());
+        }
+        let required = |n: &str, t: DataType| Field::new(n, t, false);
         let mut fields = vec![
-            f("point_id", DataType::UInt64, false),
-            f("modes", DataType::UInt32, false),
+            required("point_id", DataType::UInt64),
+            required("modes", DataType::UInt32),
         ];
-        for p in &params {
-            fields.push(f(p, DataType::Float64, false));
-        }
-        fields.extend([
-            f("status", DataType::Utf8, false),
-            f("message", DataType::Utf8, true),
-            f("d0", DataType::Float64, true),
-            f("phi_s", DataType::Float64, true),
-            f("tau0", DataType::Float64, true),
-        ]);
-        let stability = plan.analyses.stability().is_some();
-        if stability {
-            fields.extend([
-                f("stable", DataType::Boolean, true),
-                f("n_unstable", DataType::UInt32, true),
-                f("spectral_abscissa", DataType::Float64, true),
-                f("rightmost_re", DataType::Float64, true),
-                f("rightmost_im", DataType::Float64, true),
-                f("rightmost_kind", DataType::Utf8, true),
-                f("rightmost_error", DataType::Float64, true),
-                f("stability_status", DataType::Utf8, true),
-                f("n_verified", DataType::UInt32, true),
-                f("n_spurious", DataType::UInt32, true),
-                f("n_unstable_exact", DataType::UInt32, true),
-                f("certified", DataType::Boolean, true),
-            ]);
-        }
-        let simulation = plan.analyses.simulation().is_some();
-        if simulation {
-            fields.extend([
-                f("outcome", DataType::Utf8, true),
-                f("first_bounce", DataType::Float64, true),
-                f("first_stick", DataType::Float64, true),
-                f("n_events", DataType::UInt32, true),
-                f("n_bounces", DataType::UInt32, true),
-                f("termination", DataType::Utf8, true),
-                f("steps", DataType::UInt64, true),
-                f("rejected_steps", DataType::UInt64, true),
-                f("rhs_calls", DataType::UInt64, true),
-                f("t_end", DataType::Float64, true),
-            ]);
-        }
+        fields.extend(params.iter().map(|p| required(p, DataType::Float64)));
+        fields.push(required("status", DataType::Utf8));
+        fields.extend(columns.iter().map(|c| c.field.clone()));
         Layout {
             schema: Arc::new(Schema::new_with_metadata(fields, metadata.to_map())),
             params,
-            stability,
-            simulation,
+            columns,
         }
     }
 
     /// An Arrow batch of `rows` (in order), with the axis values of `study`'s grid.
-    pub fn batch(&self, rows: &[Row], study: &Study) -> RecordBatch {
-        let mut cols: Vec<ArrayRef> = Vec::with_capacity(self.schema.fields().len());
+    pub fn batch(&self, rows: &[Row], study: &Study) -> Result<RecordBatch, ArrowError> {
         let points: Vec<_> = rows
             .iter()
             .map(|r| study.grid.point(r.point_id, &study.base))
             .collect();
+        let mut cols: Vec<ArrayRef> = Vec::with_capacity(self.schema.fields().len());
         cols.push(Arc::new(UInt64Array::from_iter_values(
             rows.iter().map(|r| r.point_id),
         )));
@@ -208,130 +296,7 @@ impl Layout {
         cols.push(Arc::new(StringArray::from_iter_values(
             rows.iter().map(|r| r.status.as_str()),
         )));
-        cols.push(Arc::new(
-            rows.iter()
-                .map(|r| r.message.as_deref())
-                .collect::<StringArray>(),
-        ));
-        for k in 0..3 {
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| r.steady.map(|s| [s.0, s.1, s.2][k]))
-                    .collect::<Float64Array>(),
-            ));
-        }
-        if self.stability {
-            let s = |r: &Row| r.stability;
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| s(r).and_then(|s| s.stable))
-                    .collect::<BooleanArray>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| s(r).and_then(|s| s.n_unstable))
-                    .collect::<UInt32Array>(),
-            ));
-            for get in [
-                |s: StabilityCols| s.spectral_abscissa,
-                |s: StabilityCols| s.rightmost_re,
-                |s: StabilityCols| s.rightmost_im,
-            ] {
-                cols.push(Arc::new(
-                    rows.iter()
-                        .map(|r| s(r).and_then(get))
-                        .collect::<Float64Array>(),
-                ));
-            }
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| s(r).and_then(|s| s.rightmost_kind))
-                    .collect::<StringArray>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| s(r).and_then(|s| s.rightmost_error))
-                    .collect::<Float64Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| s(r).map(|s| s.status))
-                    .collect::<StringArray>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| s(r).map(|s| s.n_verified))
-                    .collect::<UInt32Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| s(r).map(|s| s.n_spurious))
-                    .collect::<UInt32Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| s(r).and_then(|s| s.n_unstable_exact))
-                    .collect::<UInt32Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| s(r).map(|s| s.certified))
-                    .collect::<BooleanArray>(),
-            ));
-        }
-        if self.simulation {
-            let m = |r: &Row| r.simulation;
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| m(r).map(|s| s.outcome))
-                    .collect::<StringArray>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| m(r).and_then(|s| s.first_bounce))
-                    .collect::<Float64Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| m(r).and_then(|s| s.first_stick))
-                    .collect::<Float64Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| m(r).map(|s| s.n_events))
-                    .collect::<UInt32Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| m(r).map(|s| s.n_bounces))
-                    .collect::<UInt32Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| m(r).map(|s| s.termination))
-                    .collect::<StringArray>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| m(r).map(|s| s.steps))
-                    .collect::<UInt64Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| m(r).map(|s| s.rejected_steps))
-                    .collect::<UInt64Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| m(r).map(|s| s.rhs_calls))
-                    .collect::<UInt64Array>(),
-            ));
-            cols.push(Arc::new(
-                rows.iter()
-                    .map(|r| m(r).map(|s| s.t_end))
-                    .collect::<Float64Array>(),
-            ));
-        }
-        RecordBatch::try_new(self.schema.clone(), cols).expect("columns match the layout's schema")
+        cols.extend(self.columns.iter().map(|c| (c.build)(rows)));
+        RecordBatch::try_new(self.schema.clone(), cols)
     }
 }

@@ -1,34 +1,22 @@
-//! The error type of the sweep crate and its mapping to process exit codes.
+//! The error type of the sweep crate. Every variant says which setting, spec or file is
+//! wrong, with its source; none knows about flags or exit codes (the `drillsweep`
+//! binary words a setting as its flag). Numerical failures at a point are not errors:
+//! they are values in the result rows.
 
+use crate::settings::InvalidSetting;
 use crate::spec::SpecError;
 use drillsweep_model::ParamError;
 use std::path::PathBuf;
 
-/// Exit code for bad input: flags, parameters, specs.
-pub const EXIT_USAGE: u8 = 2;
-/// Exit code for a failure while running: I/O, a corrupt file.
-pub const EXIT_FAILURE: u8 = 1;
-
-/// Everything that can stop a drillsweep command. Numerical failures at a point are
-/// not errors: they are values in the result rows.
+/// Everything that can stop a sweep-crate operation.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A model parameter is invalid.
     #[error(transparent)]
     Param(#[from] ParamError),
     /// A setting's value breaks its rule.
-    #[error("{} {:?}: {}", crate::cli::flag_of(.0.setting), .0.value, .0.message)]
-    Setting(#[from] crate::settings::InvalidSetting),
-    /// A command-line value is malformed (the flag, the value and the rule).
-    #[error("{flag} {value:?}: {rule}")]
-    Flag {
-        /// The flag, e.g. `--set`.
-        flag: &'static str,
-        /// The value given.
-        value: String,
-        /// What was expected.
-        rule: String,
-    },
+    #[error(transparent)]
+    Setting(#[from] InvalidSetting),
     /// A sweep spec is invalid (its path, and the field with its rule).
     #[error("{path}: {source}")]
     Spec {
@@ -36,6 +24,23 @@ pub enum Error {
         path: String,
         /// What is wrong, naming the field (and line and column when known).
         source: SpecError,
+    },
+    /// An interrupted run's checkpoints are in the way of this run.
+    #[error("{}: {problem}", dir.display())]
+    Checkpoints {
+        /// The checkpoint directory (`.<name>.parts`).
+        dir: PathBuf,
+        /// Why they cannot be used.
+        problem: CheckpointProblem,
+    },
+    /// A directory of shard files cannot be merged: what is missing, duplicate or
+    /// foreign.
+    #[error("{}: {problem}", dir.display())]
+    Shards {
+        /// The directory.
+        dir: PathBuf,
+        /// What is wrong with its files, in words.
+        problem: String,
     },
     /// Reading or writing a file failed.
     #[error("{}: {source}", path.display())]
@@ -71,20 +76,26 @@ pub enum Error {
     },
 }
 
-impl Error {
-    /// The process exit code for this error: 2 for bad input, 1 for a failure.
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            Error::Param(_) | Error::Setting(_) | Error::Flag { .. } | Error::Spec { .. } => {
-                EXIT_USAGE
-            }
-            Error::Io { .. }
-            | Error::Parquet { .. }
-            | Error::Arrow { .. }
-            | Error::Damaged { .. } => EXIT_FAILURE,
-        }
-    }
+/// Why an interrupted run's checkpoints cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CheckpointProblem {
+    /// They are there, and this run was not asked to resume.
+    #[error("an interrupted run left {chunks} finished chunk(s) there: resume it, or delete the directory to start over")]
+    Leftover {
+        /// Finished chunks found.
+        chunks: usize,
+    },
+    /// They are from another spec or shard.
+    #[error("the finished chunks there are from another spec or shard (hash {found}, this run {hash}): delete the directory to start over")]
+    OtherRun {
+        /// The hash in their manifest.
+        found: String,
+        /// This run's hash.
+        hash: String,
+    },
+}
 
+impl Error {
     /// Wraps an I/O error with its path.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
@@ -92,9 +103,7 @@ impl Error {
             source,
         }
     }
-}
 
-impl Error {
     /// Wraps a Parquet error with its path.
     pub fn parquet(path: impl Into<PathBuf>, source: parquet::errors::ParquetError) -> Self {
         Error::Parquet {
@@ -125,6 +134,19 @@ impl Error {
             path: path.into(),
             problem: problem.into(),
         }
+    }
+
+    /// Whether the input is at fault (a parameter, setting, spec, or files that do not
+    /// belong together) rather than the environment or a damaged file.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            Error::Param(_)
+                | Error::Setting(_)
+                | Error::Spec { .. }
+                | Error::Checkpoints { .. }
+                | Error::Shards { .. }
+        )
     }
 }
 

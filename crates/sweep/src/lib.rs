@@ -1,11 +1,14 @@
-//! drillsweep's sweep machinery and commands: the CLI definitions, single-point
-//! reports, and (later modules) specs, grids, parallel runs and Parquet output.
+//! drillsweep's sweep machinery, as a library: specs, settings and the typed plan of
+//! each command, grids, one executor for sweeps, lobe diagrams and frontiers, sinks
+//! (Parquet with checkpoints, or memory), merging shards, and the I/O toolkit. No
+//! flags, terminals or exit codes: the `drillsweep` binary owns those.
 //!
-//! The binary (`src/main.rs` of the root package) only parses, calls
-//! [`commands::run`] and maps [`error::Error`] to an exit code.
+//! The pipeline: a [`spec::Spec`] (TOML, every value checked by its [`settings`])
+//! gives a typed plan ([`plan::SweepPlan`], [`plan::LobesPlan`],
+//! [`plan::FrontierPlan`]); [`sweep::run`], [`lobes::run`] or [`frontier::run`]
+//! computes it on an [`exec::Executor`], reporting to an [`observer::Observer`], and
+//! hands the batches to a [`sink::Sink`].
 
-pub mod cli;
-pub mod commands;
 pub mod error;
 pub mod exec;
 pub mod frontier;
@@ -15,15 +18,11 @@ pub mod lobes;
 pub mod merge;
 pub mod observer;
 pub mod plan;
-pub mod plot;
 pub mod point;
-pub mod progress;
-pub mod report;
 pub mod row;
 pub mod settings;
 pub mod shard;
 pub mod sink;
-pub mod slurm;
 pub mod spec;
 pub mod sweep;
 

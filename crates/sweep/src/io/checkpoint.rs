@@ -7,7 +7,7 @@
 use super::atomic::AtomicFile;
 use super::metadata::Metadata;
 use super::parquet::{read_file, write_file};
-use crate::error::{Error, Result};
+use crate::error::{CheckpointProblem, Error, Result};
 use arrow_array::RecordBatch;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -41,24 +41,18 @@ impl Checkpoints {
         if dir.exists() {
             let found = std::fs::read_to_string(&manifest).unwrap_or_default();
             let n = Self::count(&dir);
-            if !resume {
-                return Err(Error::Flag {
-                    flag: "--resume",
-                    value: dir.display().to_string(),
-                    rule: format!(
-                        "an interrupted run left {n} finished chunk(s) there: pass --resume to complete it, or delete the directory to start over"
-                    ),
-                });
-            }
-            if found.trim() != hash {
-                return Err(Error::Flag {
-                    flag: "--resume",
-                    value: dir.display().to_string(),
-                    rule: format!(
-                        "the finished chunks there are from another spec or shard (hash {}, this run {hash}): delete the directory to start over",
-                        found.trim()
-                    ),
-                });
+            let problem = if !resume {
+                Some(CheckpointProblem::Leftover { chunks: n })
+            } else if found.trim() != hash {
+                Some(CheckpointProblem::OtherRun {
+                    found: found.trim().to_string(),
+                    hash: hash.to_string(),
+                })
+            } else {
+                None
+            };
+            if let Some(problem) = problem {
+                return Err(Error::Checkpoints { dir, problem });
             }
         } else {
             std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;

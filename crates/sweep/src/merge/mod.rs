@@ -15,6 +15,7 @@ use crate::io::metadata::{GIT_REVISION, SHARD, SPEC, SPEC_HASH, VERSION};
 use crate::io::{fingerprint, Metadata, ParquetFile, RowGroups};
 use crate::plan::SweepPlan;
 use crate::row::Layout;
+use crate::settings::{InvalidSetting, Setting};
 use crate::shard::Shard;
 use crate::spec::Spec;
 use arrow_array::cast::AsArray;
@@ -37,13 +38,16 @@ pub fn default_output(dir: &Path) -> Result<PathBuf> {
     }
     // `.`, `..` or `/`: name it after the directory it really is.
     let abs = dir.canonicalize().map_err(|e| Error::io(dir, e))?;
-    named(&abs).ok_or_else(|| Error::Flag {
-        flag: "--output",
-        value: String::new(),
-        rule: format!(
-            "{} has no name to derive `<DIR>.parquet` from: pass -o FILE",
-            dir.display()
-        ),
+    named(&abs).ok_or_else(|| {
+        InvalidSetting::new(
+            Setting::Output,
+            "",
+            format!(
+                "{} has no name to derive `<DIR>.parquet` from: name the output file",
+                dir.display()
+            ),
+        )
+        .into()
     })
 }
 
@@ -245,11 +249,12 @@ pub fn merge(dir: &Path, output: Option<&Path>) -> Result<MergeSummary> {
         None => default_output(dir)?,
     };
     if shards.iter().any(|(_, c)| same_file(&output, &c.path)) {
-        return Err(Error::Flag {
-            flag: "--output",
-            value: output.display().to_string(),
-            rule: "is one of the shard files being merged: write the merged file elsewhere".into(),
-        });
+        return Err(InvalidSetting::new(
+            Setting::Output,
+            output.display(),
+            "is one of the shard files being merged: write the merged file elsewhere",
+        )
+        .into());
     }
     let meta = whole_metadata(&plan, first);
     let layout = Layout::new(&plan, &meta);

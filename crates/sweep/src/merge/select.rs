@@ -49,11 +49,10 @@ impl Candidate {
     }
 }
 
-pub(super) fn dir_error(dir: &Path, rule: String) -> Error {
-    Error::Flag {
-        flag: "DIR",
-        value: dir.display().to_string(),
-        rule,
+pub(super) fn dir_error(dir: &Path, problem: String) -> Error {
+    Error::Shards {
+        dir: dir.to_path_buf(),
+        problem,
     }
 }
 

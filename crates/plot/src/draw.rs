@@ -310,10 +310,7 @@ where
         let s = if v == 0.0 { "0".to_string() } else { short(v) };
         side.draw_text(&s, &label, (bx1 + 7, py))?;
     }
-    let scale = match c.scale.scale {
-        ColourScale::Symlog => "symlog",
-        ColourScale::Linear => "linear",
-    };
+    let scale = c.scale.scale.as_str();
     let rot = TextStyle::from(
         (FAMILY, 13.0)
             .into_font()

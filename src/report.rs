@@ -1,13 +1,13 @@
 //! Serializable reports of single-point commands (`stability`, `simulate`): the JSON
 //! contract and the human-readable tables.
 
-use crate::io::PerturbationRecord;
 use drillsweep_model::locate::ExactStats;
 use drillsweep_model::simulate::{
     Perturbation, SimEvent, SimOptions, SimResult, SimStats, SimTermination,
 };
 use drillsweep_model::stability::{Root, Stability, StabilityStatus};
 use drillsweep_model::{Derived, Model, Params};
+use drillsweep_sweep::io::PerturbationRecord;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -155,7 +155,7 @@ impl StabilityReport {
             n_unstable_exact: s.n_unstable_exact,
             certified: s.certified,
             complete_right_of: s.certified.then_some(s.complete_right_of),
-            message: crate::point::stability_message(s),
+            message: drillsweep_sweep::point::stability_message(s),
             spectral_abscissa: s.spectral_abscissa,
             tolerance: s.tolerance,
             rightmost: s.rightmost.map(|r| Rightmost {

@@ -122,11 +122,11 @@ pub(super) struct Boundary {
     pub(super) name: String,
 }
 
-pub(super) fn read_boundary(t: &Table, flag: &'static str) -> Result<Boundary> {
+pub(super) fn read_boundary(t: &Table, option: PlotOption) -> Result<Boundary> {
     for c in required(Kind::Lobes) {
         if !t.has(c) {
-            return Err(Error::Flag {
-                flag,
+            return Err(Error::Option {
+                option,
                 value: t.path.display().to_string(),
                 rule: format!("not a `drillsweep lobes` file: no column `{c}`"),
             });
@@ -258,14 +258,14 @@ pub(super) fn pick_modes(
     let n = match want {
         Some(n) if all.contains(&n) => n,
         Some(n) => {
-            return Err(Error::Flag {
-                flag: "--modes",
+            return Err(Error::Option {
+                option: PlotOption::Modes,
                 value: n.to_string(),
                 rule: format!("the file holds N = {list} only"),
             })
         }
-        None => *all.iter().next_back().ok_or_else(|| Error::Flag {
-            flag: "FILE",
+        None => *all.iter().next_back().ok_or_else(|| Error::Option {
+            option: PlotOption::Input,
             value: t.path.display().to_string(),
             rule: "has no rows: nothing to plot".into(),
         })?,
@@ -285,12 +285,12 @@ pub(super) fn pick_modes(
 }
 
 pub(super) fn grid_err(t: &Table) -> impl Fn(String) -> Error + '_ {
-    move |m| Error::damaged(&t.path, m)
+    move |m| drillsweep_sweep::Error::damaged(&t.path, m).into()
 }
 
 pub(super) fn stability_chart(
     t: &Table,
-    a: &PlotArgs,
+    a: &PlotOptions,
     notes: &mut Vec<String>,
 ) -> Result<(ChartData, String)> {
     let (n, nlabel) = pick_modes(t, a.modes, notes)?;
@@ -308,7 +308,7 @@ pub(super) fn stability_chart(
     let (boundary, contour) = match &a.boundary {
         Some(p) => {
             let bt = Table::read(p)?;
-            let b = read_boundary(&bt, "--boundary")?;
+            let b = read_boundary(&bt, PlotOption::Boundary)?;
             let diff = param_differences(&t.params(), &b.params);
             if !diff.is_empty() {
                 notes.push(format!(
@@ -343,7 +343,7 @@ pub(super) fn stability_chart(
 
 pub(super) fn events_chart(
     t: &Table,
-    a: &PlotArgs,
+    a: &PlotOptions,
     notes: &mut Vec<String>,
 ) -> Result<(ChartData, String)> {
     let (n, nlabel) = pick_modes(t, a.modes, notes)?;
@@ -372,8 +372,8 @@ pub(super) fn events_chart(
         let ft = Table::read(p)?;
         for c in ["omega0", "w0_low", "w0_high", "outcome_low", "outcome_high"] {
             if !ft.has(c) {
-                return Err(Error::Flag {
-                    flag: "--frontier",
+                return Err(Error::Option {
+                    option: PlotOption::Frontier,
                     value: p.display().to_string(),
                     rule: format!("not a `drillsweep frontier` file: no column `{c}`"),
                 });
@@ -497,10 +497,10 @@ pub fn convergence_series(rows: &[ConvergenceRow]) -> (Vec<ConvergenceSeries>, &
     (diffs, "|rightmost_re(N) - rightmost_re(N_max)| (1/s)")
 }
 
-pub(super) fn convergence_chart(t: &Table, a: &PlotArgs) -> Result<(ChartData, String)> {
+pub(super) fn convergence_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, String)> {
     if a.modes.is_some() {
-        return Err(Error::Flag {
-            flag: "--modes",
+        return Err(Error::Option {
+            option: PlotOption::Modes,
             value: a.modes.unwrap_or(0).to_string(),
             rule: "a convergence plot shows every N; --modes is for --kind stability or events"
                 .into(),
@@ -508,8 +508,8 @@ pub(super) fn convergence_chart(t: &Table, a: &PlotArgs) -> Result<(ChartData, S
     }
     let all = t.distinct_modes()?;
     if all.len() < 2 {
-        return Err(Error::Flag {
-            flag: "--kind",
+        return Err(Error::Option {
+            option: PlotOption::Kind,
             value: "convergence".into(),
             rule: format!(
                 "needs several N, the file holds N = {} only",
@@ -530,10 +530,11 @@ pub(super) fn convergence_chart(t: &Table, a: &PlotArgs) -> Result<(ChartData, S
         .collect();
     let (series, quantity) = convergence_series(&rows);
     if series.is_empty() {
-        return Err(Error::damaged(
+        return Err(drillsweep_sweep::Error::damaged(
             &t.path,
             "no (W0, Omega0) point has a positive rightmost_error or a change of rightmost_re at two N or more: nothing to draw on log axes",
-        ));
+        )
+        .into());
     }
     let series = series
         .into_iter()

@@ -1,13 +1,21 @@
-//! The `drillsweep` command line: definitions (clap) and parsing of the shared flags.
-//! The commands themselves live in [`crate::commands`].
+//! The `drillsweep` command line: the clap definitions, and where the flags meet the
+//! libraries: every flag's value becomes a library setting here ([`PointArgs::resolve`],
+//! [`StabilityArgs::input`], [`SimulateArgs::input`], [`PlotArgs::options`]), and
+//! every library setting has its flag here ([`flag_of`], [`plot_flag`]). The defaults
+//! shown by `--help` are the libraries' own. The commands live in [`crate::commands`].
 
-use crate::error::{Error, Result};
-use crate::settings::{self, InvalidSetting, Setting, DEFAULT_MODES};
+use crate::error::CliError;
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 use drillsweep_model::integrate::Method;
 use drillsweep_model::simulate::SimOptions;
 use drillsweep_model::stability::{StabilityMethod, StabilityOptions};
 use drillsweep_model::Params;
+use drillsweep_plot::{ColourScale, Kind, PlotOption, PlotOptions, DEFAULT_HEIGHT, DEFAULT_WIDTH};
+use drillsweep_sweep::settings::{
+    self, PerturbationInput, Setting, SimulationInput, StabilityInput, DEFAULT_MODES,
+    DEFAULT_SAMPLE_DT,
+};
 use std::path::PathBuf;
 
 /// drillsweep: bifurcation and parameter-sweep engine for drill-string vibrations.
@@ -46,7 +54,7 @@ pub enum Command {
     /// plus a merge job that depends on it.
     Slurm(SlurmArgs),
     /// Draw a chart of a sweep, lobes or convergence file (SVG or PNG).
-    Plot(crate::plot::PlotArgs),
+    Plot(PlotArgs),
 }
 
 /// A command that reads one spec and writes one Parquet file (`lobes`, `frontier`).
@@ -146,7 +154,7 @@ pub struct PointArgs {
 impl PointArgs {
     /// The resolved, validated parameters and N: the model defaults, then every
     /// `--set` in order, then `--w0` and `--omega0`.
-    pub fn resolve(&self) -> Result<(Params, usize)> {
+    pub fn resolve(&self) -> Result<(Params, usize), CliError> {
         let mut p = Params::default();
         for s in &self.set {
             let (name, value) = parse_assignment(s)?;
@@ -159,18 +167,14 @@ impl PointArgs {
             p.omega0 = om;
         }
         p.validate()?;
-        let n = settings::modes(self.modes as f64, Setting::Modes).map_err(flag_error)?;
+        let n = settings::modes(self.modes as f64, Setting::Modes)?;
         Ok((p, n))
     }
 }
 
 /// Splits `NAME=VALUE` with a finite real VALUE.
-pub fn parse_assignment(s: &str) -> Result<(&str, f64)> {
-    let bad = |rule: &str| Error::Flag {
-        flag: "--set",
-        value: s.to_string(),
-        rule: rule.to_string(),
-    };
+pub fn parse_assignment(s: &str) -> Result<(&str, f64), CliError> {
+    let bad = |rule: &str| CliError::flag("--set", s, rule);
     let (name, value) = s
         .split_once('=')
         .ok_or_else(|| bad("expected NAME=VALUE, e.g. xi=0.05"))?;
@@ -266,7 +270,99 @@ pub struct SimulateArgs {
     pub sample_dt: Option<f64>,
 }
 
-/// The flag of a setting (or, for a setting of a spec only, its key).
+impl StabilityArgs {
+    /// The stability settings of these flags.
+    pub fn input(&self) -> StabilityInput {
+        StabilityInput {
+            tolerance: Some(self.tolerance),
+            method: Some(self.method),
+            ..StabilityInput::default()
+        }
+    }
+}
+
+impl SimulateArgs {
+    /// The simulation settings of these flags (a sampling interval only with a
+    /// trajectory, [`DEFAULT_SAMPLE_DT`] unless given).
+    pub fn input(&self) -> Result<SimulationInput, CliError> {
+        if let (Some(dt), None) = (self.sample_dt, &self.trajectory) {
+            return Err(CliError::flag("--sample-dt", dt, "needs --trajectory PATH"));
+        }
+        Ok(SimulationInput {
+            horizon: Some(self.horizon),
+            rtol: Some(self.rtol),
+            method: Some(self.method),
+            sample_dt: self
+                .trajectory
+                .as_ref()
+                .map(|_| self.sample_dt.unwrap_or(DEFAULT_SAMPLE_DT)),
+        })
+    }
+
+    /// The perturbation of these flags (offsets are 0 unless given).
+    pub fn perturbation(&self) -> PerturbationInput {
+        PerturbationInput {
+            dx: self.dx,
+            dv: self.dv,
+            dw: self.dw,
+            eigenvector: self.eigenvector,
+        }
+    }
+}
+
+/// `drillsweep plot`.
+#[derive(Debug, Clone, Args)]
+pub struct PlotArgs {
+    /// A Parquet file written by `drillsweep run` or `drillsweep lobes`.
+    #[arg(value_name = "FILE")]
+    pub input: PathBuf,
+    /// The chart to write: .svg or .png (default: FILE with .svg).
+    #[arg(long, short = 'o', value_name = "CHART")]
+    pub output: Option<PathBuf>,
+    /// The kind of chart (default: picked from the file's columns).
+    #[arg(long, value_parser = PossibleValuesParser::new(Kind::ALL.map(Kind::as_str))
+        .try_map(|s| s.parse::<Kind>()))]
+    pub kind: Option<Kind>,
+    /// A `drillsweep lobes` file whose boundary is drawn on the stability map.
+    #[arg(long, value_name = "LOBES")]
+    pub boundary: Option<PathBuf>,
+    /// A `drillsweep frontier` file whose points are drawn on the first-event map.
+    #[arg(long, value_name = "FRONTIER")]
+    pub frontier: Option<PathBuf>,
+    /// The N to map when the file holds several (default: the largest).
+    #[arg(long, value_name = "N")]
+    pub modes: Option<u32>,
+    /// Chart width (px).
+    #[arg(long, default_value_t = DEFAULT_WIDTH, value_name = "PX")]
+    pub width: u32,
+    /// Chart height (px).
+    #[arg(long, default_value_t = DEFAULT_HEIGHT, value_name = "PX")]
+    pub height: u32,
+    /// Colour scale of the stability map.
+    #[arg(long, default_value = ColourScale::default().as_str(),
+        value_parser = PossibleValuesParser::new(ColourScale::ALL.map(ColourScale::as_str))
+            .try_map(|s| s.parse::<ColourScale>()))]
+    pub scale: ColourScale,
+}
+
+impl PlotArgs {
+    /// The chart options of these flags.
+    pub fn options(&self) -> PlotOptions {
+        PlotOptions {
+            input: self.input.clone(),
+            output: self.output.clone(),
+            kind: self.kind,
+            boundary: self.boundary.clone(),
+            frontier: self.frontier.clone(),
+            modes: self.modes,
+            width: self.width,
+            height: self.height,
+            scale: self.scale,
+        }
+    }
+}
+
+/// The flag of a sweep setting (or, for a setting of a spec only, its key).
 pub fn flag_of(setting: Setting) -> &'static str {
     use Setting::*;
     match setting {
@@ -289,11 +385,58 @@ pub fn flag_of(setting: Setting) -> &'static str {
     }
 }
 
-/// An invalid setting, worded as its flag: `--rtol "0.5": ...`.
-pub fn flag_error(e: InvalidSetting) -> Error {
-    Error::Flag {
-        flag: flag_of(e.setting),
-        value: e.value,
-        rule: e.message,
+/// The flag of a chart option.
+pub fn plot_flag(option: PlotOption) -> &'static str {
+    match option {
+        PlotOption::Input => "FILE",
+        PlotOption::Output => "--output",
+        PlotOption::Kind => "--kind",
+        PlotOption::Boundary => "--boundary",
+        PlotOption::Frontier => "--frontier",
+        PlotOption::Modes => "--modes",
+        PlotOption::Width => "--width",
+        PlotOption::Height => "--height",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn flags_take_the_libraries_defaults() {
+        let cli = Cli::try_parse_from(["drillsweep", "simulate"]).unwrap();
+        let Command::Simulate(a) = cli.command else {
+            panic!("simulate")
+        };
+        let o = a.input().unwrap().options().unwrap();
+        assert_eq!(o, SimOptions::default());
+        assert_eq!(a.point.modes as usize, DEFAULT_MODES);
+        let cli = Cli::try_parse_from(["drillsweep", "stability"]).unwrap();
+        let Command::Stability(a) = cli.command else {
+            panic!("stability")
+        };
+        assert_eq!(a.input().options().unwrap(), StabilityOptions::default());
+        let cli = Cli::try_parse_from(["drillsweep", "plot", "x.parquet"]).unwrap();
+        let Command::Plot(a) = cli.command else {
+            panic!("plot")
+        };
+        assert_eq!(a.options(), PlotOptions::new("x.parquet"));
+    }
+
+    #[test]
+    fn assignments_name_the_rule() {
+        assert_eq!(parse_assignment("xi=0.05").unwrap(), ("xi", 0.05));
+        for bad in ["xi", "xi=abc"] {
+            let e = parse_assignment(bad).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("--set {bad:?}")), "{e}");
+        }
+        assert!(parse_assignment("nope=1").is_err());
     }
 }

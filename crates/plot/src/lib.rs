@@ -1,14 +1,15 @@
-//! `drillsweep plot`: charts of drillsweep Parquet files, drawn with plotters to SVG or
-//! PNG, with an embedded font (no system fonts, no C library).
+//! Charts of drillsweep Parquet files, drawn with plotters to SVG or PNG, with an
+//! embedded font (no system fonts, no C library), driven by a plain [`PlotOptions`].
 //!
-//! Four kinds of chart, picked from the file's columns or by `--kind`:
+//! Four kinds of chart ([`Kind`]), picked from the file's columns or given:
 //! - `stability`: the spectral abscissa (1/s) over (Omega0 in rad/s, W0 in kN) as a
 //!   diverging colour map centred on zero (blue stable, red unstable, symmetric range),
 //!   with the stability boundary on top: the rows of a `drillsweep lobes` file given
-//!   with `--boundary`, or else the zero contour of the grid by linear interpolation;
+//!   as [`PlotOptions::boundary`], or else the zero contour of the grid by linear
+//!   interpolation;
 //! - `events`: the first event of a simulation sweep (bounce first, stick first, none,
 //!   failed; invalid parameters grey), with a `drillsweep frontier` file's points on
-//!   top when given with `--frontier`;
+//!   top when given as [`PlotOptions::frontier`];
 //! - `convergence`: the rightmost root's error (1/s) against the number of Galerkin
 //!   modes N on log-log axes, one line per (W0, Omega0) point, with an N^-2 reference;
 //! - `lobes`: a `drillsweep lobes` file alone, W0* (kN) against Omega0 (rad/s),
@@ -16,16 +17,16 @@
 //!
 //! The pure parts (colour map, contour, curve linking, kind detection, reading the
 //! grids) are functions of plain data; drawing is the last step, into memory, and the
-//! bytes are written atomically (`.<name>.tmp` beside the target, then renamed).
+//! bytes are written atomically by the sweep crate's writer (`.<name>.tmp` beside the
+//! target, then renamed).
 //!
 //! Modules, in the order of the pipeline: [`table`] reads the file, [`data`] picks what
 //! a chart shows, [`grid`] turns points into grids, contours and curves, [`colour`] maps
-//! values to colours, and `draw` paints. This module holds the command: its arguments,
-//! the kind detection, rendering and the atomic write.
+//! values to colours, and `draw` paints. This module holds the options, the kind
+//! detection, rendering and [`plot`].
 
-use crate::error::{Error, Result};
-use crate::io::{read_file, write_atomic, ReadBack};
 use arrow_array::{Array, Float64Array, StringArray, UInt32Array};
+use drillsweep_sweep::io::{read_file, write_atomic, ReadBack};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -37,6 +38,7 @@ pub mod colour;
 pub mod data;
 mod draw;
 mod draw_lobes;
+pub mod error;
 pub mod grid;
 pub mod table;
 
@@ -46,11 +48,12 @@ use draw::*;
 use draw_lobes::*;
 // Explicit, so that it wins over the `DrawResult` of plotters' prelude.
 use draw::DrawResult;
+pub use error::{Error, PlotOption, Result};
 pub use grid::*;
 pub use table::*;
 
 /// The embedded font (DejaVu Sans, see `assets/LICENSE-DejaVu.txt`).
-const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 /// The family name every text style uses; the embedded font is registered under it.
 const FAMILY: &str = "sans-serif";
 
@@ -67,7 +70,7 @@ pub const MAX_SIDE: u32 = 8000;
 pub const SYMLOG_DECADES: f64 = 3.0;
 
 /// The kind of chart.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
     /// Spectral abscissa over (Omega0, W0), with the stability boundary.
     Stability,
@@ -80,7 +83,15 @@ pub enum Kind {
 }
 
 impl Kind {
-    /// The name used by `--kind`.
+    /// Every kind.
+    pub const ALL: [Kind; 4] = [
+        Kind::Stability,
+        Kind::Events,
+        Kind::Convergence,
+        Kind::Lobes,
+    ];
+
+    /// Its name (`--kind`).
     pub fn as_str(self) -> &'static str {
         match self {
             Kind::Stability => "stability",
@@ -101,14 +112,50 @@ impl Kind {
     }
 }
 
+impl std::str::FromStr for Kind {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Kind, String> {
+        Kind::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s)
+            .ok_or_else(|| "must be stability, events, convergence or lobes".to_string())
+    }
+}
+
 /// How the spectral abscissa is mapped onto the colour ramp.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ColourScale {
     /// Symmetric logarithm: linear within +-range * 10^-3, logarithmic outside, so that
     /// small stable margins stay visible next to large growth rates.
+    #[default]
     Symlog,
     /// Linear from -range to +range.
     Linear,
+}
+
+impl ColourScale {
+    /// Every scale.
+    pub const ALL: [ColourScale; 2] = [ColourScale::Symlog, ColourScale::Linear];
+
+    /// Its name (`--scale`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ColourScale::Symlog => "symlog",
+            ColourScale::Linear => "linear",
+        }
+    }
+}
+
+impl std::str::FromStr for ColourScale {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<ColourScale, String> {
+        ColourScale::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s)
+            .ok_or_else(|| "must be symlog or linear".to_string())
+    }
 }
 
 /// The image format, from the output's extension.
@@ -121,7 +168,8 @@ pub enum Format {
 }
 
 impl Format {
-    /// The format of `path` from its extension (case-insensitive), or the flag error.
+    /// The format of `path` from its extension (case-insensitive), or the error naming
+    /// the output.
     pub fn of(path: &Path) -> Result<Format> {
         match path
             .extension()
@@ -130,45 +178,54 @@ impl Format {
         {
             Some(e) if e == "svg" => Ok(Format::Svg),
             Some(e) if e == "png" => Ok(Format::Png),
-            _ => Err(Error::Flag {
-                flag: "--output",
-                value: path.display().to_string(),
-                rule: "the chart's extension must be .svg or .png".into(),
-            }),
+            _ => Err(bad(
+                PlotOption::Output,
+                path.display(),
+                "the chart's extension must be .svg or .png",
+            )),
         }
     }
 }
 
-/// `drillsweep plot`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct PlotArgs {
-    /// A Parquet file written by `drillsweep run` or `drillsweep lobes`.
-    #[arg(value_name = "FILE")]
+/// What to chart, and how.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotOptions {
+    /// A Parquet file written by `drillsweep run`, `lobes` or `frontier`.
     pub input: PathBuf,
-    /// The chart to write: .svg or .png (default: FILE with .svg).
-    #[arg(long, short = 'o', value_name = "CHART")]
+    /// The chart to write, `.svg` or `.png`; `None`: the input with `.svg`.
     pub output: Option<PathBuf>,
-    /// The kind of chart (default: picked from the file's columns).
-    #[arg(long, value_enum)]
+    /// The kind of chart; `None`: picked from the file's columns.
     pub kind: Option<Kind>,
     /// A `drillsweep lobes` file whose boundary is drawn on the stability map.
-    #[arg(long, value_name = "LOBES")]
     pub boundary: Option<PathBuf>,
     /// A `drillsweep frontier` file whose points are drawn on the first-event map.
-    #[arg(long, value_name = "FRONTIER")]
     pub frontier: Option<PathBuf>,
-    /// The N to map when the file holds several (default: the largest).
-    #[arg(long, value_name = "N")]
+    /// The N to map when the file holds several; `None`: the largest.
     pub modes: Option<u32>,
-    /// Chart width (px).
-    #[arg(long, default_value_t = DEFAULT_WIDTH, value_name = "PX")]
+    /// Chart width (px), in `MIN_SIDE..=MAX_SIDE`.
     pub width: u32,
-    /// Chart height (px).
-    #[arg(long, default_value_t = DEFAULT_HEIGHT, value_name = "PX")]
+    /// Chart height (px), in `MIN_SIDE..=MAX_SIDE`.
     pub height: u32,
     /// Colour scale of the stability map.
-    #[arg(long, value_enum, default_value_t = ColourScale::Symlog)]
     pub scale: ColourScale,
+}
+
+impl PlotOptions {
+    /// The default chart of `input`: kind from the columns, `input` with `.svg`,
+    /// [`DEFAULT_WIDTH`] x [`DEFAULT_HEIGHT`] px, symlog colours.
+    pub fn new(input: impl Into<PathBuf>) -> Self {
+        PlotOptions {
+            input: input.into(),
+            output: None,
+            kind: None,
+            boundary: None,
+            frontier: None,
+            modes: None,
+            width: DEFAULT_WIDTH,
+            height: DEFAULT_HEIGHT,
+            scale: ColourScale::default(),
+        }
+    }
 }
 
 /// What `plot` drew.
@@ -178,7 +235,7 @@ pub struct PlotSummary {
     pub output: PathBuf,
     /// Its kind.
     pub kind: Kind,
-    /// True when the kind was picked from the columns (no `--kind`).
+    /// True when the kind was picked from the columns (no [`PlotOptions::kind`]).
     pub detected: bool,
     /// Its format.
     pub format: Format,
@@ -191,9 +248,6 @@ pub struct PlotSummary {
     /// Wall time (s).
     pub seconds: f64,
 }
-
-// ---------------------------------------------------------------------------------
-// Kind detection
 
 /// The kind of chart that a file with these columns and this many distinct N values
 /// makes: several N with stability is a convergence plot; stability columns make a
@@ -269,56 +323,50 @@ pub fn default_output(input: &Path) -> PathBuf {
     input.with_extension("svg")
 }
 
-/// Checks the flags that do not need the file.
-fn check_flags(a: &PlotArgs) -> Result<(PathBuf, Format)> {
-    for (flag, v) in [("--width", a.width), ("--height", a.height)] {
+fn bad(option: PlotOption, value: impl ToString, rule: impl Into<String>) -> Error {
+    Error::Option {
+        option,
+        value: value.to_string(),
+        rule: rule.into(),
+    }
+}
+
+/// Checks the options that do not need the file; the chart's path and format.
+fn check_options(a: &PlotOptions) -> Result<(PathBuf, Format)> {
+    for (option, v) in [(PlotOption::Width, a.width), (PlotOption::Height, a.height)] {
         if !(MIN_SIDE..=MAX_SIDE).contains(&v) {
-            return Err(Error::Flag {
-                flag,
-                value: v.to_string(),
-                rule: format!("must be between {MIN_SIDE} and {MAX_SIDE} px"),
-            });
+            return Err(bad(
+                option,
+                v,
+                format!("must be between {MIN_SIDE} and {MAX_SIDE} px"),
+            ));
         }
     }
     let output = a.output.clone().unwrap_or_else(|| default_output(&a.input));
     let format = Format::of(&output)?;
     if output == a.input {
-        return Err(Error::Flag {
-            flag: "--output",
-            value: output.display().to_string(),
-            rule: "is the input file".into(),
-        });
+        return Err(bad(
+            PlotOption::Output,
+            output.display(),
+            "is the input file",
+        ));
     }
     Ok((output, format))
 }
 
-/// `drillsweep plot`: reads the file, builds the chart of the requested or detected
-/// kind and writes it atomically as SVG or PNG.
-pub fn plot(a: &PlotArgs) -> Result<PlotSummary> {
-    let t0 = Instant::now();
-    let (output, format) = check_flags(a)?;
-    let t = Table::read(&a.input)?;
-    if t.rb.rows == 0 {
-        return Err(Error::Flag {
-            flag: "FILE",
-            value: a.input.display().to_string(),
-            rule: "has no rows: nothing to plot".into(),
-        });
-    }
+/// The kind asked for (when the file has its columns), or the one its columns make.
+fn choose_kind(t: &Table, a: &PlotOptions) -> Result<Kind> {
     let names = t.names();
-    let detected = detect_kind(&names, t.distinct_modes()?.len());
-    let kind = match (a.kind, detected) {
-        (Some(k), _) => {
-            if let Some(c) = required(k).iter().find(|c| !t.has(c)) {
-                return Err(Error::Flag {
-                    flag: "--kind",
-                    value: k.as_str().into(),
-                    rule: format!("{} has no column `{c}`", a.input.display()),
-                });
-            }
-            k
-        }
-        (None, Some(k)) => k,
+    match (a.kind, detect_kind(&names, t.distinct_modes()?.len())) {
+        (Some(k), _) => match required(k).iter().find(|c| !t.has(c)) {
+            Some(c) => Err(bad(
+                PlotOption::Kind,
+                k.as_str(),
+                format!("{} has no column `{c}`", a.input.display()),
+            )),
+            None => Ok(k),
+        },
+        (None, Some(k)) => Ok(k),
         (None, None) => {
             let rule = if t.has("w0_low") {
                 "is a `drillsweep frontier` file: draw it over its sweep with `drillsweep plot SWEEP --frontier FILE`".to_string()
@@ -328,58 +376,78 @@ pub fn plot(a: &PlotArgs) -> Result<PlotSummary> {
                     names.join(", ")
                 )
             };
-            return Err(Error::Flag {
-                flag: "FILE",
-                value: a.input.display().to_string(),
-                rule,
-            });
+            Err(bad(PlotOption::Input, a.input.display(), rule))
         }
-    };
-    let misplaced = |flag: &'static str, value: &Option<PathBuf>, for_kind: Kind| -> Result<()> {
-        match value {
-            Some(v) if kind != for_kind => Err(Error::Flag {
-                flag,
-                value: v.display().to_string(),
-                rule: format!(
+    }
+}
+
+/// Refuses an overlay file given for another kind of chart.
+fn check_overlays(a: &PlotOptions, kind: Kind) -> Result<()> {
+    for (option, value, for_kind) in [
+        (PlotOption::Boundary, &a.boundary, Kind::Stability),
+        (PlotOption::Frontier, &a.frontier, Kind::Events),
+    ] {
+        if let Some(v) = value.as_ref().filter(|_| kind != for_kind) {
+            return Err(bad(
+                option,
+                v.display(),
+                format!(
                     "is for the {} (--kind {}), this is a {}",
                     for_kind.describe(),
                     for_kind.as_str(),
                     kind.describe()
                 ),
-            }),
-            _ => Ok(()),
+            ));
         }
-    };
-    misplaced("--boundary", &a.boundary, Kind::Stability)?;
-    misplaced("--frontier", &a.frontier, Kind::Events)?;
+    }
+    Ok(())
+}
+
+/// The lobes chart of a lobes file, and its title.
+fn lobes_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, String)> {
+    if let Some(n) = a.modes {
+        return Err(bad(
+            PlotOption::Modes,
+            n,
+            "a lobes file has one N; --modes is for --kind stability or events",
+        ));
+    }
+    let b = read_boundary(t, PlotOption::Input)?;
+    let n = b
+        .modes
+        .iter()
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let title = format!("Stability boundary W0*(Omega0): {}, N = {n}", b.name);
+    Ok((ChartData::Lobes(b), title))
+}
+
+/// Reads the file, builds the chart of the requested or detected kind and writes it
+/// atomically as SVG or PNG.
+pub fn plot(a: &PlotOptions) -> Result<PlotSummary> {
+    let t0 = Instant::now();
+    let (output, format) = check_options(a)?;
+    let t = Table::read(&a.input)?;
+    if t.rb.rows == 0 {
+        return Err(bad(
+            PlotOption::Input,
+            a.input.display(),
+            "has no rows: nothing to plot",
+        ));
+    }
+    let kind = choose_kind(&t, a)?;
+    check_overlays(a, kind)?;
     let mut notes = Vec::new();
     let (data, title) = match kind {
         Kind::Stability => stability_chart(&t, a, &mut notes)?,
         Kind::Events => events_chart(&t, a, &mut notes)?,
         Kind::Convergence => convergence_chart(&t, a)?,
-        Kind::Lobes => {
-            if let Some(n) = a.modes {
-                return Err(Error::Flag {
-                    flag: "--modes",
-                    value: n.to_string(),
-                    rule: "a lobes file has one N; --modes is for --kind stability or events"
-                        .into(),
-                });
-            }
-            let b = read_boundary(&t, "FILE")?;
-            let n = b
-                .modes
-                .iter()
-                .map(|n| n.to_string())
-                .collect::<Vec<_>>()
-                .join(", ");
-            let title = format!("Stability boundary W0*(Omega0): {}, N = {n}", b.name);
-            (ChartData::Lobes(b), title)
-        }
+        Kind::Lobes => lobes_chart(&t, a)?,
     };
-    let bytes = render(&data, &title, format, (a.width, a.height)).map_err(|e| Error::Io {
+    let bytes = render(&data, &title, format, (a.width, a.height)).map_err(|e| Error::Draw {
         path: output.clone(),
-        source: std::io::Error::other(format!("drawing the chart: {e}")),
+        message: e.to_string(),
     })?;
     write_atomic(&output, &bytes)?;
     Ok(PlotSummary {
@@ -397,6 +465,18 @@ pub fn plot(a: &PlotArgs) -> Result<PlotSummary> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn kinds_and_scales_parse_their_names() {
+        for k in Kind::ALL {
+            assert_eq!(k.as_str().parse::<Kind>(), Ok(k));
+        }
+        for s in ColourScale::ALL {
+            assert_eq!(s.as_str().parse::<ColourScale>(), Ok(s));
+        }
+        assert!("pie".parse::<Kind>().is_err());
+        assert!("log".parse::<ColourScale>().is_err());
+    }
 
     #[test]
     fn kind_from_columns() {
@@ -452,11 +532,12 @@ mod tests {
     fn formats_and_overrides() {
         assert_eq!(Format::of(Path::new("a/b.SVG")).unwrap(), Format::Svg);
         assert_eq!(Format::of(Path::new("b.png")).unwrap(), Format::Png);
-        let e = Format::of(Path::new("b.pdf")).unwrap_err().to_string();
+        let e = Format::of(Path::new("b.pdf")).unwrap_err();
         assert!(
-            e.contains("--output") && e.contains("b.pdf") && e.contains(".svg or .png"),
+            matches!(&e, Error::Option { option: PlotOption::Output, value, .. } if value == "b.pdf"),
             "{e}"
         );
+        assert!(e.to_string().contains(".svg or .png"), "{e}");
         assert!(Format::of(Path::new("noext")).is_err());
         assert_eq!(
             model_overrides("name = \"x\"\n[model]\nxi = 0.02\nblades = 4\n"),

@@ -6,11 +6,12 @@
 //! directory the spec's relative `[output].path` is resolved against, the logs), so
 //! the jobs behave the same wherever SLURM starts them.
 
-use crate::error::{Error, Result};
-use crate::io::AtomicFile;
-use crate::plan::Study;
-use crate::shard::dataset_dir;
-use crate::spec::SpecError;
+use crate::error::{CliError, Result};
+use drillsweep_sweep::io::AtomicFile;
+use drillsweep_sweep::plan::Study;
+use drillsweep_sweep::shard::dataset_dir;
+use drillsweep_sweep::spec::SpecError;
+use drillsweep_sweep::Error;
 use std::path::{Path, PathBuf};
 
 /// The scheduling choices of `drillsweep slurm`.
@@ -63,11 +64,7 @@ pub struct Scripts {
 /// Checks `--time`: `HH:MM:SS` (hours may have more digits), minutes and seconds
 /// below 60, not zero.
 pub fn validate_time(t: &str) -> Result<()> {
-    let bad = |rule: &str| Error::Flag {
-        flag: "--time",
-        value: t.to_string(),
-        rule: rule.to_string(),
-    };
+    let bad = |rule: &str| CliError::flag("--time", t, rule);
     let parts: Vec<&str> = t.split(':').collect();
     let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
     if parts.len() != 3
@@ -93,25 +90,13 @@ pub fn validate_time(t: &str) -> Result<()> {
 /// Checks every option against the plan's grid.
 pub fn validate(options: &SlurmOptions, points: u64) -> Result<()> {
     if options.shards == 0 {
-        return Err(Error::Flag {
-            flag: "--shards",
-            value: "0".into(),
-            rule: "must be >= 1".into(),
-        });
+        return Err(CliError::flag("--shards", "0", "must be >= 1"));
     }
     if options.shards > points {
-        return Err(Error::Flag {
-            flag: "--shards",
-            value: options.shards.to_string(),
-            rule: format!("must not exceed the grid's {points} points (a shard without points is a wasted task)"),
-        });
+        return Err(CliError::flag("--shards", options.shards, format!("must not exceed the grid's {points} points (a shard without points is a wasted task)")));
     }
     if options.cpus == 0 {
-        return Err(Error::Flag {
-            flag: "--cpus",
-            value: "0".into(),
-            rule: "must be >= 1".into(),
-        });
+        return Err(CliError::flag("--cpus", "0", "must be >= 1"));
     }
     if let Some(t) = &options.time {
         validate_time(t)?;
@@ -122,11 +107,11 @@ pub fn validate(options: &SlurmOptions, points: u64) -> Result<()> {
                 .bytes()
                 .all(|b| b.is_ascii_alphanumeric() || b"_-.".contains(&b))
         {
-            return Err(Error::Flag {
-                flag: "--partition",
-                value: p.clone(),
-                rule: "must be a partition name: letters, digits, '_', '-', '.'".into(),
-            });
+            return Err(CliError::flag(
+                "--partition",
+                p,
+                "must be a partition name: letters, digits, '_', '-', '.'",
+            ));
         }
     }
     Ok(())
@@ -155,7 +140,7 @@ fn directive_path(j: &Job, p: &Path, pattern: &str) -> Result<String> {
     if s.chars()
         .any(|c| c.is_whitespace() || "%'\"\\$`".contains(c))
     {
-        return Err(Error::spec(
+        return Err(CliError::Sweep(Error::spec(
             j.spec.display(),
             SpecError {
                 location: None,
@@ -164,7 +149,7 @@ fn directive_path(j: &Job, p: &Path, pattern: &str) -> Result<String> {
                  the working directory and [output].path must not contain whitespace, quotes, '\\', '$', '`' or '%'"
                 ),
             },
-        ));
+        )));
     }
     Ok(s + pattern)
 }
@@ -337,7 +322,7 @@ fn write_script(path: &Path, text: &str) -> Result<()> {
         .map_err(|e| Error::io(f.tmp(), e))?;
     #[cfg(unix)]
     f.set_mode(0o755)?;
-    f.commit()
+    Ok(f.commit()?)
 }
 
 /// Writes both scripts.
@@ -354,18 +339,18 @@ pub fn parse_job_id(out: &str) -> Option<String> {
 
 fn sbatch(args: &[&str]) -> Result<String> {
     let o = std::process::Command::new("sbatch").args(args).output().map_err(|e| {
-        Error::io(
+        CliError::Sweep(Error::io(
             "sbatch",
             std::io::Error::new(
                 e.kind(),
                 format!("cannot run it ({e}); is this a SLURM submit host? Without --submit only the scripts are written"),
             ),
-        )
+        ))
     })?;
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     if !o.status.success() {
         let err = String::from_utf8_lossy(&o.stderr);
-        return Err(Error::io(
+        return Err(CliError::Sweep(Error::io(
             "sbatch",
             std::io::Error::other(format!(
                 "`sbatch {}` failed ({}): {}",
@@ -373,17 +358,17 @@ fn sbatch(args: &[&str]) -> Result<String> {
                 o.status,
                 err.trim().replace('\n', "; ")
             )),
-        ));
+        )));
     }
     parse_job_id(&out).ok_or_else(|| {
-        Error::io(
+        CliError::Sweep(Error::io(
             "sbatch",
             std::io::Error::other(format!(
                 "`sbatch {}` printed no job id: {:?}",
                 args.join(" "),
                 out.trim()
             )),
-        )
+        ))
     })
 }
 
@@ -401,7 +386,7 @@ mod tests {
     use super::*;
 
     fn test_job(options: SlurmOptions) -> Job {
-        let plan = crate::spec::Spec::parse(
+        let plan = drillsweep_sweep::spec::Spec::parse(
             "name = \"t\"\n[axes]\nw0 = [2e4, 3e4, 4e4]\nomega0 = [4.0, 9.0]\n[stability]\n[output]\npath = \"results/t.parquet\"\n",
         )
         .unwrap()
@@ -488,7 +473,7 @@ mod tests {
 
     #[test]
     fn optional_directives_are_left_out_and_paths_are_quoted() {
-        let plan = crate::spec::Spec::parse(
+        let plan = drillsweep_sweep::spec::Spec::parse(
             "name = \"t\"\n[stability]\n[output]\npath = \"r/t.parquet\"\n",
         )
         .unwrap()

@@ -1,7 +1,7 @@
 //! Progress on stderr: an indicatif bar (tasks done, rate, ETA) when stderr is a
 //! terminal, nothing otherwise or with `--quiet`.
 
-use crate::observer::Observer;
+use drillsweep_sweep::observer::Observer;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::sync::Mutex;

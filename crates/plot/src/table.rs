@@ -43,7 +43,7 @@ impl Table {
     }
 
     pub(super) fn bad(&self, column: &str, rule: String) -> Error {
-        Error::damaged(&self.path, format!("column `{column}`: {rule}"))
+        drillsweep_sweep::Error::damaged(&self.path, format!("column `{column}`: {rule}")).into()
     }
 
     pub(super) fn arrays<'a, A: Array + 'static>(
@@ -127,6 +127,7 @@ impl Table {
             .map(model_overrides)
             .unwrap_or_default();
         if overrides.is_empty() {
+            // The title's wording is what existing charts carry.
             format!("{name} (MODEL.md defaults)")
         } else {
             format!("{name} ({})", overrides.join(", "))

@@ -1,0 +1,182 @@
+//! The commands of a spec or a directory: `drillsweep run`, `lobes`, `frontier`,
+//! `merge` and `slurm`. Each runs the library on the progress bar's observer, writes
+//! through a Parquet sink and says in one paragraph what it wrote.
+
+use super::{load, write_out};
+use crate::cli::{MergeArgs, RunArgs, SlurmArgs, SpecArgs};
+use crate::error::{CliError, Result};
+use crate::progress::Progress;
+use drillsweep_sweep::exec::Executor;
+use drillsweep_sweep::shard::{shard_output, Shard};
+use drillsweep_sweep::sink::ParquetSink;
+use drillsweep_sweep::spec::Spec;
+use drillsweep_sweep::{frontier, lobes, settings, sweep, Error as SweepError};
+use std::io::Write;
+
+/// `drillsweep run`: a whole sweep (or one shard of it) to one Parquet file.
+pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
+    settings::threads(a.threads)?;
+    let shard = a
+        .shard
+        .as_deref()
+        .map(|s| {
+            s.parse::<Shard>()
+                .map_err(|e| CliError::flag("--shard", s, e.0))
+        })
+        .transpose()?;
+    let plan = load(a.spec.as_deref(), Spec::sweep)?;
+    // A shard goes to `<output stem>/part-K-of-N.parquet` unless --output says otherwise.
+    let output = match (&a.output, shard) {
+        (Some(o), _) => o.clone(),
+        (None, Some(s)) => shard_output(&plan.study.output, s),
+        (None, None) => plan.study.output.clone(),
+    };
+    let sharded = shard.is_some();
+    let shard = shard.unwrap_or(Shard::WHOLE);
+    let progress = Progress::new(!a.quiet);
+    let exec = Executor::new(a.threads, &progress)?;
+    let mut sink = ParquetSink::with_checkpoints(&output, plan.run_hash(shard), a.resume);
+    let s = sweep::run(&plan, shard, &exec, &mut sink)?;
+    let mut msg = format!(
+        "{}: {} points ({} ok, {} invalid_params, {} failed",
+        output.display(),
+        s.points,
+        s.ok,
+        s.invalid,
+        s.failed
+    );
+    if plan.analyses.stability().is_some() {
+        msg.push_str(&format!(", {} stable", s.stable));
+    }
+    let plural = if s.threads == 1 { "" } else { "s" };
+    msg.push_str(&format!(
+        ") in {:.2} s on {} thread{plural}",
+        s.seconds, s.threads
+    ));
+    if sharded {
+        msg.push_str(&format!(
+            "; shard {}/{} of {} points",
+            shard.index,
+            shard.count,
+            plan.study.grid.len()
+        ));
+    }
+    if s.reused_chunks > 0 {
+        msg.push_str(&format!(
+            "; resumed: {} of {} chunks reused",
+            s.reused_chunks,
+            s.reused_chunks + s.computed_chunks
+        ));
+    }
+    msg.push('\n');
+    write_out(out, &msg)
+}
+
+/// `drillsweep lobes`: the stability boundary to Parquet.
+pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
+    settings::threads(a.threads)?;
+    let plan = load(Some(&a.spec), Spec::lobes)?;
+    let output = a
+        .output
+        .clone()
+        .unwrap_or_else(|| plan.study.output.clone());
+    let progress = Progress::new(!a.quiet);
+    let exec = Executor::new(a.threads, &progress)?;
+    let s = lobes::run(&plan, &exec, &mut ParquetSink::new(&output))?;
+    write_out(
+        out,
+        &format!(
+            "{}: {} Hopf points on {} lobes ({} on the stability boundary) and {} double Hopf points, Omega0 {}-{} rad/s, in {:.2} s\n",
+            output.display(),
+            s.hopf,
+            s.lobes,
+            s.on_boundary,
+            s.double_hopf,
+            s.omega0_range.0,
+            s.omega0_range.1,
+            s.seconds
+        ),
+    )
+}
+
+/// `drillsweep frontier`: the first-event frontier to Parquet.
+pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
+    settings::threads(a.threads)?;
+    let plan = load(Some(&a.spec), Spec::frontier)?;
+    let output = a
+        .output
+        .clone()
+        .unwrap_or_else(|| plan.study.output.clone());
+    let progress = Progress::new(!a.quiet);
+    let exec = Executor::new(a.threads, &progress)?;
+    let s = frontier::run(&plan, &exec, &mut ParquetSink::new(&output))?;
+    write_out(
+        out,
+        &format!(
+            "{}: {} frontier points from {} grid points in {:.2} s\n",
+            output.display(),
+            s.points,
+            s.grid_points,
+            s.seconds
+        ),
+    )
+}
+
+/// `drillsweep merge`: a directory of shard files into one file, identical to a
+/// single-process run's.
+pub fn merge(a: &MergeArgs, out: &mut dyn Write) -> Result<()> {
+    let s = drillsweep_sweep::merge::merge(&a.dir, a.output.as_deref())?;
+    write_out(
+        out,
+        &format!(
+            "{}: {} points from {} shard(s) in {}, {} row group(s), in {:.2} s\n",
+            s.output.display(),
+            s.points,
+            s.shards,
+            a.dir.display(),
+            s.row_groups,
+            s.seconds
+        ),
+    )
+}
+
+/// `drillsweep slurm`: the sbatch scripts of a sharded run (and, with --submit, the jobs).
+pub fn slurm(a: &SlurmArgs, out: &mut dyn Write) -> Result<()> {
+    let study = load(Some(&a.spec), |s| Ok(s.study))?;
+    let options = crate::slurm::SlurmOptions {
+        shards: a.shards,
+        partition: a.partition.clone(),
+        time: a.time.clone(),
+        cpus: a.cpus,
+    };
+    let cwd = std::env::current_dir().map_err(|e| SweepError::io(".", e))?;
+    let exe = std::env::current_exe().map_err(|e| SweepError::io("<current executable>", e))?;
+    let job = crate::slurm::job(&study, &a.spec, &exe, &cwd, options)?;
+    let scripts = crate::slurm::scripts(&job)?;
+    crate::slurm::write(&scripts)?;
+    let mut msg = format!(
+        "wrote {} (array job: {} shard(s) of {} points) and {} (merge job)\n",
+        scripts.array_path.display(),
+        a.shards,
+        job.points,
+        scripts.merge_path.display()
+    );
+    if a.submit {
+        let (array, merge) = crate::slurm::submit(&scripts)?;
+        msg.push_str(&format!(
+            "submitted array job {array} (tasks 0-{}) and merge job {merge} (--dependency=afterok:{array})\n",
+            a.shards - 1
+        ));
+    } else {
+        msg.push_str(&format!(
+            "submit with:\n  {}\n",
+            crate::slurm::submit_command(&scripts.array_path, &scripts.merge_path)
+        ));
+    }
+    msg.push_str(&format!(
+        "shards go to {}/, the merged file to {}\n",
+        scripts.dataset.display(),
+        scripts.merged.display()
+    ));
+    write_out(out, &msg)
+}

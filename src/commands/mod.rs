@@ -1,0 +1,52 @@
+//! The commands. Each takes its parsed arguments, runs the libraries and writes its
+//! normal output (a report or a one-paragraph summary) to a writer, so that it can be
+//! tested without a process.
+
+mod files;
+mod plot;
+mod point;
+
+use crate::cli::{Cli, Command};
+use crate::error::{CliError, Result};
+use drillsweep_sweep::spec::{Spec, SpecError, DEFAULT_SPEC, DEFAULT_SPEC_PATH};
+use std::io::Write;
+use std::path::Path;
+
+/// Runs the parsed command line, writing its normal output to `out`.
+pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
+    match cli.command {
+        Command::Stability(a) => point::stability(&a, out),
+        Command::Simulate(a) => point::simulate(&a, out),
+        Command::Run(a) => files::run_sweep(&a, out),
+        Command::Lobes(a) => files::lobes(&a, out),
+        Command::Frontier(a) => files::frontier(&a, out),
+        Command::Merge(a) => files::merge(&a, out),
+        Command::Slurm(a) => files::slurm(&a, out),
+        Command::Plot(a) => plot::plot(&a, out),
+    }
+}
+
+/// Writes (and flushes) the command's output; a failure is [`CliError::Stdout`].
+fn write_out(out: &mut dyn Write, s: &str) -> Result<()> {
+    out.write_all(s.as_bytes())
+        .and_then(|_| out.flush())
+        .map_err(CliError::Stdout)
+}
+
+/// Reads and validates a spec file (or the embedded default), and takes the plan of a
+/// command from it.
+fn load<T>(
+    path: Option<&Path>,
+    plan: impl FnOnce(Spec) -> std::result::Result<T, SpecError>,
+) -> Result<T> {
+    let (name, text) = match path {
+        Some(p) => (
+            p.display().to_string(),
+            std::fs::read_to_string(p).map_err(|e| drillsweep_sweep::Error::io(p, e))?,
+        ),
+        None => (DEFAULT_SPEC_PATH.to_string(), DEFAULT_SPEC.to_string()),
+    };
+    Ok(Spec::parse(&text)
+        .and_then(plan)
+        .map_err(|e| drillsweep_sweep::Error::spec(name, e))?)
+}

@@ -1,0 +1,89 @@
+//! The commands of one point: `drillsweep stability` and `drillsweep simulate`.
+
+use super::write_out;
+use crate::cli::{SimulateArgs, StabilityArgs};
+use crate::error::{CliError, Result};
+use crate::report::{SimulateReport, StabilityReport};
+use drillsweep_model::simulate::{Perturbation, SimError, Simulator, Trajectory};
+use drillsweep_model::stability::Workspace;
+use drillsweep_model::Model;
+use drillsweep_sweep::io::{write_trajectory, TrajectoryRun};
+use drillsweep_sweep::settings::InvalidSetting;
+use serde::Serialize;
+use std::io::Write;
+
+/// A report as one JSON line, or its table.
+fn write_report(
+    out: &mut dyn Write,
+    json: bool,
+    report: &impl Serialize,
+    table: String,
+) -> Result<()> {
+    if json {
+        // The reports are plain structs of numbers and strings: serializing cannot fail.
+        let mut j = serde_json::to_string(report).expect("report serializes");
+        j.push('\n');
+        write_out(out, &j)
+    } else {
+        write_out(out, &table)
+    }
+}
+
+/// `drillsweep stability`: one point's verified spectrum.
+pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<()> {
+    let (params, n) = a.point.resolve()?;
+    let opts = a.input().options()?;
+    let model = Model::with_modes(params, n)?;
+    let mut ws = Workspace::new(n);
+    let s = ws.analyze(&model, &opts);
+    let report = StabilityReport::new(&model, &s, ws.roots());
+    write_report(out, a.json, &report, report.table())
+}
+
+/// A simulation setup error, as the flag that caused it.
+fn sim_flag_error(e: SimError, a: &SimulateArgs) -> CliError {
+    let (flag, value) = match &e {
+        SimError::Option { .. } | SimError::Perturbation { .. } => {
+            return InvalidSetting::of_simulation(&e).into()
+        }
+        SimError::NoInitialRotation { .. } => ("--dw", a.dw.unwrap_or(0.0).to_string()),
+        SimError::NoLeadingEigenvector { .. } => {
+            ("--eigenvector", a.eigenvector.unwrap_or(0.0).to_string())
+        }
+        SimError::ModesMismatch { .. } => ("--modes", a.point.modes.to_string()),
+    };
+    CliError::flag(flag, value, e.to_string())
+}
+
+/// `drillsweep simulate`: one run from a perturbed steady state.
+pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
+    let (params, n) = a.point.resolve()?;
+    let opts = a.input()?.options()?;
+    let pert = a.perturbation().resolve(Perturbation::Offsets {
+        dx: 0.0,
+        dv: 0.0,
+        dw: 0.0,
+    })?;
+    let model = Model::with_modes(params, n)?;
+    let mut sim = Simulator::new(n);
+    let mut tr = Trajectory::default();
+    let r = sim
+        .run(&model, &pert, &opts, a.trajectory.as_ref().map(|_| &mut tr))
+        .map_err(|e| sim_flag_error(e, a))?;
+    let mut report = SimulateReport::new(&model, &pert, &opts, &r, sim.events());
+    if let Some(path) = &a.trajectory {
+        let meta = TrajectoryRun {
+            params: &params,
+            modes: n,
+            perturbation: &pert,
+            options: &opts,
+            outcome: report.outcome,
+            termination: report.termination,
+        }
+        .metadata();
+        write_trajectory(path, &tr, n, &meta)?;
+        report.trajectory = Some(path.display().to_string());
+        report.samples = tr.len();
+    }
+    write_report(out, a.json, &report, report.table())
+}

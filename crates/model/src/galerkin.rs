@@ -61,6 +61,50 @@ pub struct Galerkin {
     pub arrow_cut: Arrowhead,
     /// The arrowhead form of `M_i`.
     pub arrow_int: Arrowhead,
+    /// The observables chain of the cutting phase ([`crate::integrate::Observables`]):
+    /// [`CHAIN_LEVELS`] functionals over `q = (a1, b)`, row-major (N each), `z_1 = (0,
+    /// C^T e_0)` and `z_{k+1} = (0, C^T z_k)` with `C = M_c^-1 T` (-; entry 0, the weight
+    /// of `a1`, is 0). Then `l_k(q') = v (z_k.cp) + (V0 - omega g)(z_k.cq) - omega
+    /// l_{k+1}(q)`.
+    pub cut_chain: Vec<f64>,
+    /// `z_k . cut_p` for the cutting chain (-).
+    pub cut_chain_p: [f64; CHAIN_LEVELS],
+    /// `z_k . cut_q` for the cutting chain (-).
+    pub cut_chain_q: [f64; CHAIN_LEVELS],
+    /// The chain of the interrupted phase, with `C = M_i^-1 T`: `l_k(q') = V0 (z_k.iq) -
+    /// omega l_{k+1}(q)`.
+    pub int_chain: Vec<f64>,
+    /// `z_k . int_q` for the interrupted chain (-).
+    pub int_chain_q: [f64; CHAIN_LEVELS],
+}
+
+/// Functionals of the observables chain per phase (the three sequential extra stages of
+/// 8(5,3) need three).
+pub const CHAIN_LEVELS: usize = 3;
+
+/// The chain `z_1 .. z_L` of `c` (N x (N-1), row-major): see [`Galerkin::cut_chain`].
+fn chain(c: &[f64], n: usize) -> Vec<f64> {
+    let nb = n - 1;
+    let mut out = vec![0.0; CHAIN_LEVELS * n];
+    let mut z = vec![0.0; n];
+    z[0] = 1.0;
+    for k in 0..CHAIN_LEVELS {
+        let mut next = vec![0.0; n];
+        for i in 0..n {
+            for m in 0..nb {
+                next[1 + m] += z[i] * c[i * nb + m];
+            }
+        }
+        out[k * n..(k + 1) * n].copy_from_slice(&next);
+        z = next;
+    }
+    out
+}
+
+/// `z_k . v` for every functional of `chain`.
+fn chain_dot(chain: &[f64], v: &[f64]) -> [f64; CHAIN_LEVELS] {
+    let n = v.len();
+    std::array::from_fn(|k| (0..n).map(|i| chain[k * n + i] * v[i]).sum())
 }
 
 /// Rows of one parity per register tile of the structured transport product: a tile
@@ -236,7 +280,14 @@ impl Galerkin {
         }
         let arrow_cut = Arrowhead::new(&mass_cut, n);
         let arrow_int = Arrowhead::new(&mass_int, n);
+        let cut_chain = chain(&cut_t, n);
+        let int_chain = chain(&int_t, n);
         Galerkin {
+            cut_chain_p: chain_dot(&cut_chain, &cut_p),
+            cut_chain_q: chain_dot(&cut_chain, &cut_q),
+            int_chain_q: chain_dot(&int_chain, &int_q),
+            cut_chain,
+            int_chain,
             n,
             mass_cut,
             mass_int,

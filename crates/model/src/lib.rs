@@ -9,8 +9,10 @@
 //! - [`charmat`]: the exact characteristic matrix of the linearised delay equation;
 //! - [`stability`]: Galerkin eigenvalues, their verification and the stability verdict;
 //! - [`integrate`] and [`events`]: adaptive Dormand-Prince 8(5,3) and 5(4) integrators
-//!   with dense output and event location.
+//!   with dense output and events found exactly on it ([`bernstein`]: the certified root
+//!   isolation).
 
+pub mod bernstein;
 pub mod boundary;
 pub mod charmat;
 pub mod events;

@@ -14,6 +14,16 @@
 //! - bit speed, `g_s = Omega0 + w` (rad/s), falling through 0: [`EventKind::Stick`].
 //!   The model cannot go past it, so the run ends there with [`SimTermination::Stick`].
 //!
+//! Both are affine in the state, so on every step they are polynomials of the dense
+//! output, and [`crate::events`] finds their zeros exactly (certified root isolation on
+//! the Bernstein form; no sampling): a dip below zero by more than the rounding bound
+//! is an event however short it is, a touch within round-off is none. Inside a phase the
+//! field is that phase's smooth field (the chip is `a1 + x`, unclipped, while cutting),
+//! so the dense output of a step that holds an event has no kink, and event times follow
+//! `rtol`. The 7th-order dense output of dop853 for `x`, `w`, `a1` comes from the
+//! observables chain of [`Model::observables`] on every step (a few dot products of
+//! length N); the full extension (three right-hand sides) only at events and samples.
+//!
 //! # Tolerances
 //! The state mixes metres (`x`, `a1`, `b_k`, around `c0 ~ 1e-3 m`), m/s, radians
 //! (`theta ~ phi_s ~ 1..5 rad`) and rad/s. The error test of component `i` is
@@ -29,7 +39,10 @@
 //! state, the Jacobian and the eigenvalues use; its cost is what makes it fast (see
 //! there).
 
-use crate::integrate::{self, EventAction, Integrator, Method, Options, System, Termination};
+use crate::events::Affine;
+use crate::integrate::{
+    self, EventAction, Integrator, Method, Observables, Options, StepView, System, Termination,
+};
 use crate::stability::{StabilityOptions, StabilityStatus, Workspace};
 use crate::system::{Model, Phase, A1, THETA, V, W, X};
 use serde::{Deserialize, Serialize};
@@ -126,17 +139,18 @@ pub struct SimOptions {
     /// Width of the final root bracket of an event (s), in `(0, 1e-6]`.
     pub event_tol: f64,
     /// Largest step as a fraction of the blade-passing delay `tau0` (-), in `(0, 1]`;
-    /// `None` takes the method's default ([`default_h_max_tau0`]). It keeps a contact
-    /// that opens and closes within one step visible to the probes of the event
-    /// locator. The stability limit of the surface modes is usually smaller; it is not
-    /// at small N and high Omega0.
+    /// `None` takes the method's default ([`default_h_max_tau0`]). Events do not need it
+    /// (they are found exactly on every step); it bounds the step by the time scale of
+    /// the regenerative delay. The stability limit of the surface modes is usually
+    /// smaller; it is not at small N and high Omega0.
     pub h_max_tau0: Option<f64>,
     /// The Runge-Kutta pair: `dop853` (the default) or `dopri5`.
     pub method: Method,
-    /// For `dop853`: build the 7th-order continuous extension (three more right-hand
-    /// sides) only on steps that the bound of its free cubic Hermite part cannot clear
-    /// of every switching surface (the default, `true`); `false` builds it on every step.
-    /// Results are the same; only the work differs.
+    /// For `dop853`: the 7th-order continuous extension of the switching inputs from the
+    /// observables chain on every step, the full one (three more right-hand sides) only
+    /// at events and samples (the default, `true`); `false` builds the full extension on
+    /// every step and takes the switching inputs from it. The two are the same
+    /// polynomial up to rounding (for checks).
     pub lazy_dense: bool,
 }
 
@@ -210,9 +224,7 @@ impl SimOptions {
 }
 
 /// The default step cap of [`SimOptions::h_max_tau0`] (-): `tau0 / 4` for dopri5 and
-/// `tau0` for dop853. With the default event probes (3 and 15 per step,
-/// [`Method::default_event_probes`]) both keep the probes at most `tau0 / 16` apart
-/// when the cap binds; dop853's longer stability reach then pays off at small N too.
+/// `tau0` for dop853 (dop853's longer stability reach pays off at small N too).
 pub fn default_h_max_tau0(method: Method) -> f64 {
     match method {
         Method::Dopri5 => 0.25,
@@ -400,6 +412,12 @@ pub struct SimStats {
     pub rhs_calls: u64,
     /// Events located (bounces, re-contacts and stick).
     pub events: u64,
+    /// Full continuous extensions built (events and trajectory samples; every step with
+    /// `lazy_dense = false`).
+    pub dense_builds: u64,
+    /// Steps on which a switching function came near zero, so that the exact search of
+    /// [`crate::events`] ran (the others were cleared by a cheap bound).
+    pub searched_steps: u64,
 }
 
 impl From<integrate::Stats> for SimStats {
@@ -409,6 +427,8 @@ impl From<integrate::Stats> for SimStats {
             rejected: s.rejected,
             rhs_calls: s.rhs_calls,
             events: s.events,
+            dense_builds: s.dense_builds,
+            searched_steps: s.searched_steps,
         }
     }
 }
@@ -443,7 +463,9 @@ pub struct Trajectory {
     pub state: Vec<f64>,
     /// The phase at each sample (the phase before an event at a sample that falls on it).
     pub phase: Vec<Phase>,
-    /// Chip per blade `max(a1 + x, 0)` (m).
+    /// Chip per blade `max(a1 + x, 0)` (m): the physical depth of cut, clipped at zero
+    /// for reporting (the cutting field itself uses `a1 + x` unclipped; out of contact the
+    /// chip is 0).
     pub chip: Vec<f64>,
     /// Bit speed `Omega0 + w` (rad/s).
     pub bit_speed: Vec<f64>,
@@ -501,57 +523,66 @@ pub fn state_scales(model: &Model, out: &mut [f64]) {
 }
 
 /// The switched system as the integrator sees it.
-struct Switched<'a> {
+struct Switched<'a, 'b> {
     model: &'a Model,
     omega0: f64,
     phase: &'a Cell<Phase>,
     events: &'a mut Vec<SimEvent>,
+    on_step: Option<&'a mut (dyn FnMut(&StepView<'_>) + 'b)>,
+    /// Whether the AVX2 copy of the right-hand side runs, decided once per run.
+    wide: crate::integrate::Wide,
 }
 
-impl System for Switched<'_> {
+/// A callback that sees every accepted step of a run ([`Simulator::run_observed`]).
+pub type StepObserver<'a> = &'a mut dyn FnMut(&StepView<'_>);
+
+impl System for Switched<'_, '_> {
     fn dim(&self) -> usize {
         self.model.dim()
     }
 
-    #[inline]
+    #[inline(always)]
     fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        self.model.rhs(self.phase.get(), y, dy);
+        self.model.rhs_with(self.wide, self.phase.get(), y, dy);
     }
 
     fn n_events(&self) -> usize {
         2
     }
 
-    #[inline]
-    fn switching(&self, _t: f64, y: &[f64], g: &mut [f64]) {
-        let gc = Model::contact(y);
-        g[EV_CONTACT] = match self.phase.get() {
-            Phase::Cutting => gc,
-            Phase::Interrupted => -gc,
-        };
-        g[EV_STICK] = self.omega0 + y[W];
+    /// `g_c = a1 + x` while cutting, `-g_c` while interrupted (phase-oriented: the event
+    /// is always a fall through zero, and after a switch the new form is provably
+    /// positive at the restart state); `g_s = Omega0 + w`. Evaluated as `(0 + a1) + x`,
+    /// bit for bit [`Model::contact`].
+    fn switching(&self, i: usize) -> Affine {
+        if i == EV_CONTACT {
+            let gc = Affine::new(0.0, &[(A1, 1.0), (X, 1.0)]);
+            match self.phase.get() {
+                Phase::Cutting => gc,
+                Phase::Interrupted => gc.negated(),
+            }
+        } else {
+            Affine::new(self.omega0, &[(W, 1.0)])
+        }
     }
 
     fn event_direction(&self, _i: usize) -> i8 {
         -1
     }
 
-    fn switching_inputs(&self) -> Option<&[usize]> {
-        Some(&[X, W, A1])
+    fn observables(&self) -> Option<Observables<'_>> {
+        Some(self.model.observables(self.phase.get()))
     }
 
-    /// Exact interval version of [`System::switching`]: f64 addition rounds
-    /// monotonically, so `fl(lo_a1 + lo_x) <= fl(a1 + x) <= fl(hi_a1 + hi_x)` for any
-    /// a1, x in their boxes (same for `Omega0 + w`), and negation is exact.
-    fn switching_range(&self, lo: &[f64], hi: &[f64], g_lo: &mut [f64], g_hi: &mut [f64]) -> bool {
-        let (gc_lo, gc_hi) = (Model::contact(lo), Model::contact(hi));
-        (g_lo[EV_CONTACT], g_hi[EV_CONTACT]) = match self.phase.get() {
-            Phase::Cutting => (gc_lo, gc_hi),
-            Phase::Interrupted => (-gc_hi, -gc_lo),
-        };
-        g_lo[EV_STICK] = self.omega0 + lo[W];
-        g_hi[EV_STICK] = self.omega0 + hi[W];
-        true
+    #[inline(always)]
+    fn observable_rhs(&self, _t: f64, o: &[f64], levels: usize, d: &mut [f64]) {
+        self.model.observable_rhs(self.phase.get(), o, levels, d);
+    }
+
+    fn on_step(&mut self, step: &StepView<'_>) {
+        if let Some(f) = self.on_step.as_mut() {
+            f(step);
+        }
     }
 
     fn on_event(&mut self, i: usize, _dir: i8, t: f64, _y: &mut [f64]) -> EventAction {
@@ -730,7 +761,25 @@ impl Simulator {
         let init = self.initial_state(model, pert, &mut y);
         self.y = y;
         init?;
-        Ok(self.integrate(model, opts, trajectory))
+        Ok(self.integrate(model, opts, trajectory, None))
+    }
+
+    /// As [`Simulator::run`] without a trajectory, calling `on_step` after every accepted
+    /// step with its dense output, forms and sides (for checks of the event location
+    /// against the dense output itself).
+    pub fn run_observed(
+        &mut self,
+        model: &Model,
+        pert: &Perturbation,
+        opts: &SimOptions,
+        on_step: StepObserver<'_>,
+    ) -> Result<SimResult, SimError> {
+        opts.validate()?;
+        let mut y = std::mem::take(&mut self.y);
+        let init = self.initial_state(model, pert, &mut y);
+        self.y = y;
+        init?;
+        Ok(self.integrate(model, opts, None, Some(on_step)))
     }
 
     /// Runs from the given initial state `u0` (length N + 4, SI units) instead of a
@@ -763,7 +812,7 @@ impl Simulator {
             return Err(SimError::NoInitialRotation { bit_speed });
         }
         self.y.copy_from_slice(u0);
-        Ok(self.integrate(model, opts, trajectory))
+        Ok(self.integrate(model, opts, trajectory, None))
     }
 
     fn integrate(
@@ -771,6 +820,7 @@ impl Simulator {
         model: &Model,
         opts: &SimOptions,
         trajectory: Option<&mut Trajectory>,
+        on_step: Option<StepObserver<'_>>,
     ) -> SimResult {
         state_scales(model, &mut self.scale);
         self.integrator.set_atol_scale(Some(&self.scale));
@@ -798,6 +848,8 @@ impl Simulator {
             omega0: model.params.omega0,
             phase: &phase,
             events: &mut self.events,
+            on_step,
+            wide: crate::integrate::Wide::now(),
         };
         let omega0 = model.params.omega0;
         let outcome = match trajectory {

@@ -3,6 +3,7 @@
 //! and the eigenvalues all go through this module.
 
 use crate::galerkin::Galerkin;
+use crate::integrate::Observables;
 use crate::params::{validate_modes, Derived, ParamError, Params};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -19,6 +20,12 @@ pub const W: usize = 3;
 pub const A1: usize = 4;
 /// Index of the first sine coefficient `b_1` (m); `b_k` sits at `B + k - 1`.
 pub const B: usize = 5;
+
+// `Model::rhs` destructures the state in this order.
+const _: () = assert!(X == 0 && V == 1 && THETA == 2 && W == 3 && A1 == 4 && B == 5);
+
+/// The components the observables chain reads directly ([`Model::observables`]).
+const OBSERVED: [usize; 5] = [X, V, THETA, W, A1];
 
 /// Which boundary condition the surface PDE has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -118,13 +125,36 @@ impl Model {
     ///
     /// On x86-64 with AVX2 it runs a copy compiled for AVX2 without FMA, which gives
     /// bit-identical results (see [`crate::integrate::Integrator::solve`]).
-    #[inline]
+    ///
+    /// The dispatch itself is small and always inlined (so that the stepper calls the
+    /// chosen copy directly); both copies are out of line.
+    #[inline(always)]
     pub fn rhs(&self, phase: Phase, u: &[f64], du: &mut [f64]) {
+        self.rhs_with(crate::integrate::Wide::now(), phase, u, du);
+    }
+
+    /// [`Model::rhs`] with the choice of copy made by the caller (a run makes it once,
+    /// not once per call).
+    #[inline(always)]
+    pub(crate) fn rhs_with(
+        &self,
+        wide: crate::integrate::Wide,
+        phase: Phase,
+        u: &[f64],
+        du: &mut [f64],
+    ) {
         #[cfg(target_arch = "x86_64")]
-        if crate::integrate::wide_vectors() {
-            // SAFETY: the CPU supports AVX and AVX2 (checked by `wide_vectors`).
+        if wide.get() {
+            // SAFETY: the CPU supports AVX and AVX2 (a `Wide` that says so proves it).
             return unsafe { self.rhs_avx2(phase, u, du) };
         }
+        let _ = wide;
+        self.rhs_scalar(phase, u, du)
+    }
+
+    /// [`Model::rhs`] for the baseline instruction set.
+    #[inline(never)]
+    fn rhs_scalar(&self, phase: Phase, u: &[f64], du: &mut [f64]) {
         self.rhs_impl(phase, u, du)
     }
 
@@ -145,23 +175,30 @@ impl Model {
         let g = &*self.galerkin;
         let n = g.modes();
         let (u, du) = (&u[..n + 4], &mut du[..n + 4]);
-        let (x, v, th, w, a1) = (u[X], u[V], u[THETA], u[W], u[A1]);
-        let b = &u[B..];
+        // One length check for the five scalars (the state has N + 4 >= 5 entries).
+        let &[x, v, th, w, a1, ref b @ ..] = u else {
+            unreachable!("the state has N + 4 >= 5 entries")
+        };
         let omega = d.blades_per_rad * (p.omega0 + w);
 
+        // The cutting field is the smooth one for every state: the chip is `a1 + x`,
+        // unclipped (a negative chip lies beyond the bounce that ends the phase, and a
+        // step that contains the bounce must see no kink).
         let (f_bit, t_bit) = match phase {
             Phase::Cutting => {
-                let chip = (a1 + x).max(0.0);
+                let chip = a1 + x;
                 (d.k_cut * chip + d.f_f, d.k_torque * chip + d.t_f)
             }
             Phase::Interrupted => (0.0, 0.0),
         };
-        du[X] = v;
-        du[V] = (p.w0 - d.c_a * (v + d.v0) - p.ka * x - f_bit) * d.inv_mass;
-        du[THETA] = w;
-        du[W] = (-d.c_t * (w + p.omega0) - p.kt * th - t_bit) * d.inv_inertia;
+        let [dx, dv, dth, dw, dq @ ..] = du else {
+            unreachable!("the state has N + 4 >= 5 entries")
+        };
+        *dx = v;
+        *dv = (p.w0 - d.c_a * (v + d.v0) - p.ka * x - f_bit) * d.inv_mass;
+        *dth = w;
+        *dw = (-d.c_t * (w + p.omega0) - p.kt * th - t_bit) * d.inv_inertia;
 
-        let dq = &mut du[A1..];
         g.transport_into(omega, b, dq);
         match phase {
             Phase::Cutting => {
@@ -182,9 +219,70 @@ impl Model {
         }
     }
 
+    /// The observables chain of `phase` for [`crate::integrate::System::observables`]:
+    /// the direct components `x, v, theta, w, a1` and the functionals `l_1 .. l_3` of the
+    /// surface unknowns ([`Galerkin::cut_chain`], [`Galerkin::int_chain`]).
+    pub fn observables(&self, phase: Phase) -> Observables<'_> {
+        let g = &*self.galerkin;
+        Observables {
+            direct: &OBSERVED,
+            start: A1,
+            len: g.modes(),
+            weights: match phase {
+                Phase::Cutting => &g.cut_chain,
+                Phase::Interrupted => &g.int_chain,
+            },
+        }
+    }
+
+    /// The field of [`Model::rhs`] seen through [`Model::observables`]: from the
+    /// observables `o = (x, v, theta, w, a1, l_1, .., l_levels)` of a state (SI units),
+    /// writes into `d` the derivatives of `x, v, theta, w, a1` and of `l_1 .. l_{levels-1}`
+    /// (per second). The terms are those of `rhs`, summed in another order, and the surface
+    /// rows use the dense products `M^-1 P`, `M^-1 Q` and the chain instead of the
+    /// arrowhead solve, so they agree with `rhs` to rounding.
+    #[inline(always)]
+    pub fn observable_rhs(&self, phase: Phase, o: &[f64], levels: usize, d: &mut [f64]) {
+        let p = &self.params;
+        let dv = &self.derived;
+        let g = &*self.galerkin;
+        let (x, v, th, w, a1) = (o[0], o[1], o[2], o[3], o[4]);
+        // The same field as `rhs`, grouped for a short dependency chain (this runs three
+        // times in sequence on every step): constants first, then as few dependent
+        // operations on the observables as the terms allow.
+        let omega = dv.blades_per_rad * (p.omega0 + w);
+        let chip = a1 + x;
+        let (f_bit, t_bit) = match phase {
+            Phase::Cutting => (dv.k_cut * chip + dv.f_f, dv.k_torque * chip + dv.t_f),
+            Phase::Interrupted => (0.0, 0.0),
+        };
+        let (c_v, c_w) = (p.w0 - dv.c_a * dv.v0, -dv.c_t * p.omega0);
+        d[0] = v;
+        d[1] = (((c_v - dv.c_a * v) - p.ka * x) - f_bit) * dv.inv_mass;
+        d[2] = w;
+        d[3] = (((c_w - dv.c_t * w) - p.kt * th) - t_bit) * dv.inv_inertia;
+        match phase {
+            Phase::Cutting => {
+                // l' = v (z.cp) + (V0 - omega chip)(z.cq) - omega l_next
+                //    = (v (z.cp) + V0 (z.cq)) - omega (chip (z.cq) + l_next).
+                let (cp, cq) = (g.cut_p[0], g.cut_q[0]);
+                d[4] = (v * cp + dv.v0 * cq) - omega * (chip * cq + o[5]);
+                for k in 1..levels {
+                    let (cp, cq) = (g.cut_chain_p[k - 1], g.cut_chain_q[k - 1]);
+                    d[4 + k] = (v * cp + dv.v0 * cq) - omega * (chip * cq + o[5 + k]);
+                }
+            }
+            Phase::Interrupted => {
+                d[4] = dv.v0 * g.int_q[0] - omega * o[5];
+                for k in 1..levels {
+                    d[4 + k] = dv.v0 * g.int_chain_q[k - 1] - omega * o[5 + k];
+                }
+            }
+        }
+    }
+
     /// The analytic Jacobian `df_phase/du` at `u`, written through `set(row, col, value)`
     /// for every entry (zeros included), so that it can fill any dense matrix type.
-    /// In the cutting phase it is the derivative for `g_c > 0`.
     pub fn jacobian(&self, phase: Phase, u: &[f64], mut set: impl FnMut(usize, usize, f64)) {
         let p = &self.params;
         let d = &self.derived;

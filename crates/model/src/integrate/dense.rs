@@ -11,6 +11,45 @@
 //! interpolant of the step's ends, the same for both methods; the rest are the
 //! method's higher-order corrections.
 
+use crate::events::ROW;
+
+/// The nested form at `(th, th1)` from the ends `y0`, `y1`, `r2 = y1 - y0` and the
+/// coefficients `r` (`r3 ..`, `depth` of them): anchored at whichever end is nearer, so
+/// that theta = 0 and theta = 1 return y0 and y1 bit for bit. For 5(4) this is exactly
+/// `th * th1 * (r3 + th * (r4 + th1 * r5))` plus the anchor, operation for operation.
+/// Every evaluation of the dense output goes through here (full rows and the switching
+/// inputs' rows alike), so equal data give equal bits.
+#[inline(always)]
+fn nested(y0: f64, y1: f64, r2: f64, r: [f64; 6], depth: usize, th: f64, th1: f64) -> f64 {
+    // Written out per depth (the same nesting as a loop from the innermost term).
+    let acc = match depth {
+        2 => r[0] + th * r[1],
+        3 => r[0] + th * (r[1] + th1 * r[2]),
+        _ => r[0] + th * (r[1] + th1 * (r[2] + th * (r[3] + th1 * (r[4] + th * r[5])))),
+    };
+    let q = th * th1 * acc;
+    if th <= 0.5 {
+        y0 + th * r2 + q
+    } else {
+        y1 - th1 * r2 + q
+    }
+}
+
+/// `(theta, 1 - theta)` of time t on the step [t0, t1], each computed from its own end.
+#[inline(always)]
+pub(super) fn thetas(t0: f64, t1: f64, t: f64) -> (f64, f64) {
+    let h = t1 - t0;
+    ((t - t0) / h, (t1 - t) / h)
+}
+
+/// One switching input's row `[y0, y1, r3, ..]` (see [`crate::events::StepRows`]) at
+/// `(th, th1)`: the same arithmetic as [`Dense::eval`] on the same data.
+#[inline(always)]
+pub(super) fn row_at(row: &[f64; ROW], depth: usize, th: f64, th1: f64) -> f64 {
+    let r = [row[2], row[3], row[4], row[5], row[6], row[7]];
+    nested(row[0], row[1], row[1] - row[0], r, depth, th, th1)
+}
+
 /// Continuous extension over the last accepted step [t0, t1].
 #[derive(Debug, Clone)]
 pub(super) struct Dense {
@@ -44,33 +83,32 @@ impl Dense {
     /// `(theta, 1 - theta)` of time t, each computed from its own end.
     #[inline(always)]
     fn thetas(&self, t: f64) -> (f64, f64) {
-        let h = self.t1 - self.t0;
-        ((t - self.t0) / h, (self.t1 - t) / h)
+        thetas(self.t0, self.t1, t)
     }
 
-    /// Component i; the form is anchored at whichever end is nearer so that theta = 0
-    /// and theta = 1 return y0 and y1 bit for bit. For 5(4) this is exactly
-    /// `th * th1 * (r3 + th * (r4 + th1 * r5))` plus the anchor, operation for
-    /// operation.
+    /// Component i at `(th, th1)`.
     #[inline(always)]
     fn at(&self, i: usize, th: f64, th1: f64) -> f64 {
         let r = &self.r;
-        // Written out per depth (the same nesting as a loop from the innermost term):
-        // the event scan calls this on every step.
-        let acc = match self.depth {
-            2 => r[0][i] + th * r[1][i],
-            3 => r[0][i] + th * (r[1][i] + th1 * r[2][i]),
-            _ => {
-                r[0][i]
-                    + th * (r[1][i]
-                        + th1 * (r[2][i] + th * (r[3][i] + th1 * (r[4][i] + th * r[5][i]))))
-            }
+        let ri = match self.depth {
+            2 => [r[0][i], r[1][i], 0.0, 0.0, 0.0, 0.0],
+            3 => [r[0][i], r[1][i], r[2][i], 0.0, 0.0, 0.0],
+            _ => [r[0][i], r[1][i], r[2][i], r[3][i], r[4][i], r[5][i]],
         };
-        let q = th * th1 * acc;
-        if th <= 0.5 {
-            self.y0[i] + th * self.r2[i] + q
-        } else {
-            self.y1[i] - th1 * self.r2[i] + q
+        nested(self.y0[i], self.y1[i], self.r2[i], ri, self.depth, th, th1)
+    }
+
+    /// Puts the switching inputs' rows (built for the event scan) into the extension,
+    /// so that the restart state and the samples come from the polynomial the events
+    /// were found on. `depth` must be the extension's own.
+    pub(super) fn install_rows(&mut self, inputs: &[usize], rows: &[[f64; ROW]]) {
+        for (&j, row) in inputs.iter().zip(rows) {
+            self.y0[j] = row[0];
+            self.y1[j] = row[1];
+            self.r2[j] = row[1] - row[0];
+            for k in 0..self.depth {
+                self.r[k][j] = row[2 + k];
+            }
         }
     }
 
@@ -90,70 +128,6 @@ impl Dense {
         for &i in comps {
             out[i] = self.at(i, th, th1);
         }
-    }
-
-    /// Boxes `lo[i] <= eval(t)[i] <= hi[i]` (for the listed components, all when `comps`
-    /// is `None`) that contain every value [`Dense::eval`] or [`Dense::eval_components`]
-    /// returns, in f64, for any t in [t0, t1], widened by `margin` times the sum of the
-    /// magnitudes of the coefficients in use (`margin = 0` for the plain bound).
-    ///
-    /// Proof (margin 0). Both evaluate, with th = fl((t - t0)/h) and th1 = fl((t1 - t)/h),
-    /// which lie in [0, 1] for t in [t0, t1] (rounding is monotone and t - t0, t1 - t are
-    /// in [0, h]), the nested `acc` over r3 .. r_{depth+2}, `q = th*th1*acc`, and then
-    /// `y0 + th*r2 + q` (th <= 1/2) or `y1 - th1*r2 + q`. In exact arithmetic with any
-    /// th, th1 in [0, 1]: |acc| <= sum |r_j|, so |q| <= sum |r_j|, and |th*r2| <= |r2|;
-    /// since r2 = fl(y1 - y0) (the dense output is built with y1 = y_new, r2 = y_new - y),
-    /// |y1 - th1*r2 - (y0 + th*r2)| = |(y1 - y0 - r2) + (1 - th - th1)*r2| <= u|r2| + |r2|
-    /// (u = eps/2; th + th1 lies in [0, 2]). Hence the exact value of either branch lies
-    /// within rad = c + |r2| of y0, with c = |r2| + sum |r_j| (the second |r2| covers the
-    /// other anchor). The f64 evaluation adds at most 2 depth + 3 <= 15 roundings, each of
-    /// relative size u, on terms bounded by S = |y0| + |y1| + 2c, so its error is at most
-    /// gamma_15 * S < 8 eps * S. We widen by 32 eps * S, which also covers the few
-    /// roundings of computing `rad`, `S` and `y0 -+ (rad + 32 eps S)` themselves (each
-    /// below u times a quantity <= 2S). So `lo = y0 - w`, `hi = y0 + w` with
-    /// `w = rad + 32 eps S` contain every evaluated value. Non-finite coefficients give
-    /// NaN or infinite bounds, which the caller must treat as "unknown".
-    ///
-    /// With `margin > 0` the boxes also hold for any extension that differs from this
-    /// one by at most `margin * c` (used for the cubic Hermite part of 8(5,3), whose
-    /// missing higher-order terms are assumed to be that small; see `super::dop853`).
-    #[inline(always)]
-    pub(super) fn range(
-        &self,
-        comps: Option<&[usize]>,
-        margin: f64,
-        lo: &mut [f64],
-        hi: &mut [f64],
-    ) {
-        match comps {
-            Some(cs) => {
-                for &i in cs {
-                    self.range_one(i, margin, lo, hi);
-                }
-            }
-            None => {
-                for i in 0..self.y0.len() {
-                    self.range_one(i, margin, lo, hi);
-                }
-            }
-        }
-    }
-
-    #[inline(always)]
-    fn range_one(&self, i: usize, margin: f64, lo: &mut [f64], hi: &mut [f64]) {
-        let (y0, y1, r2) = (self.y0[i], self.y1[i], self.r2[i].abs());
-        let r = &self.r;
-        let c = r2 + r[0][i].abs() + r[1][i].abs();
-        let c = match self.depth {
-            2 => c,
-            3 => c + r[2][i].abs(),
-            _ => c + r[2][i].abs() + r[3][i].abs() + r[4][i].abs() + r[5][i].abs(),
-        };
-        let c = if margin > 0.0 { c + margin * c } else { c };
-        let s = y0.abs() + y1.abs() + 2.0 * c;
-        let w = (c + r2) + 32.0 * f64::EPSILON * s;
-        lo[i] = y0 - w;
-        hi[i] = y0 + w;
     }
 }
 

@@ -12,31 +12,15 @@
 //! model, just left of that axis: at the stability limit there it needs 1.6 times fewer
 //! right-hand sides than 5(4) (`stability_reach_along_the_imaginary_axis` below).
 //!
-//! The continuous extension costs three stages, so it is built lazily: the event scan
-//! first bounds the cubic Hermite part (the first four coefficients, free), widened by
-//! [`HERMITE_MARGIN`] for the terms of order 4 and higher, and builds the full extension
-//! only when that bound does not keep every switching function on its side.
+//! The continuous extension costs three stages, so it is built only where it is needed
+//! in full (events, trajectory samples); for the switching inputs of a system with
+//! [`super::Observables`] the same extension comes from the observables chain on every
+//! step (module `reduced`).
 
 // The tableau is given with the digits of dop853.f.
 #![allow(clippy::excessive_precision, clippy::unreadable_literal)]
 
-use super::{all_finite, Core, Options, Scheme, System};
-
-/// The widening, as a multiple of the cubic Hermite part's own size (the sum of the
-/// magnitudes of `r2, r3, r4`), that stands for the rest of the 7th-order extension,
-/// `theta^2 (1-theta)^2 (r5 + ...)`, when a step is cleared without building that rest.
-///
-/// This is an assumption, not a proof: the rest needs the three extra stages. It was
-/// measured (2026-12-13) on 33 drill-string runs (N = 4..32, Omega0 = 4..31.4 rad/s,
-/// W0 = 10..60 kN, dv = 0.01..1 m/s, rtol 1e-6..1e-10, with bounce, re-contact, stick
-/// and a grazing edge) by building the full extension on every step and comparing the
-/// two decisions: not one step was cleared with margin 1 that the full extension
-/// would not have cleared, so 4 leaves a factor of 4. `Options::lazy_dense = false`
-/// builds the full extension on every step instead. The tests
-/// `issue3_lazy_dense_output_changes_no_result` (11 chosen runs) and
-/// `issue3_lazy_dense_output_is_exact_on_random_points` (64 random points in CI; 2000
-/// passed once by hand) check that both give the same events, states and steps.
-pub const HERMITE_MARGIN: f64 = 4.0;
+use super::{all_finite, reduced, Core, Options, Scheme, System};
 
 const C2: f64 = 0.526001519587677318785587544488e-01;
 const C3: f64 = 0.789002279381515978178381316732e-01;
@@ -48,9 +32,9 @@ const C8: f64 = 0.307692307692307692307692307692e+00;
 const C9: f64 = 0.651282051282051282051282051282e+00;
 const C10: f64 = 0.6e+00;
 const C11: f64 = 0.857142857142857142857142857142e+00;
-const C14: f64 = 0.1e+00;
-const C15: f64 = 0.2e+00;
-const C16: f64 = 0.777777777777777777777777777778e+00;
+pub(super) const C14: f64 = 0.1e+00;
+pub(super) const C15: f64 = 0.2e+00;
+pub(super) const C16: f64 = 0.777777777777777777777777777778e+00;
 
 const B1: f64 = 5.42937341165687622380535766363e-2;
 const B6: f64 = 4.45031289275240888144113950566e0;
@@ -125,34 +109,34 @@ const A129: f64 = -8.87285693353062954433549289258e0;
 const A1210: f64 = 1.23605671757943030647266201528e1;
 const A1211: f64 = 6.43392746015763530355970484046e-1;
 
-const A141: f64 = 5.61675022830479523392909219681e-2;
-const A147: f64 = 2.53500210216624811088794765333e-1;
-const A148: f64 = -2.46239037470802489917441475441e-1;
-const A149: f64 = -1.24191423263816360469010140626e-1;
-const A1410: f64 = 1.5329179827876569731206322685e-1;
-const A1411: f64 = 8.20105229563468988491666602057e-3;
-const A1412: f64 = 7.56789766054569976138603589584e-3;
-const A1413: f64 = -8.298e-3;
-const A151: f64 = 3.18346481635021405060768473261e-2;
-const A156: f64 = 2.83009096723667755288322961402e-2;
-const A157: f64 = 5.35419883074385676223797384372e-2;
-const A158: f64 = -5.49237485713909884646569340306e-2;
-const A1511: f64 = -1.08347328697249322858509316994e-4;
-const A1512: f64 = 3.82571090835658412954920192323e-4;
-const A1513: f64 = -3.40465008687404560802977114492e-4;
-const A1514: f64 = 1.41312443674632500278074618366e-1;
-const A161: f64 = -4.28896301583791923408573538692e-1;
-const A166: f64 = -4.69762141536116384314449447206e0;
-const A167: f64 = 7.68342119606259904184240953878e0;
-const A168: f64 = 4.06898981839711007970213554331e0;
-const A169: f64 = 3.56727187455281109270669543021e-1;
-const A1613: f64 = -1.39902416515901462129418009734e-3;
-const A1614: f64 = 2.9475147891527723389556272149e0;
-const A1615: f64 = -9.15095847217987001081870187138e0;
+pub(super) const A141: f64 = 5.61675022830479523392909219681e-2;
+pub(super) const A147: f64 = 2.53500210216624811088794765333e-1;
+pub(super) const A148: f64 = -2.46239037470802489917441475441e-1;
+pub(super) const A149: f64 = -1.24191423263816360469010140626e-1;
+pub(super) const A1410: f64 = 1.5329179827876569731206322685e-1;
+pub(super) const A1411: f64 = 8.20105229563468988491666602057e-3;
+pub(super) const A1412: f64 = 7.56789766054569976138603589584e-3;
+pub(super) const A1413: f64 = -8.298e-3;
+pub(super) const A151: f64 = 3.18346481635021405060768473261e-2;
+pub(super) const A156: f64 = 2.83009096723667755288322961402e-2;
+pub(super) const A157: f64 = 5.35419883074385676223797384372e-2;
+pub(super) const A158: f64 = -5.49237485713909884646569340306e-2;
+pub(super) const A1511: f64 = -1.08347328697249322858509316994e-4;
+pub(super) const A1512: f64 = 3.82571090835658412954920192323e-4;
+pub(super) const A1513: f64 = -3.40465008687404560802977114492e-4;
+pub(super) const A1514: f64 = 1.41312443674632500278074618366e-1;
+pub(super) const A161: f64 = -4.28896301583791923408573538692e-1;
+pub(super) const A166: f64 = -4.69762141536116384314449447206e0;
+pub(super) const A167: f64 = 7.68342119606259904184240953878e0;
+pub(super) const A168: f64 = 4.06898981839711007970213554331e0;
+pub(super) const A169: f64 = 3.56727187455281109270669543021e-1;
+pub(super) const A1613: f64 = -1.39902416515901462129418009734e-3;
+pub(super) const A1614: f64 = 2.9475147891527723389556272149e0;
+pub(super) const A1615: f64 = -9.15095847217987001081870187138e0;
 
 /// Dense-output weights `d_{m j}` (m = 4..7 gives r5..r8) for the stages
 /// j = 1, 6, 7, .., 16, in that order.
-const D: [[f64; 12]; 4] = [
+pub(super) const D: [[f64; 12]; 4] = [
     [
         -0.84289382761090128651353491142e+01,
         0.56671495351937776962531783590e+00,
@@ -221,6 +205,8 @@ pub(super) struct Dop853 {
     bk: Vec<f64>,
     /// Squared scaled 3rd-order error estimates of the last attempt.
     err3_sq: Vec<f64>,
+    /// The dense-output weights transposed ([`reduced::DT`]), as run-time data.
+    dt: [[f64; 4]; 12],
 }
 
 impl Dop853 {
@@ -230,17 +216,87 @@ impl Dop853 {
             k: std::array::from_fn(|_| z()),
             bk: z(),
             err3_sq: z(),
+            dt: reduced::DT,
         }
     }
 }
 
-/// `ys = y + h * sum_j a_j k_j` over the stage slices given, in the order given.
+/// `ys = y + h * sum_j a_j k_j` over the stage slices given (each of length n), in the
+/// order given. Through a local function so that the compiler knows `ys` overlaps no
+/// input (`&mut` parameter): otherwise it checks that at run time on every stage,
+/// which for the short states here costs about as much as the arithmetic.
 macro_rules! stage {
-    ($ys:ident, $y:ident, $h:ident, $n:ident; $a0:expr => $k0:expr $(, $a:expr => $k:expr)*) => {
-        for i in 0..$n {
-            $ys[i] = $y[i] + $h * ($a0 * $k0[i] $(+ $a * $k[i])*);
+    ($ys:ident, $y:ident, $h:ident, $n:ident; $a0:expr => $k0:ident $(, $a:expr => $k:ident)*) => {{
+        // One parameter per stage: that is what tells the compiler they are separate.
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        fn combine(ys: &mut [f64], y: &[f64], h: f64, $k0: &[f64] $(, $k: &[f64])*) {
+            let n = ys.len();
+            let y = &y[..n];
+            let $k0 = &$k0[..n];
+            $(let $k = &$k[..n];)*
+            for i in 0..n {
+                ys[i] = y[i] + h * ($a0 * $k0[i] $(+ $a * $k[i])*);
+            }
         }
-    };
+        combine(&mut $ys[..$n], $y, $h, $k0 $(, $k)*);
+    }};
+}
+
+/// The 8th-order increment `bk = sum b_j k_j` and the new state `yn = y + h bk` over
+/// the stages `k1, k6 .. k12`. (A function of its own, as `stage!`, so that the
+/// compiler knows that the outputs overlap no input.)
+#[inline(always)]
+fn solution(bk: &mut [f64], yn: &mut [f64], y: &[f64], h: f64, ks: [&[f64]; 8]) {
+    let n = bk.len();
+    let (yn, y) = (&mut yn[..n], &y[..n]);
+    let [k1, k6, k7, k8, k9, k10, k11, k12] = ks;
+    let (k1, k6, k7, k8) = (&k1[..n], &k6[..n], &k7[..n], &k8[..n]);
+    let (k9, k10, k11, k12) = (&k9[..n], &k10[..n], &k11[..n], &k12[..n]);
+    for i in 0..n {
+        bk[i] = B1 * k1[i]
+            + B6 * k6[i]
+            + B7 * k7[i]
+            + B8 * k8[i]
+            + B9 * k9[i]
+            + B10 * k10[i]
+            + B11 * k11[i]
+            + B12 * k12[i];
+        yn[i] = y[i] + h * bk[i];
+    }
+}
+
+/// The squared scaled error estimates of orders 5 (`sq5`) and 3 (`sq3`) of the step
+/// with increment `bk`, new state `yn` from `y`, per-component atol multipliers
+/// `ascale` and tolerances `(atol, rtol)`, over the stages `k1, k6 .. k12`.
+#[inline(always)]
+fn squared_errors(
+    sq5: &mut [f64],
+    sq3: &mut [f64],
+    (bk, yn, y): (&[f64], &[f64], &[f64]),
+    ascale: &[f64],
+    (atol, rtol): (f64, f64),
+    ks: [&[f64]; 8],
+) {
+    let n = sq5.len();
+    let (sq3, bk, yn, y, ascale) = (&mut sq3[..n], &bk[..n], &yn[..n], &y[..n], &ascale[..n]);
+    let [k1, k6, k7, k8, k9, k10, k11, k12] = ks;
+    let (k1, k6, k7, k8) = (&k1[..n], &k6[..n], &k7[..n], &k8[..n]);
+    let (k9, k10, k11, k12) = (&k9[..n], &k10[..n], &k11[..n], &k12[..n]);
+    for i in 0..n {
+        let sk = atol * ascale[i] + rtol * y[i].abs().max(yn[i].abs());
+        let e3 = bk[i] - BHH1 * k1[i] - BHH2 * k9[i] - BHH3 * k12[i];
+        let e5 = ER1 * k1[i]
+            + ER6 * k6[i]
+            + ER7 * k7[i]
+            + ER8 * k8[i]
+            + ER9 * k9[i]
+            + ER10 * k10[i]
+            + ER11 * k11[i]
+            + ER12 * k12[i];
+        sq3[i] = (e3 / sk) * (e3 / sk);
+        sq5[i] = (e5 / sk) * (e5 / sk);
+    }
 }
 
 impl Scheme for Dop853 {
@@ -305,32 +361,11 @@ impl Scheme for Dop853 {
             A128 => k8, A129 => k9, A1210 => k10, A1211 => k11);
         sys.rhs(t + h, ys, k12);
         let (bk, yn, ascale) = (&mut self.bk[..n], &mut c.y_new[..n], &c.atol_scale[..n]);
-        for i in 0..n {
-            bk[i] = B1 * k1[i]
-                + B6 * k6[i]
-                + B7 * k7[i]
-                + B8 * k8[i]
-                + B9 * k9[i]
-                + B10 * k10[i]
-                + B11 * k11[i]
-                + B12 * k12[i];
-            yn[i] = y[i] + h * bk[i];
-        }
         let (sq5, sq3) = (&mut c.err_sq[..n], &mut self.err3_sq[..n]);
-        for i in 0..n {
-            let sk = opts.atol * ascale[i] + opts.rtol * y[i].abs().max(yn[i].abs());
-            let e3 = bk[i] - BHH1 * k1[i] - BHH2 * k9[i] - BHH3 * k12[i];
-            let e5 = ER1 * k1[i]
-                + ER6 * k6[i]
-                + ER7 * k7[i]
-                + ER8 * k8[i]
-                + ER9 * k9[i]
-                + ER10 * k10[i]
-                + ER11 * k11[i]
-                + ER12 * k12[i];
-            sq3[i] = (e3 / sk) * (e3 / sk);
-            sq5[i] = (e5 / sk) * (e5 / sk);
-        }
+        let ks = [k1, k6, k7, k8, k9, k10, k11, k12];
+        solution(bk, yn, y, h, ks);
+        let tol = (opts.atol, opts.rtol);
+        squared_errors(sq5, sq3, (bk, yn, y), ascale, tol, ks);
         let (mut err5, mut err3) = (0.0, 0.0);
         for i in 0..n {
             err5 += sq5[i];
@@ -405,31 +440,21 @@ impl Scheme for Dop853 {
         }
     }
 
-    /// Only the cubic Hermite part (free): reports the extension incomplete.
+    /// The rows of the switching inputs: the cubic Hermite part from the step's ends,
+    /// `r5 .. r8` from the observables chain.
     #[inline(always)]
-    fn build_dense_components(
+    fn switching_rows<S: System>(
         &mut self,
         c: &mut Core,
+        sys: &S,
         t: f64,
-        t_new: f64,
         h: f64,
         y: &[f64],
-        comps: &[usize],
     ) -> bool {
-        let d = &mut c.dense;
-        d.depth = 2;
-        d.t0 = t;
-        d.t1 = t_new;
-        for &i in comps {
-            let ydiff = c.y_new[i] - y[i];
-            let bspl = h * c.k1[i] - ydiff;
-            d.y0[i] = y[i];
-            d.y1[i] = c.y_new[i];
-            d.r2[i] = ydiff;
-            d.r[0][i] = bspl;
-            d.r[1][i] = ydiff - h * c.k_end[i] - bspl;
-        }
-        false
+        // k14 .. k16 serve as scratch: the full extension overwrites them anyway.
+        let [_, _, _, _, k6, k7, k8, k9, k10, k11, k12, _, s15, s16] = &mut self.k;
+        let ks = [&k6[..], k7, k8, k9, k10, k11, k12];
+        reduced::rows_dop853(c, sys, (t, h), y, ks, [s15, s16], &self.dt)
     }
 
     fn dense_is_finite(&self, c: &Core) -> bool {

@@ -191,35 +191,38 @@ impl Scheme for Dopri5 {
         }
     }
 
-    /// The whole extension for the listed components (always complete for 5(4)).
+    /// The rows of the switching inputs: the whole extension, from the stages (the
+    /// formulas of [`Scheme::build_dense`], so the same bits).
     #[inline(always)]
-    fn build_dense_components(
+    fn switching_rows<S: System>(
         &mut self,
         c: &mut Core,
-        t: f64,
-        t_new: f64,
+        _sys: &S,
+        _t: f64,
         h: f64,
         y: &[f64],
-        comps: &[usize],
     ) -> bool {
-        let d = &mut c.dense;
-        d.depth = Self::DEPTH;
-        d.t0 = t;
-        d.t1 = t_new;
-        for &i in comps {
+        let mut finite = true;
+        for (row, &i) in c.rows.iter_mut().zip(&c.inputs) {
             let (k1, k3, k4, k5, k6, k7) = (
                 c.k1[i], self.k3[i], self.k4[i], self.k5[i], self.k6[i], c.k_end[i],
             );
             let ydiff = c.y_new[i] - y[i];
             let bspl = h * k1 - ydiff;
-            d.y0[i] = y[i];
-            d.y1[i] = c.y_new[i];
-            d.r2[i] = ydiff;
-            d.r[0][i] = bspl;
-            d.r[1][i] = ydiff - h * k7 - bspl;
-            d.r[2][i] = h * (D1 * k1 + D3 * k3 + D4 * k4 + D5 * k5 + D6 * k6 + D7 * k7);
+            let r5 = h * (D1 * k1 + D3 * k3 + D4 * k4 + D5 * k5 + D6 * k6 + D7 * k7);
+            *row = [
+                y[i],
+                c.y_new[i],
+                bspl,
+                ydiff - h * k7 - bspl,
+                r5,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            finite &= r5.is_finite();
         }
-        true
+        finite
     }
 }
 

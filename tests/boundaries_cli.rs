@@ -150,3 +150,51 @@ path = "f.parquet"
         }
     }
 }
+
+/// At Omega0 = 2 rad/s (N = 16, dv = 0.01 m/s) the bit sticks first below about
+/// W0 = 50491.5 N and bounces first above it; near it the bit speed dips below zero for
+/// well under a millisecond, so a located frontier needs events that cannot be missed.
+/// `frontier` brackets that W0 to its 5 N tolerance.
+#[test]
+fn frontier_at_low_omega0_brackets_the_stick_dip_edge() {
+    let d = scratch("frontier_omega0_2");
+    let spec = r#"
+name = "frontier-omega0-2"
+[axes]
+w0 = { from = 50000.0, to = 51000.0, steps = 3 }
+omega0 = [2.0]
+modes = [16]
+[simulation]
+horizon = 3.0
+perturbation = { dv = 0.01 }
+[frontier]
+tolerance = 5.0
+[output]
+path = "f.parquet"
+"#;
+    std::fs::write(d.join("f.toml"), spec).unwrap();
+    let o = run_in(&d, &["frontier", "f.toml", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let b = &read(&d.join("f.parquet"))[0];
+    assert_eq!(b.num_rows(), 1);
+    let col = |c: &str| {
+        b.column_by_name(c)
+            .unwrap()
+            .as_primitive::<Float64Type>()
+            .value(0)
+    };
+    let (lo, hi) = (col("w0_low"), col("w0_high"));
+    let ol = b
+        .column_by_name("outcome_low")
+        .unwrap()
+        .as_string::<i32>()
+        .value(0);
+    let oh = b
+        .column_by_name("outcome_high")
+        .unwrap()
+        .as_string::<i32>()
+        .value(0);
+    assert_eq!((ol, oh), ("stick_first", "bounce_first"));
+    assert!(hi - lo <= 5.0 && hi > lo, "[{lo}, {hi}]");
+    assert!(lo <= 50491.5 + 5.0 && hi >= 50491.5 - 5.0, "[{lo}, {hi}]");
+}

@@ -262,3 +262,93 @@ fn negative_numbers_in_scientific_notation_are_values() {
     let err = String::from_utf8(o.stderr).unwrap();
     assert!(err.contains("'--json'") && err.contains("--dv"), "{err}");
 }
+
+/// `drillsweep simulate` as JSON for `args`.
+fn simulate_json(args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["simulate"];
+    all.extend_from_slice(args);
+    all.push("--json");
+    let o = drillsweep(&all);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// At 50490 N and 2 rad/s the bit speed dips to about -8.2e-6 rad/s for 0.29 ms near
+/// t = 1.418 s, inside one step: a stick, located, at every rtol; the bit never bounces
+/// before it.
+#[test]
+fn simulate_finds_a_shallow_stick_dip_at_every_rtol() {
+    for rtol in ["1e-8", "1e-9", "1e-10", "1e-11"] {
+        let j = simulate_json(&[
+            "--w0",
+            "50490",
+            "--omega0",
+            "2",
+            "--modes",
+            "16",
+            "--dv",
+            "0.01",
+            "--horizon",
+            "3",
+            "--rtol",
+            rtol,
+        ]);
+        assert_eq!(j["outcome"], "stick_first", "rtol {rtol}");
+        assert!(j["first_bounce"].is_null(), "rtol {rtol}");
+        let t = j["first_stick"].as_f64().unwrap();
+        assert!((t - 1.418).abs() < 1e-3, "rtol {rtol}: stick at {t}");
+        assert_eq!(j["events"].as_array().unwrap().len(), 1);
+    }
+}
+
+/// A long run with 21 bounce and re-contact events: at rtol 1e-11 the first re-contact
+/// is within 1e-10 s of the rtol-1e-13 reference, and the later events converge too
+/// (each within 1e-8 s at rtol 1e-11, and closer at rtol 1e-12).
+#[test]
+fn simulate_event_times_follow_rtol_over_many_bounces() {
+    let run = |rtol: &str| {
+        let j = simulate_json(&[
+            "--w0",
+            "54715.41035427868",
+            "--omega0",
+            "5.746428258264961",
+            "--modes",
+            "16",
+            "--dv",
+            "0.05",
+            "--dw",
+            "0.03585479822098192",
+            "--horizon",
+            "60",
+            "--rtol",
+            rtol,
+        ]);
+        let ev = j["events"].as_array().unwrap().clone();
+        ev.iter()
+            .map(|e| {
+                (
+                    e["kind"].as_str().unwrap().to_string(),
+                    e["t"].as_f64().unwrap(),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let reference = run("1e-13");
+    assert!(reference.len() >= 21, "{reference:?}");
+    assert_eq!(reference[1].0, "recontact");
+    let err = |ev: &[(String, f64)]| -> Vec<f64> {
+        assert_eq!(ev.len(), reference.len());
+        ev.iter()
+            .zip(&reference)
+            .map(|(a, b)| {
+                assert_eq!(a.0, b.0);
+                (a.1 - b.1).abs()
+            })
+            .collect()
+    };
+    let (e11, e12) = (err(&run("1e-11")), err(&run("1e-12")));
+    assert!(e11[1] <= 1e-10, "first re-contact {:.2e} s off", e11[1]);
+    let worst = |e: &[f64]| e.iter().cloned().fold(0.0, f64::max);
+    assert!(worst(&e11) <= 1e-8, "{e11:?}");
+    assert!(worst(&e12) < worst(&e11) / 3.0, "{e11:?} {e12:?}");
+}

@@ -674,6 +674,7 @@ fn issue3_trajectory_samples_phase_chip_and_bit_speed() {
         .unwrap();
     let work = |r: &SimResult| SimStats {
         rhs_calls: 0,
+        dense_builds: 0,
         ..r.stats
     };
     assert_eq!(
@@ -709,12 +710,30 @@ fn issue3_trajectory_samples_phase_chip_and_bit_speed() {
     ));
 }
 
-/// The lazy continuous extension of dop853 (cleared by the bound of its cubic Hermite
-/// part, see `integrate::dop853::HERMITE_MARGIN`) gives the same events, the same final
-/// state and the same step sequence as building the full extension on every step, on
-/// runs with bounce, re-contact, stick, a grazing edge and none; only the work differs.
+/// Compares two runs event by event: same kinds in the same order, times within `tol`
+/// (s); returns the largest time difference.
+fn same_events(a: &[SimEvent], b: &[SimEvent], tol: f64, label: &str) -> f64 {
+    assert_eq!(
+        a.iter().map(|e| e.kind).collect::<Vec<_>>(),
+        b.iter().map(|e| e.kind).collect::<Vec<_>>(),
+        "{label}"
+    );
+    let mut worst: f64 = 0.0;
+    for (x, y) in a.iter().zip(b) {
+        worst = worst.max((x.t - y.t).abs());
+    }
+    assert!(worst <= tol, "{label}: event times differ by {worst:.2e} s");
+    worst
+}
+
+/// The continuous extension of the switching inputs from the observables chain
+/// (`lazy_dense`, the default) is the full 7th-order extension up to rounding: on runs
+/// with bounce, re-contact, stick, a grazing edge and none, both give the same events in
+/// the same order at times within 1e-10 s (each is located to 1e-12 s on polynomials
+/// that agree to rounding) and the same outcome; the full extension on every step
+/// costs three right-hand sides per step, the chain builds it only at events.
 #[test]
-fn issue3_lazy_dense_output_changes_no_result() {
+fn reduced_dense_output_gives_the_events_of_the_full_extension() {
     let cases = [
         (30e3, 4.0, 16, 0.01, 1e-8),
         (30e3, 4.0, 32, 0.01, 1e-10),
@@ -729,6 +748,7 @@ fn issue3_lazy_dense_output_changes_no_result() {
         (50e3, 20.0, 24, 1.0, 1e-8),
     ];
     let mut saved = 0;
+    let mut worst: f64 = 0.0;
     for (w0, om, n, dv, rtol) in cases {
         let m = model(w0, om, n);
         let mut sim = Simulator::new(n);
@@ -742,34 +762,39 @@ fn issue3_lazy_dense_output_changes_no_result() {
             let r = sim
                 .run(&m, &Perturbation::speeds(dv, 0.0), &o, None)
                 .unwrap();
-            let bits: Vec<u64> = sim.state().iter().map(|v| v.to_bits()).collect();
-            (r, sim.events().to_vec(), bits)
+            (r, sim.events().to_vec())
         };
         let (full, lazy) = (go(false), go(true));
         let label = format!("W0 {w0} Omega0 {om} N {n} dv {dv} rtol {rtol}");
-        assert_eq!(lazy.1, full.1, "{label}");
-        assert_eq!(lazy.2, full.2, "{label}");
+        worst = worst.max(same_events(&lazy.1, &full.1, 1e-10, &label));
+        assert_eq!(
+            (lazy.0.outcome, lazy.0.termination.as_str()),
+            (full.0.outcome, full.0.termination.as_str()),
+            "{label}"
+        );
         let (a, b) = (lazy.0.stats, full.0.stats);
         assert_eq!(
-            (a.accepted, a.rejected, a.events),
-            (b.accepted, b.rejected, b.events)
+            a.dense_builds, a.events,
+            "{label}: full builds only at events"
         );
-        assert_eq!(
-            (lazy.0.outcome, lazy.0.termination),
-            (full.0.outcome, full.0.termination)
-        );
-        assert!(a.rhs_calls <= b.rhs_calls, "{label}");
+        assert_eq!(b.dense_builds, b.accepted, "{label}");
+        assert!(a.rhs_calls < b.rhs_calls, "{label}");
         saved += b.rhs_calls - a.rhs_calls;
     }
-    assert!(saved > 0, "the lazy extension saved no work");
+    println!("largest event-time difference {worst:.2e} s, {saved} right-hand sides saved");
 }
 
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
-    /// The lazy continuous extension of dop853 changes no result on random points
-    /// either (events, final state and step sequence; see the test above).
+    /// The chain's extension gives the events of the full extension on random points
+    /// too (see the test above): the same sequence, the first event within 1e-11 s, and
+    /// later times that differ by far less than the integration error. The two runs
+    /// start to differ at the first event (each time is the end of a bracket of width
+    /// 1e-12 s on polynomials equal to rounding), and the dynamics amplify that along the
+    /// run like any perturbation, so the bound for the whole run is 5 % of the error
+    /// against rtol 1e-13, plus 1e-10 s.
     #[test]
-    fn issue3_lazy_dense_output_is_exact_on_random_points(
+    fn reduced_dense_output_gives_the_events_of_the_full_extension_on_random_points(
         w0 in 8e3f64..80e3,
         omega0 in 2.0f64..40.0,
         n in 4usize..24,
@@ -778,18 +803,29 @@ proptest::proptest! {
     ) {
         let m = model(w0, omega0, n);
         let mut sim = Simulator::new(n);
-        let mut go = |lazy_dense: bool| {
+        let mut go = |lazy_dense: bool, rtol: f64| {
             let o = SimOptions {
                 horizon: 5.0,
-                rtol: 10f64.powi(-rtol_exp),
+                rtol,
                 lazy_dense,
                 ..SimOptions::default()
             };
             let r = sim.run(&m, &Perturbation::speeds(dv, 0.0), &o, None).unwrap();
-            let bits: Vec<u64> = sim.state().iter().map(|v| v.to_bits()).collect();
-            (r.outcome, r.termination, r.stats.accepted, r.stats.rejected, sim.events().to_vec(), bits)
+            (r.outcome, r.termination.as_str(), sim.events().to_vec())
         };
-        let (full, lazy) = (go(false), go(true));
-        proptest::prop_assert_eq!(lazy, full);
+        let rtol = 10f64.powi(-rtol_exp);
+        let (full, lazy) = (go(false, rtol), go(true, rtol));
+        proptest::prop_assert_eq!((lazy.0, lazy.1), (full.0, full.1));
+        let label = format!("{w0} {omega0} {n} {dv} {rtol_exp}");
+        let reference = go(true, 1e-13).2;
+        let error = if reference.len() == full.2.len() {
+            full.2.iter().zip(&reference).map(|(a, b)| (a.t - b.t).abs()).fold(0.0, f64::max)
+        } else {
+            f64::INFINITY
+        };
+        same_events(&lazy.2, &full.2, 0.05 * error + 1e-10, &label);
+        if let (Some(a), Some(b)) = (lazy.2.first(), full.2.first()) {
+            proptest::prop_assert!((a.t - b.t).abs() <= 1e-11, "{}: first event", label);
+        }
     }
 }

@@ -1,8 +1,17 @@
-//! Bit-for-bit regression of the simulator (issue 3, speed work): every event time, the
-//! final state, the phase and the work counters of a set of runs must stay exactly as
-//! recorded before the exact optimisations (event-probe skipping, AVX2 dispatch). Any
-//! change of rounding anywhere in the stepper or the right-hand side shows up here.
+//! Bit-for-bit regression of the simulator: every event time, the final state, the phase
+//! and the work counters of a set of runs must stay exactly as recorded. Any change of
+//! rounding anywhere in the stepper, the right-hand side or the event location shows up
+//! here, and the AVX2 copies must give the same bits as the baseline code.
 //! `SIMULATE_BITS_PRINT=1` prints the fingerprints instead of checking them.
+//!
+//! Recorded again when events became exact zeros of the step polynomials and the
+//! cutting field smooth (unclipped chip): the runs with events changed (their event
+//! times moved by up to a few 1e-8 s at rtol 1e-8, toward the rtol-1e-13 reference for
+//! the post-bounce events), and three event-free dop853 runs changed only in
+//! `rhs_calls` (the old lazy dense output built the full extension on steps near a
+//! surface; the step sequences are the same). Every other run kept its bits: the
+//! exact optimisations of the stepper and the right-hand side made with it changed no
+//! result.
 
 use drillsweep_model::integrate::{set_wide_vectors, Method};
 use drillsweep_model::simulate::*;
@@ -61,14 +70,13 @@ fn fingerprint(
 /// (W0 N, Omega0 rad/s, N, horizon s, rtol, dv m/s, fingerprint, number of events).
 type Case = (f64, f64, usize, f64, f64, f64, u64, usize);
 
-/// Dormand-Prince 5(4), recorded before the exact optimisations of issue 3 (event-probe
-/// skipping, AVX2 dispatch) and unchanged by the move to a shared step loop.
+/// Dormand-Prince 5(4).
 #[rustfmt::skip]
 const DOPRI5: &[Case] = &[
-    (30e3, 4.0, 16, 100.0, 1e-8, 0.01, 0x2d03139760dfb24d, 3),
-    (30e3, 4.0, 16, 100.0, 1e-10, 0.01, 0x3792047f37757ade, 3),
-    (30e3, 4.0, 4, 100.0, 1e-8, 0.01, 0xe17f516e30960c8d, 3),
-    (30e3, 4.0, 32, 100.0, 1e-8, 0.01, 0x49fb5a65acf5f7e8, 3),
+    (30e3, 4.0, 16, 100.0, 1e-8, 0.01, 0xf58618d30bb60da1, 3),
+    (30e3, 4.0, 16, 100.0, 1e-10, 0.01, 0x078a0188e7e5f12f, 3),
+    (30e3, 4.0, 4, 100.0, 1e-8, 0.01, 0x09e7a67d6d9a7c12, 3),
+    (30e3, 4.0, 32, 100.0, 1e-8, 0.01, 0x12337543dcc9c870, 3),
     (20e3, 31.416, 16, 100.0, 1e-8, 0.01, 0x79d55c8a6898ec1d, 0),
     (20e3, 31.416, 4, 100.0, 1e-8, 0.01, 0x882c6b3da189a283, 0),
     (20e3, 31.416, 32, 10.0, 1e-8, 0.01, 0x9377f88140efed9f, 0),
@@ -78,29 +86,28 @@ const DOPRI5: &[Case] = &[
     (10e3, 31.416, 16, 100.0, 1e-8, 0.01, 0x877ef190c2dca912, 0),
     (30e3, 15.708, 16, 100.0, 1e-8, 0.01, 0xd832aa04a8284589, 0),
     (20e3, 31.416, 16, 100.0, 1e-8, 0.3, 0x291464ea153e7856, 0),
-    (30e3, 9.425, 16, 100.0, 1e-8, 0.3, 0x5359f2058435be87, 1),
+    (30e3, 9.425, 16, 100.0, 1e-8, 0.3, 0xdbd89a694a7762f3, 1),
     (20e3, 31.416, 8, 100.0, 1e-8, 0.3, 0x89ec1ab5c093e00d, 0),
 ];
 
-/// Dormand-Prince 8(5,3), recorded when it was added (issue 3, speed): guards its
-/// results against any change of rounding in later refactors.
+/// Dormand-Prince 8(5,3).
 #[rustfmt::skip]
 const DOP853: &[Case] = &[
-    (30000.0, 4.0, 16, 100.0, 1e-8, 0.01, 0x35cf59393f281582, 3),
-    (30000.0, 4.0, 16, 100.0, 1e-10, 0.01, 0xe1ed0c3950fe2cfd, 3),
-    (30000.0, 4.0, 4, 100.0, 1e-8, 0.01, 0x82f9e8f46f4a3857, 3),
-    (30000.0, 4.0, 32, 100.0, 1e-8, 0.01, 0xe0f3c64b712f9967, 3),
+    (30000.0, 4.0, 16, 100.0, 1e-8, 0.01, 0xbe3131273228fa9e, 3),
+    (30000.0, 4.0, 16, 100.0, 1e-10, 0.01, 0xfe7c4ae8670fa320, 3),
+    (30000.0, 4.0, 4, 100.0, 1e-8, 0.01, 0x56e33aca970a3fd9, 3),
+    (30000.0, 4.0, 32, 100.0, 1e-8, 0.01, 0x62b78d76c0e01ae0, 3),
     (20000.0, 31.416, 16, 100.0, 1e-8, 0.01, 0xfdb0be4b7619918a, 0),
     (20000.0, 31.416, 4, 100.0, 1e-8, 0.01, 0x6f13e7e2f08ce063, 0),
     (20000.0, 31.416, 32, 10.0, 1e-8, 0.01, 0x93d95c1786c0c191, 0),
-    (20000.0, 9.425, 8, 20.0, 1e-8, 0.01, 0x20bdf717a405a0d5, 0),
+    (20000.0, 9.425, 8, 20.0, 1e-8, 0.01, 0xc9ca30edc9f5db3b, 0),
     (40000.0, 9.425, 16, 100.0, 1e-8, 0.01, 0x2031c25d4e1aa495, 0),
     (40000.0, 31.416, 16, 100.0, 1e-8, 0.01, 0x263c60e2f0424efb, 0),
     (10000.0, 31.416, 16, 100.0, 1e-8, 0.01, 0xf690b72d423cee1d, 0),
     (30000.0, 15.708, 16, 100.0, 1e-8, 0.01, 0xe634c09445da6b64, 0),
-    (20000.0, 31.416, 16, 100.0, 1e-8, 0.3, 0xf72104a740ae0040, 0),
-    (30000.0, 9.425, 16, 100.0, 1e-8, 0.3, 0x7ab0b5948864af6a, 1),
-    (20000.0, 31.416, 8, 100.0, 1e-8, 0.3, 0xb910aee1e5d950f7, 0),
+    (20000.0, 31.416, 16, 100.0, 1e-8, 0.3, 0x2941fabd61ee7804, 0),
+    (30000.0, 9.425, 16, 100.0, 1e-8, 0.3, 0xf750f8733f1e0de7, 1),
+    (20000.0, 31.416, 8, 100.0, 1e-8, 0.3, 0xf96a7129e76bb08c, 0),
 ];
 
 #[test]

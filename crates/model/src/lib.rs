@@ -14,8 +14,10 @@
 //! - [`criticality`]: the first Lyapunov coefficient at a Hopf point of the Galerkin ODE,
 //!   the verdict (super-, subcritical, degenerate) and the amplitude law of the cycle;
 //! - [`integrate`] and [`events`]: adaptive Dormand-Prince 8(5,3) and 5(4) integrators
-//!   with dense output and event location.
+//!   with dense output and events found exactly on it ([`bernstein`]: the certified root
+//!   isolation).
 
+pub mod bernstein;
 pub mod boundary;
 pub mod charmat;
 pub mod count;

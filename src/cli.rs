@@ -210,7 +210,7 @@ pub struct StabilityArgs {
     /// How the roots are found: galerkin (the Galerkin eigenvalues, verified on det
     /// Delta and certified by the exact count) or exact (det Delta alone, independent
     /// of --modes).
-    #[arg(long, default_value = "galerkin", value_name = "METHOD")]
+    #[arg(long, default_value = StabilityOptions::default().method.as_str(), value_name = "METHOD")]
     pub method: StabilityMethod,
     /// Print one JSON object instead of a table.
     #[arg(long)]
@@ -256,7 +256,7 @@ pub struct SimulateArgs {
     pub rtol: f64,
     /// The Runge-Kutta pair: dop853 (Dormand-Prince 8(5,3), 7th-order dense output) or
     /// dopri5 (5(4), 4th-order dense output).
-    #[arg(long, default_value = "dop853", value_name = "METHOD")]
+    #[arg(long, default_value = SimOptions::default().method.as_str(), value_name = "METHOD")]
     pub method: Method,
     /// Print one JSON object instead of a table.
     #[arg(long)]

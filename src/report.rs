@@ -172,8 +172,16 @@ impl StabilityReport {
         }
     }
 
-    /// The readable table of `drillsweep stability`.
+    /// The readable table of `drillsweep stability`: the point, the verdict, the count,
+    /// then one line per root.
     pub fn table(&self) -> String {
+        let mut o = self.summary();
+        self.roots_table(&mut o);
+        o
+    }
+
+    /// The lines above the roots: point, steady state, verdict, counts.
+    fn summary(&self) -> String {
         let mut o = String::new();
         let p = &self.params;
         let _ = writeln!(
@@ -233,6 +241,11 @@ impl StabilityReport {
             "; exact count: {} evaluations of det Delta\n",
             self.work.count.evaluations
         );
+        o
+    }
+
+    /// One line per root, under a header.
+    fn roots_table(&self, o: &mut String) {
         let _ = writeln!(
             o,
             "{:>14} {:>14}  {:<9} {:>9}  {:<10} {:>14} {:>14}",
@@ -263,7 +276,6 @@ impl StabilityReport {
                 g(e.galerkin_im)
             );
         }
-        o
     }
 }
 

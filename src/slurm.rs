@@ -201,36 +201,59 @@ fn header(
     Ok(())
 }
 
-/// The text of both scripts.
-pub fn scripts(j: &Job) -> Result<Scripts> {
-    let n = j.options.shards;
-    let dir = j
-        .output
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| j.workdir.clone());
-    let stem = j
-        .output
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "sweep".into());
-    let name: String = stem
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "._-".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    let array_path = dir.join(format!("{stem}.slurm.sh"));
-    let merge_path = dir.join(format!("{stem}.merge.slurm.sh"));
-    let dataset = dataset_dir(&j.output);
-    let merged = j.output.clone();
-    let version = env!("CARGO_PKG_VERSION");
-    let submit = submit_command(&array_path, &merge_path);
+/// Where the scripts, logs and outputs of a job go, and the job's name.
+struct Places {
+    /// The directory of the scripts and logs: that of the output.
+    dir: PathBuf,
+    /// The output's file stem.
+    stem: String,
+    /// The stem with only the characters a job name may carry.
+    name: String,
+    array_path: PathBuf,
+    merge_path: PathBuf,
+    dataset: PathBuf,
+    merged: PathBuf,
+}
 
+impl Places {
+    fn of(j: &Job) -> Places {
+        let dir = j
+            .output
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| j.workdir.clone());
+        let stem = j
+            .output
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "sweep".into());
+        let name = stem
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || "._-".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        Places {
+            array_path: dir.join(format!("{stem}.slurm.sh")),
+            merge_path: dir.join(format!("{stem}.merge.slurm.sh")),
+            dataset: dataset_dir(&j.output),
+            merged: j.output.clone(),
+            dir,
+            stem,
+            name,
+        }
+    }
+}
+
+/// The array job's script: one task per shard, each resuming from its checkpoints.
+fn array_script(j: &Job, p: &Places) -> Result<Vec<String>> {
+    let n = j.options.shards;
+    let version = env!("CARGO_PKG_VERSION");
+    let submit = submit_command(&p.array_path, &p.merge_path);
     let mut a = vec![
         "#!/bin/bash".to_string(),
         format!(
@@ -238,15 +261,15 @@ pub fn scripts(j: &Job) -> Result<Scripts> {
             j.spec.display(),
             j.points
         ),
-        format!("# Written by `drillsweep slurm`; the merge job is {}.", merge_path.display()),
+        format!("# Written by `drillsweep slurm`; the merge job is {}.", p.merge_path.display()),
         format!("# Submit both:  {submit}"),
         "# Rerun one failed shard K alone (it resumes from its checkpoints):".to_string(),
-        format!("#   sbatch --array=K {}", sh_path(&array_path)),
+        format!("#   sbatch --array=K {}", sh_path(&p.array_path)),
     ];
-    let log = dir.join(format!("{stem}.slurm-"));
+    let log = p.dir.join(format!("{}.slurm-", p.stem));
     header(
         j,
-        &format!("drillsweep-{name}"),
+        &format!("drillsweep-{}", p.name),
         Some(n),
         j.options.cpus,
         (&log, "%A_%a.log"),
@@ -261,24 +284,30 @@ pub fn scripts(j: &Job) -> Result<Scripts> {
             sh_path(&j.spec)
         ),
     ]);
+    Ok(a)
+}
 
+/// The merge job's script.
+fn merge_script(j: &Job, p: &Places) -> Result<Vec<String>> {
+    let n = j.options.shards;
+    let version = env!("CARGO_PKG_VERSION");
     let mut m = vec![
         "#!/bin/bash".to_string(),
         format!(
             "# drillsweep {version}: merges the {n} shard(s) in {} into {}.",
-            dataset.display(),
-            merged.display()
+            p.dataset.display(),
+            p.merged.display()
         ),
         format!(
             "# Written by `drillsweep slurm`; submit it after {} with --dependency=afterok:<array job id>.",
-            array_path.display()
+            p.array_path.display()
         ),
     ];
-    let log = dir.join(format!("{stem}.merge-"));
+    let log = p.dir.join(format!("{}.merge-", p.stem));
     // The merge streams on one thread.
     header(
         j,
-        &format!("drillsweep-{name}-merge"),
+        &format!("drillsweep-{}-merge", p.name),
         None,
         1,
         (&log, "%j.log"),
@@ -290,18 +319,26 @@ pub fn scripts(j: &Job) -> Result<Scripts> {
         format!(
             "exec {} merge {} -o {}",
             sh_path(&j.exe),
-            sh_path(&dataset),
-            sh_path(&merged)
+            sh_path(&p.dataset),
+            sh_path(&p.merged)
         ),
     ]);
+    Ok(m)
+}
+
+/// The text of both scripts.
+pub fn scripts(j: &Job) -> Result<Scripts> {
+    let p = Places::of(j);
     let text = |v: Vec<String>| v.join("\n") + "\n";
+    let array = text(array_script(j, &p)?);
+    let merge = text(merge_script(j, &p)?);
     Ok(Scripts {
-        array_path,
-        array: text(a),
-        merge_path,
-        merge: text(m),
-        dataset,
-        merged,
+        array_path: p.array_path,
+        array,
+        merge_path: p.merge_path,
+        merge,
+        dataset: p.dataset,
+        merged: p.merged,
     })
 }
 

@@ -1,4 +1,4 @@
-//! `drillsweep lobes` and `drillsweep frontier` end-to-end (issue 5).
+//! `drillsweep lobes` and `drillsweep frontier` end-to-end.
 
 mod common;
 use arrow_array::cast::AsArray;
@@ -14,8 +14,8 @@ fn read(path: &std::path::Path) -> Vec<arrow_array::RecordBatch> {
 }
 
 #[test]
-fn issue5_lobes_writes_hopf_and_double_hopf_rows() {
-    let d = scratch("issue5_lobes");
+fn lobes_writes_hopf_and_double_hopf_rows() {
+    let d = scratch("lobes");
     let spec = r#"
 name = "lobes-test"
 [lobes]
@@ -72,8 +72,8 @@ path = "lobes.parquet"
 }
 
 #[test]
-fn issue5_frontier_brackets_outcome_changes_to_the_tolerance() {
-    let d = scratch("issue5_frontier");
+fn frontier_brackets_outcome_changes_to_the_tolerance() {
+    let d = scratch("frontier");
     let spec = r#"
 name = "frontier-test"
 [axes]

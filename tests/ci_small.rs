@@ -1,4 +1,4 @@
-//! `sweeps/ci-small.toml` end-to-end through the binary (issue 4): stability and
+//! `sweeps/ci-small.toml` end-to-end through the binary: stability and
 //! simulation columns, invalid points as rows, metadata.
 
 mod common;
@@ -8,8 +8,8 @@ use common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 #[test]
-fn issue4_ci_small_runs_end_to_end() {
-    let d = scratch("issue4_ci_small");
+fn ci_small_spec_runs_end_to_end() {
+    let d = scratch("ci_small");
     let spec = root().join("sweeps/ci-small.toml");
     let o = run_in(
         &d,

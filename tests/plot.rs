@@ -1,4 +1,4 @@
-//! `drillsweep plot` end-to-end (issue 5, "Pictures"): small stability, lobes,
+//! `drillsweep plot` end-to-end: small stability, lobes,
 //! simulation, frontier and convergence files made by the real binary, charted as SVG
 //! and PNG; the files are checked for what a reader sees (title, axis labels, legend,
 //! colours, size), and bad flags exit 2 with one line and no file.
@@ -131,8 +131,8 @@ fn no_tmp_files(d: &Path) {
 }
 
 #[test]
-fn issue5_plot_draws_every_kind_as_svg_and_png() {
-    let d = scratch("issue5_plot");
+fn plot_draws_every_kind_as_svg_and_png() {
+    let d = scratch("plot");
     make(&d, "stab.toml", STABILITY, &["run"]);
     make(&d, "lobes.toml", LOBES, &["lobes"]);
     make(&d, "events.toml", EVENTS, &["run"]);
@@ -344,8 +344,8 @@ fn issue5_plot_draws_every_kind_as_svg_and_png() {
 }
 
 #[test]
-fn issue5_plot_bad_input_is_one_line_exit_2_and_no_file() {
-    let d = scratch("issue5_plot_bad");
+fn plot_bad_input_is_one_line_exit_2_and_no_file() {
+    let d = scratch("plot_bad");
     make(&d, "stab.toml", STABILITY, &["run"]);
     make(&d, "events.toml", EVENTS, &["run"]);
     make(

@@ -1,4 +1,4 @@
-//! The Parquet files are read by pyarrow (and DuckDB) as they are (issue 4).
+//! The Parquet files are read by pyarrow (and DuckDB) as they are.
 //!
 //! Needs `python3` with `pyarrow`. Where they are missing the test says so and passes,
 //! unless `DRILLSWEEP_REQUIRE_PYARROW=1` (set by `.ci/run`, which installs them), so
@@ -9,11 +9,11 @@ use common::*;
 use std::process::Command;
 
 #[test]
-fn issue4_pyarrow_reads_the_sweep_file() {
+fn pyarrow_reads_the_sweep_file() {
     if !python_can_import("pyarrow") {
         return;
     }
-    let d = scratch("issue4_pyarrow");
+    let d = scratch("pyarrow");
     let o = run_in(&d, &["run", "-q", "-o", "map.parquet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let script = root().join("tests/check_parquet.py");

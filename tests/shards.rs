@@ -1,4 +1,4 @@
-//! End-to-end tests of sharded runs (issue 6): `run --shard K/N`, `merge DIR` (byte
+//! End-to-end tests of sharded runs: `run --shard K/N`, `merge DIR` (byte
 //! identity with a single-process run, missing / duplicate / foreign / unreadable
 //! shards), `--resume` of one killed shard, the directory as one dataset (pyarrow,
 //! DuckDB), and the scripts of `drillsweep slurm`.
@@ -78,8 +78,8 @@ fn one_line_error(o: &std::process::Output, code: i32) -> String {
 }
 
 #[test]
-fn issue6_merged_shards_are_byte_identical_to_a_whole_run() {
-    let d = scratch("issue6_identity");
+fn merged_shards_are_byte_identical_to_a_whole_run() {
+    let d = scratch("identity");
     std::fs::write(d.join("s.toml"), GRID).unwrap();
     ok(&run_in(&d, &["run", "s.toml", "-q", "-o", "whole.parquet"]));
     let whole = std::fs::read(d.join("whole.parquet")).unwrap();
@@ -189,8 +189,8 @@ fn issue6_merged_shards_are_byte_identical_to_a_whole_run() {
 }
 
 #[test]
-fn issue6_missing_duplicate_foreign_and_unreadable_shards_are_named() {
-    let d = scratch("issue6_errors");
+fn missing_duplicate_foreign_and_unreadable_shards_are_named() {
+    let d = scratch("errors");
     std::fs::write(d.join("s.toml"), GRID).unwrap();
     std::fs::write(
         d.join("other.toml"),
@@ -339,8 +339,8 @@ fn issue6_missing_duplicate_foreign_and_unreadable_shards_are_named() {
 }
 
 #[test]
-fn issue6_bad_shard_flags_exit_2_and_write_nothing() {
-    let d = scratch("issue6_flags");
+fn bad_shard_flags_exit_2_and_write_nothing() {
+    let d = scratch("flags");
     std::fs::write(d.join("s.toml"), GRID).unwrap();
     for (v, needle) in [
         ("3/3", "K must satisfy 0 <= K < N"),
@@ -360,8 +360,8 @@ fn issue6_bad_shard_flags_exit_2_and_write_nothing() {
 }
 
 #[test]
-fn issue6_killed_shard_resumes_to_the_same_file() {
-    let d = scratch("issue6_resume");
+fn killed_shard_resumes_to_the_same_file() {
+    let d = scratch("shard_resume");
     // 500 points per shard at N = 48 on one thread, 50 chunks: long enough to kill.
     let spec = r#"
 name = "resume"
@@ -447,11 +447,11 @@ row_group = 10
 }
 
 #[test]
-fn issue6_pyarrow_and_duckdb_read_the_shard_directory_as_one_dataset() {
+fn pyarrow_and_duckdb_read_the_shard_directory_as_one_dataset() {
     if !python_can_import("pyarrow.dataset") {
         return;
     }
-    let d = scratch("issue6_dataset");
+    let d = scratch("dataset");
     std::fs::write(d.join("s.toml"), GRID).unwrap();
     for k in 0..3 {
         ok(&run_in(
@@ -479,8 +479,8 @@ fn issue6_pyarrow_and_duckdb_read_the_shard_directory_as_one_dataset() {
 }
 
 #[test]
-fn issue6_slurm_writes_the_scripts_and_the_submit_command() {
-    let d = scratch("issue6_slurm");
+fn slurm_writes_the_scripts_and_the_submit_command() {
+    let d = scratch("slurm");
     std::fs::write(d.join("s.toml"), GRID).unwrap();
     let o = run_in(
         &d,

@@ -25,7 +25,7 @@ const REFERENCE: [&str; 9] = [
 ];
 
 #[test]
-fn issue3_simulate_json_at_the_reference_point() {
+fn simulate_json_at_the_reference_point() {
     // The default method (dop853) and the other one give the reference times.
     for method in [None, Some("dop853"), Some("dopri5")] {
         reference_point_json(method);
@@ -85,8 +85,8 @@ fn reference_point_json(method: Option<&str>) {
 }
 
 #[test]
-fn issue3_simulate_writes_a_trajectory_that_reads_back() {
-    let d = scratch("issue3_trajectory");
+fn simulate_writes_a_trajectory_that_reads_back() {
+    let d = scratch("trajectory");
     let path = d.join("out.parquet");
     let mut args = REFERENCE.to_vec();
     let p = path.to_str().unwrap();
@@ -182,7 +182,7 @@ fn issue3_simulate_writes_a_trajectory_that_reads_back() {
 }
 
 #[test]
-fn issue3_simulate_bad_flags_exit_2_with_one_line() {
+fn simulate_bad_flags_exit_2_with_one_line() {
     let cases: [&[&str]; 9] = [
         &[
             "simulate",

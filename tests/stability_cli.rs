@@ -1,10 +1,10 @@
-//! End-to-end tests of `drillsweep stability` (issue 2).
+//! End-to-end tests of `drillsweep stability`.
 
 mod common;
 use common::*;
 
 #[test]
-fn issue2_stability_json_has_the_contract_fields() {
+fn stability_json_has_the_contract_fields() {
     let o = bin()
         .args([
             "stability",
@@ -61,7 +61,7 @@ fn issue2_stability_json_has_the_contract_fields() {
 }
 
 #[test]
-fn issue2_stability_set_overrides_and_table() {
+fn stability_set_overrides_and_table() {
     let o = bin()
         .args([
             "stability",
@@ -89,7 +89,7 @@ fn issue2_stability_set_overrides_and_table() {
 }
 
 #[test]
-fn issue2_bad_input_exits_2_with_one_line() {
+fn stability_bad_input_exits_2_with_one_line() {
     let cases: &[&[&str]] = &[
         &["stability", "--w0", "5000"],
         &["stability", "--set", "nope=1"],
@@ -117,4 +117,55 @@ fn issue2_bad_input_exits_2_with_one_line() {
         e.contains("`w0` = 5000") && e.contains("F_f") && e.contains("7000"),
         "{e}"
     );
+}
+
+#[test]
+fn a_closed_stdout_is_a_success_with_nothing_on_stderr() {
+    // `drillsweep stability ... | head -1` with a reader that is gone before the
+    // report is written: the write fails with EPIPE every time, not by a race.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    for args in [
+        &[
+            "stability",
+            "--w0",
+            "30000",
+            "--omega0",
+            "0.5",
+            "--modes",
+            "4",
+        ][..],
+        &[
+            "stability",
+            "--w0",
+            "30000",
+            "--omega0",
+            "0.5",
+            "--modes",
+            "4",
+            "--json",
+        ],
+    ] {
+        let o = bin()
+            .args(args)
+            .stdout(writer.try_clone().unwrap())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert!(o.stderr.is_empty(), "{args:?}: {}", stderr(&o));
+    }
+    // And through a real shell pipe: the first line arrives, drillsweep succeeds.
+    let bin = env!("CARGO_BIN_EXE_drillsweep");
+    let o = std::process::Command::new("bash")
+        .args([
+            "-c",
+            &format!(
+                "set -o pipefail; '{bin}' stability --w0 30000 --omega0 0.5 --modes 4 | head -1"
+            ),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).lines().count(), 1, "{}", stdout(&o));
+    assert!(o.stderr.is_empty(), "{}", stderr(&o));
 }

@@ -1,4 +1,4 @@
-//! End-to-end tests of `drillsweep run` (issue 4): the embedded default, thread-count
+//! End-to-end tests of `drillsweep run`: the embedded default, thread-count
 //! independence, invalid points as rows, spec errors, and kill + resume.
 
 mod common;
@@ -44,8 +44,8 @@ row_group = 5
 "#;
 
 #[test]
-fn issue4_run_without_spec_writes_the_embedded_map() {
-    let d = scratch("issue4_default");
+fn run_without_spec_writes_the_embedded_map() {
+    let d = scratch("default");
     let o = run_in(&d, &["run", "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let path = d.join("results/nw2013-lobes.parquet");
@@ -92,8 +92,8 @@ fn issue4_run_without_spec_writes_the_embedded_map() {
 }
 
 #[test]
-fn issue4_same_rows_bit_for_bit_for_1_and_2_threads() {
-    let d = scratch("issue4_threads");
+fn same_rows_bit_for_bit_for_1_and_2_threads() {
+    let d = scratch("threads");
     std::fs::write(d.join("s.toml"), SMALL).unwrap();
     let a = run_in(
         &d,
@@ -133,9 +133,9 @@ fn issue4_same_rows_bit_for_bit_for_1_and_2_threads() {
 }
 
 #[test]
-fn issue4_invalid_points_are_rows_not_aborts() {
+fn invalid_points_are_rows_not_aborts() {
     use arrow_array::cast::AsArray;
-    let d = scratch("issue4_invalid");
+    let d = scratch("invalid");
     std::fs::write(d.join("s.toml"), SMALL).unwrap();
     let o = run_in(&d, &["run", "s.toml", "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -162,8 +162,8 @@ fn issue4_invalid_points_are_rows_not_aborts() {
 }
 
 #[test]
-fn issue4_bad_specs_exit_2_and_write_nothing() {
-    let d = scratch("issue4_badspec");
+fn bad_specs_exit_2_and_write_nothing() {
+    let d = scratch("badspec");
     let cases = [
         (
             "name = \"x\"\n[stability]\ntolerance = 1e-9\nfoo = 1\n",
@@ -198,8 +198,8 @@ fn issue4_bad_specs_exit_2_and_write_nothing() {
 }
 
 #[test]
-fn issue4_killed_run_resumes_to_the_same_file() {
-    let d = scratch("issue4_resume");
+fn killed_run_resumes_to_the_same_file() {
+    let d = scratch("sweep_resume");
     // About 2000 points at N = 64 on one thread, 80 chunks: long enough to kill.
     let spec = r#"
 name = "resume"

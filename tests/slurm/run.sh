@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A real SLURM, not a mock (issue 6): runs sweeps/ci-small.toml as a 2-shard job array
+# A real SLURM, not a mock: runs sweeps/ci-small.toml as a 2-shard job array
 # plus the merge job on a one-node cluster started here, and checks that the merged
 # file is byte-identical to a single-process `drillsweep run`.
 #

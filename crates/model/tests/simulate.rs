@@ -524,7 +524,11 @@ fn issue3_eigenvector_perturbation_scaling_and_direction() {
     let mut sim = Simulator::new(n);
     let dim = m.dim();
     let mut u = vec![0.0; dim];
-    for amp in [1e-4, -3e-2] {
+    // The amplitude is > 0 (Perturbation::validate): a negative one is refused.
+    assert!(sim
+        .initial_state(&m, &Perturbation::Eigenvector { amplitude: -3e-2 }, &mut u)
+        .is_err());
+    for amp in [1e-4, 3e-2] {
         sim.initial_state(&m, &Perturbation::Eigenvector { amplitude: amp }, &mut u)
             .unwrap();
         let dx = u[X];

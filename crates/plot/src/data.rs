@@ -214,6 +214,9 @@ fn read_lobes(
     })
 }
 
+/// Labelled curves, each a list of (Omega0 in rad/s, W0 in kN) points.
+pub(super) type Curves = Vec<(String, Vec<(f64, f64)>)>;
+
 /// The stability map to draw.
 pub(super) struct StabilityChart {
     pub(super) grid: GridMap<f64>,
@@ -227,7 +230,7 @@ pub(super) struct StabilityChart {
 pub(super) struct EventsChart {
     pub(super) grid: GridMap<Event>,
     pub(super) counts: BTreeMap<Event, usize>,
-    pub(super) frontier: Vec<(String, Vec<(f64, f64)>)>,
+    pub(super) frontier: Curves,
     pub(super) frontier_points: usize,
 }
 
@@ -341,6 +344,74 @@ pub(super) fn stability_chart(
     ))
 }
 
+/// The frontier file `p` drawn over a first-event map of N = `n`: its points (the middle
+/// of each W0 bracket, kN) linked into curves by outcome pair, and their number; a note
+/// for the points of another N and for a simulation or base parameters unlike the map's.
+fn frontier_overlay(
+    t: &Table,
+    p: &Path,
+    n: u32,
+    grid: &GridMap<Event>,
+    notes: &mut Vec<String>,
+) -> Result<(Curves, usize)> {
+    let ft = Table::read(p)?;
+    for c in ["omega0", "w0_low", "w0_high", "outcome_low", "outcome_high"] {
+        if !ft.has(c) {
+            return Err(Error::Option {
+                option: PlotOption::Frontier,
+                value: p.display().to_string(),
+                rule: format!("not a `drillsweep frontier` file: no column `{c}`"),
+            });
+        }
+    }
+    let fo = ft.f64s_required("omega0")?;
+    let lo = ft.f64s_required("w0_low")?;
+    let hi = ft.f64s_required("w0_high")?;
+    let ol = ft.strs("outcome_low")?;
+    let oh = ft.strs("outcome_high")?;
+    let fm = ft.modes()?;
+    let pts: Vec<(f64, f64, String)> = (0..fo.len())
+        .filter(|&i| fm[i] == n || fm[i] == 0)
+        .map(|i| {
+            let key = format!(
+                "{} | {}",
+                ol[i].as_deref().unwrap_or("?"),
+                oh[i].as_deref().unwrap_or("?")
+            );
+            (fo[i], (lo[i] + hi[i]) / 2e3, key)
+        })
+        .collect();
+    if pts.len() < fo.len() {
+        notes.push(format!(
+            "--frontier: {} of {} points are for another N",
+            fo.len() - pts.len(),
+            fo.len()
+        ));
+    }
+    let sim_diff = simulation_differences(
+        t.meta("drillsweep.spec").unwrap_or(""),
+        ft.meta("drillsweep.spec").unwrap_or(""),
+    );
+    if !sim_diff.is_empty() {
+        notes.push(format!(
+            "--frontier {} was simulated with another [simulation]: {}",
+            p.display(),
+            sim_diff.join(", ")
+        ));
+    }
+    let diff = param_differences(&t.params(), &ft.params());
+    if !diff.is_empty() {
+        notes.push(format!(
+            "--frontier {} has other base parameters than the map: {}",
+            p.display(),
+            diff.join(", ")
+        ));
+    }
+    let span =
+        (grid.ys.last().copied().unwrap_or(0.0) - grid.ys.first().copied().unwrap_or(0.0)) / 1e3;
+    Ok((link_curves(&pts, (span * 0.1).max(1e-9)), pts.len()))
+}
+
 pub(super) fn events_chart(
     t: &Table,
     a: &PlotOptions,
@@ -367,67 +438,10 @@ pub(super) fn events_chart(
     for e in grid.values.iter().flatten() {
         *counts.entry(*e).or_insert(0) += 1;
     }
-    let (mut frontier, mut frontier_points) = (vec![], 0);
-    if let Some(p) = &a.frontier {
-        let ft = Table::read(p)?;
-        for c in ["omega0", "w0_low", "w0_high", "outcome_low", "outcome_high"] {
-            if !ft.has(c) {
-                return Err(Error::Option {
-                    option: PlotOption::Frontier,
-                    value: p.display().to_string(),
-                    rule: format!("not a `drillsweep frontier` file: no column `{c}`"),
-                });
-            }
-        }
-        let fo = ft.f64s_required("omega0")?;
-        let lo = ft.f64s_required("w0_low")?;
-        let hi = ft.f64s_required("w0_high")?;
-        let ol = ft.strs("outcome_low")?;
-        let oh = ft.strs("outcome_high")?;
-        let fm = ft.modes()?;
-        let pts: Vec<(f64, f64, String)> = (0..fo.len())
-            .filter(|&i| fm[i] == n || fm[i] == 0)
-            .map(|i| {
-                let key = format!(
-                    "{} | {}",
-                    ol[i].as_deref().unwrap_or("?"),
-                    oh[i].as_deref().unwrap_or("?")
-                );
-                (fo[i], (lo[i] + hi[i]) / 2e3, key)
-            })
-            .collect();
-        if pts.len() < fo.len() {
-            notes.push(format!(
-                "--frontier: {} of {} points are for another N",
-                fo.len() - pts.len(),
-                fo.len()
-            ));
-        }
-        let sim_diff = simulation_differences(
-            t.meta("drillsweep.spec").unwrap_or(""),
-            ft.meta("drillsweep.spec").unwrap_or(""),
-        );
-        if !sim_diff.is_empty() {
-            notes.push(format!(
-                "--frontier {} was simulated with another [simulation]: {}",
-                p.display(),
-                sim_diff.join(", ")
-            ));
-        }
-        let diff = param_differences(&t.params(), &ft.params());
-        if !diff.is_empty() {
-            notes.push(format!(
-                "--frontier {} has other base parameters than the map: {}",
-                p.display(),
-                diff.join(", ")
-            ));
-        }
-        frontier_points = pts.len();
-        let span = (grid.ys.last().copied().unwrap_or(0.0)
-            - grid.ys.first().copied().unwrap_or(0.0))
-            / 1e3;
-        frontier = link_curves(&pts, (span * 0.1).max(1e-9));
-    }
+    let (frontier, frontier_points) = match &a.frontier {
+        Some(p) => frontier_overlay(t, p, n, &grid, notes)?,
+        None => (vec![], 0),
+    };
     let title = format!("First event: {}, {nlabel}", t.parameter_set());
     Ok((
         ChartData::Events(EventsChart {

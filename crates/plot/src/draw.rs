@@ -196,6 +196,13 @@ where
     Ok(())
 }
 
+/// A map's chart: Omega0 (rad/s) on x, W0 (kN) on y.
+pub(super) type MapChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
 pub(super) fn draw_stability<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -214,61 +221,8 @@ where
     })?;
     let (xr, yr) = (xe[0]..=xe[xe.len() - 1], ye[0]..=ye[ye.len() - 1]);
     let inside = |p: &(f64, f64)| xr.contains(&p.0) && yr.contains(&p.1);
-    let mut legend = Vec::new();
-    match &c.boundary {
-        Some(b) => {
-            for (_, pts) in &b.curves {
-                // Break the curve where it leaves the map.
-                for run in pts.split(|p| !inside(p)).filter(|r| !r.is_empty()) {
-                    if run.len() == 1 {
-                        chart.draw_series(std::iter::once(Circle::new(
-                            run[0],
-                            2,
-                            BLACK.filled(),
-                        )))?;
-                    } else {
-                        chart.draw_series(LineSeries::new(
-                            run.iter().copied(),
-                            BLACK.stroke_width(2),
-                        ))?;
-                    }
-                }
-            }
-            let dark = RGBColor(40, 40, 40);
-            draw_lobe_lines(&mut chart, &b.lobes, &inside, |destab, bold| {
-                let (c, w) = if bold { (BLACK, 3) } else { (dark, 1) };
-                (c, w, !destab)
-            })?;
-            let dh: Vec<(f64, f64)> = b.double_hopf.iter().copied().filter(inside).collect();
-            chart.draw_series(
-                dh.iter()
-                    .map(|&p| TriangleMarker::new(p, 11, BLACK.filled())),
-            )?;
-            chart.draw_series(
-                dh.iter()
-                    .map(|&p| TriangleMarker::new(p, 7, RGBColor(255, 221, 0).filled())),
-            )?;
-            let n = b
-                .modes
-                .iter()
-                .map(|n| n.to_string())
-                .collect::<Vec<_>>()
-                .join(", ");
-            if b.lobes.is_empty() {
-                legend.push(Legend::Line(BLACK, 2, format!("boundary, det Δ (N = {n})")));
-            } else {
-                legend.push(Legend::Line(BLACK, 3, "boundary, det Δ (exact)".into()));
-                legend.push(Legend::Line(dark, 1, "other Hopf curves".into()));
-                legend.push(Legend::Line(dark, 1, "solid: destabilising".into()));
-                legend.push(Legend::Dashed(dark, "dashed: stabilising".into()));
-            }
-            if !b.double_hopf.is_empty() {
-                legend.push(Legend::Triangle(
-                    RGBColor(255, 221, 0),
-                    "double Hopf".into(),
-                ));
-            }
-        }
+    let mut legend = match &c.boundary {
+        Some(b) => draw_boundary(&mut chart, b, &inside)?,
         None => {
             let kn = |p: (f64, f64)| (p.0, p.1 / 1e3);
             chart.draw_series(
@@ -276,14 +230,90 @@ where
                     .iter()
                     .map(|s| PathElement::new(vec![kn(s[0]), kn(s[1])], BLACK.stroke_width(2))),
             )?;
-            legend.push(Legend::Line(BLACK, 2, "zero contour (grid)".into()));
+            vec![Legend::Line(BLACK, 2, "zero contour (grid)".into())]
         }
-    }
+    };
     if c.missing > 0 {
         legend.push(Legend::Swatch(grey, format!("no verdict ({})", c.missing)));
     }
-    // The colour bar, aligned with the plot area.
-    let (top, bottom) = plot_rows(chart.plotting_area(), &side);
+    let rows = plot_rows(chart.plotting_area(), &side);
+    draw_colour_bar(&side, rows, &c.scale, &legend)
+}
+
+/// Draws a lobes file's boundary on a stability map (curves, lobes, double Hopf points)
+/// and returns its legend entries.
+fn draw_boundary<DB: DrawingBackend>(
+    chart: &mut MapChart<'_, DB>,
+    b: &Boundary,
+    inside: &dyn Fn(&(f64, f64)) -> bool,
+) -> DrawResult<Vec<Legend>>
+where
+    DB::ErrorType: 'static,
+{
+    for (_, pts) in &b.curves {
+        // Break the curve where it leaves the map.
+        for run in pts.split(|p| !inside(p)).filter(|r| !r.is_empty()) {
+            if run.len() == 1 {
+                chart.draw_series(std::iter::once(Circle::new(run[0], 2, BLACK.filled())))?;
+            } else {
+                chart.draw_series(LineSeries::new(run.iter().copied(), BLACK.stroke_width(2)))?;
+            }
+        }
+    }
+    let dark = RGBColor(40, 40, 40);
+    draw_lobe_lines(chart, &b.lobes, inside, |destab, bold| {
+        let (c, w) = if bold { (BLACK, 3) } else { (dark, 1) };
+        (c, w, !destab)
+    })?;
+    let dh: Vec<(f64, f64)> = b
+        .double_hopf
+        .iter()
+        .copied()
+        .filter(|p| inside(p))
+        .collect();
+    chart.draw_series(
+        dh.iter()
+            .map(|&p| TriangleMarker::new(p, 11, BLACK.filled())),
+    )?;
+    chart.draw_series(
+        dh.iter()
+            .map(|&p| TriangleMarker::new(p, 7, RGBColor(255, 221, 0).filled())),
+    )?;
+    let n = b
+        .modes
+        .iter()
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut legend = Vec::new();
+    if b.lobes.is_empty() {
+        legend.push(Legend::Line(BLACK, 2, format!("boundary, det Δ (N = {n})")));
+    } else {
+        legend.push(Legend::Line(BLACK, 3, "boundary, det Δ (exact)".into()));
+        legend.push(Legend::Line(dark, 1, "other Hopf curves".into()));
+        legend.push(Legend::Line(dark, 1, "solid: destabilising".into()));
+        legend.push(Legend::Dashed(dark, "dashed: stabilising".into()));
+    }
+    if !b.double_hopf.is_empty() {
+        legend.push(Legend::Triangle(
+            RGBColor(255, 221, 0),
+            "double Hopf".into(),
+        ));
+    }
+    Ok(legend)
+}
+
+/// The side panel of a stability map: the colour bar, aligned with the plot area's
+/// pixel rows `(top, bottom)`, its ticks and label, then the legend.
+fn draw_colour_bar<DB: DrawingBackend>(
+    side: &DrawingArea<DB, Shift>,
+    (top, bottom): (i32, i32),
+    scale: &Diverging,
+    legend: &[Legend],
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
     let legend_h = 22 * legend.len() as i32 + 10;
     let bar_bottom = (bottom - legend_h - 40).max(top + 80);
     let (bx0, bx1) = (12, 34);
@@ -300,8 +330,8 @@ where
         BLACK.stroke_width(1),
     ))?;
     let label = font(12).pos(Pos::new(HPos::Left, VPos::Center));
-    for v in c.scale.ticks() {
-        let t = c.scale.normalise(v);
+    for v in scale.ticks() {
+        let t = scale.normalise(v);
         let py = top + ((1.0 - t) / 2.0 * h as f64).round() as i32;
         side.draw(&PathElement::new(
             vec![(bx1, py), (bx1 + 4, py)],
@@ -310,7 +340,7 @@ where
         let s = if v == 0.0 { "0".to_string() } else { short(v) };
         side.draw_text(&s, &label, (bx1 + 7, py))?;
     }
-    let scale = c.scale.scale.as_str();
+    let name = scale.scale.as_str();
     let rot = TextStyle::from(
         (FAMILY, 13.0)
             .into_font()
@@ -319,14 +349,14 @@ where
     .color(&BLACK)
     .pos(Pos::new(HPos::Center, VPos::Center));
     side.draw_text(
-        &format!("spectral abscissa (1/s), {scale}"),
+        &format!("spectral abscissa (1/s), {name}"),
         &rot,
         (bx1 + 88, (top + bar_bottom) / 2),
     )?;
     let small = font(12).pos(Pos::new(HPos::Left, VPos::Center));
     side.draw_text("red: unstable", &small, (bx0, bar_bottom + 14))?;
     side.draw_text("blue: stable", &small, (bx0, bar_bottom + 30))?;
-    draw_legend(&side, bx0, bar_bottom + 56, &legend)?;
+    draw_legend(side, bx0, bar_bottom + 56, legend)?;
     Ok(())
 }
 
@@ -408,15 +438,10 @@ pub(super) const LINES: [RGBColor; 10] = [
 /// The largest number of series named in a legend.
 pub(super) const LEGEND_MAX: usize = 14;
 
-pub(super) fn draw_convergence<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    c: &ConvergenceChart,
-) -> DrawResult
-where
-    DB::ErrorType: 'static,
-{
-    let (main, side) = layout(root, title, 230)?;
+/// The ranges of a convergence plot, N in `n0..=n1` and the error in `e0..=e1` (1/s),
+/// the N^-2 reference included, and the reference's value at `n0`: the geometric mean
+/// of the series' values at the smallest N.
+fn convergence_ranges(c: &ConvergenceChart) -> (f64, f64, f64, f64, f64) {
     let all = c.series.iter().flat_map(|s| s.1.iter());
     let (mut n0, mut n1, mut e0, mut e1) = (f64::INFINITY, 0.0_f64, f64::INFINITY, 0.0_f64);
     for &(n, e) in all {
@@ -425,7 +450,6 @@ where
         e0 = e0.min(e);
         e1 = e1.max(e);
     }
-    // The N^-2 reference through the geometric mean of the values at the smallest N.
     let first: Vec<f64> = c
         .series
         .iter()
@@ -436,6 +460,20 @@ where
     let reference = |n: f64| anchor * (n0 / n).powi(2);
     e0 = e0.min(reference(n1));
     e1 = e1.max(reference(n0));
+    (n0, n1, e0, e1, anchor)
+}
+
+pub(super) fn draw_convergence<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    c: &ConvergenceChart,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let (main, side) = layout(root, title, 230)?;
+    let (n0, n1, e0, e1, anchor) = convergence_ranges(c);
+    let reference = |n: f64| anchor * (n0 / n).powi(2);
     // Linear coordinates on log2 N and log10 value, so that the ticks are exactly the
     // powers of two (N) and of ten (value).
     let (l0, l1) = (n0.log2(), n1.log2());

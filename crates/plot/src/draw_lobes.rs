@@ -4,15 +4,9 @@
 
 use super::*;
 
-pub(super) fn draw_lobes<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    b: &Boundary,
-) -> DrawResult
-where
-    DB::ErrorType: 'static,
-{
-    let (main, side) = layout(root, title, 190)?;
+/// The axis ranges of a lobes chart: every point drawn, padded by 4 % (5 % of the value
+/// when a range is a single value).
+fn lobes_ranges(b: &Boundary) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
     let pts = b
         .curves
         .iter()
@@ -39,11 +33,24 @@ where
         }
     };
     let (px, py) = (pad(x0, x1), pad(y0, y1));
+    (x0 - px..x1 + px, y0 - py..y1 + py)
+}
+
+pub(super) fn draw_lobes<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    b: &Boundary,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let (main, side) = layout(root, title, 190)?;
+    let (xs, ys) = lobes_ranges(b);
     let mut chart = ChartBuilder::on(&main)
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(64)
-        .build_cartesian_2d(x0 - px..x1 + px, y0 - py..y1 + py)?;
+        .build_cartesian_2d(xs, ys)?;
     chart
         .configure_mesh()
         .x_desc("Omega0, top-drive speed (rad/s)")

@@ -109,6 +109,22 @@ impl Spec {
     }
 
     /// The plan of `drillsweep run`: needs `[stability]` and/or `[simulation]`.
+    ///
+    /// ```
+    /// use drillsweep_sweep::spec::Spec;
+    ///
+    /// let spec = "name = \"m\"\n[axes]\nw0 = [2e4, 3e4]\nomega0 = { from = 1.0, to = 40.0, steps = 5 }\n";
+    /// // Without an analysis there is nothing to run, and the error says what to add.
+    /// let e = Spec::parse(spec).unwrap_err();
+    /// assert!(e.to_string().contains("add a [stability], [simulation] or [lobes] table"));
+    /// let plan = Spec::parse(&format!("{spec}[stability]\n"))?.sweep()?;
+    /// assert_eq!(plan.study.grid.len(), 10);
+    /// assert!(plan.analyses.stability().is_some() && plan.analyses.simulation().is_none());
+    /// // Every value is checked against its setting's rule, naming the key.
+    /// let e = Spec::parse(&format!("{spec}[stability]\ntolerance = -1.0\n")).unwrap_err();
+    /// assert!(e.to_string().contains("`stability.tolerance` = -1"), "{e}");
+    /// # Ok::<(), drillsweep_sweep::spec::SpecError>(())
+    /// ```
     pub fn sweep(self) -> std::result::Result<SweepPlan, SpecError> {
         let analyses = Analyses::of(self.stability, self.simulation).ok_or_else(|| {
             SpecError::whole("nothing for `drillsweep run` to compute: add a [stability] and/or a [simulation] table")

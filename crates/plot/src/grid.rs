@@ -132,22 +132,19 @@ pub fn zero_contour(g: &GridMap<f64>) -> Vec<[(f64, f64); 2]> {
                     crossing(a.1, va, b.1, vb).map(|y| (a.0, y))
                 };
             }
-            let found: Vec<(f64, f64)> = hits.iter().flatten().copied().collect();
-            match found.len() {
-                2 => segs.push([found[0], found[1]]),
-                4 => {
-                    let centre = v.iter().sum::<f64>() / 4.0;
-                    let h = |k: usize| hits[k].expect("four hits");
-                    if (centre > 0.0) == (v[0] > 0.0) {
-                        // Corners 0 and 2 connect through the centre: cut off 1 and 3.
-                        segs.push([h(0), h(1)]);
-                        segs.push([h(2), h(3)]);
-                    } else {
-                        segs.push([h(3), h(0)]);
-                        segs.push([h(1), h(2)]);
-                    }
+            if let [Some(h0), Some(h1), Some(h2), Some(h3)] = hits {
+                // A saddle: the value at the centre decides which corners connect.
+                let centre = v.iter().sum::<f64>() / 4.0;
+                if (centre > 0.0) == (v[0] > 0.0) {
+                    // Corners 0 and 2 connect through the centre: cut off 1 and 3.
+                    segs.push([h0, h1]);
+                    segs.push([h2, h3]);
+                } else {
+                    segs.push([h3, h0]);
+                    segs.push([h1, h2]);
                 }
-                _ => {}
+            } else if let [a, b] = hits.iter().flatten().copied().collect::<Vec<_>>()[..] {
+                segs.push([a, b]);
             }
         }
     }
@@ -182,7 +179,9 @@ pub fn link_curves<K: PartialEq + Clone>(
         for (i, p) in col.iter().enumerate() {
             for &c in &open {
                 let (k, pts) = &curves[c];
-                let tail = pts.last().expect("curves are not empty");
+                let Some(tail) = pts.last() else {
+                    continue;
+                };
                 let d = (tail.1 - p.1).abs();
                 if *k == p.2 && d <= max_jump {
                     cand.push((d, i, c));

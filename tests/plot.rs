@@ -283,7 +283,7 @@ fn plot_draws_every_kind_as_svg_and_png() {
     );
     let s = svg(&d.join("conv.svg"));
     for text in [
-        "Convergence in N: plot-conv (MODEL.md defaults), N = 4, 8, 16",
+        "Convergence in N: plot-conv (default parameters), N = 4, 8, 16",
         "N, Galerkin modes (log scale)",
         "∝ N⁻² reference",
         "W0 20 kN, Ω0 4 rad/s",

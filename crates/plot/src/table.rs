@@ -127,8 +127,7 @@ impl Table {
             .map(model_overrides)
             .unwrap_or_default();
         if overrides.is_empty() {
-            // The title's wording is what existing charts carry.
-            format!("{name} (MODEL.md defaults)")
+            format!("{name} (default parameters)")
         } else {
             format!("{name} ({})", overrides.join(", "))
         }

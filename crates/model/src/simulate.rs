@@ -74,7 +74,7 @@ pub enum Perturbation {
     /// `a theta` components is real and positive, and scaled so that
     /// `max(|dx|, a |dtheta|) = amplitude * c0`.
     Eigenvector {
-        /// Amplitude relative to the chip per blade `c0` (-); may be negative.
+        /// Amplitude relative to the chip per blade `c0` (-), > 0.
         amplitude: f64,
     },
 }
@@ -85,7 +85,7 @@ impl Perturbation {
         Perturbation::Offsets { dx: 0.0, dv, dw }
     }
 
-    /// Checks that the perturbation is finite (and nonzero amplitude for an
+    /// Checks that the perturbation is finite (and a positive amplitude for an
     /// eigenvector); the error names the field, the value and the rule.
     pub fn validate(&self) -> Result<(), SimError> {
         let check = |field: &'static str, v: f64| {
@@ -107,11 +107,11 @@ impl Perturbation {
             }
             Perturbation::Eigenvector { amplitude } => {
                 check("eigenvector", amplitude)?;
-                if amplitude == 0.0 {
+                if !(amplitude > 0.0) {
                     return Err(SimError::Perturbation {
                         field: "eigenvector",
                         value: amplitude,
-                        rule: "must be nonzero (use dx = dv = dw = 0 for the unperturbed state)",
+                        rule: "must be > 0 (use dx = dv = dw = 0 for the unperturbed state)",
                     });
                 }
                 Ok(())
@@ -126,7 +126,7 @@ impl Perturbation {
 pub struct SimOptions {
     /// End time of the run (s), > 0; the run starts at t = 0.
     pub horizon: f64,
-    /// Relative tolerance of the integrator (-), in `[1e-14, 0.1]`.
+    /// Relative tolerance of the integrator (-), in `[1e-14, 1e-2]`.
     pub rtol: f64,
     /// Absolute tolerance relative to the state scales of [`state_scales`] (-, a
     /// fraction of the chip per blade `c0`); `None` uses `rtol`.
@@ -179,8 +179,8 @@ impl SimOptions {
         if !(self.horizon.is_finite() && self.horizon > 0.0) {
             return bad("horizon", self.horizon, "must be finite and > 0 (s)");
         }
-        if !(self.rtol.is_finite() && (1e-14..=0.1).contains(&self.rtol)) {
-            return bad("rtol", self.rtol, "must be in [1e-14, 0.1]");
+        if !(self.rtol.is_finite() && (1e-14..=1e-2).contains(&self.rtol)) {
+            return bad("rtol", self.rtol, "must be in [1e-14, 1e-2]");
         }
         if let Some(a) = self.atol {
             if !(a.is_finite() && a > 0.0 && a <= 0.1) {
@@ -967,6 +967,20 @@ mod tests {
         .validate()
         .unwrap_err();
         assert!(e.to_string().contains("`dv` = NaN"), "{e}");
+        for amplitude in [0.0, -1e-4] {
+            let e = Perturbation::Eigenvector { amplitude }
+                .validate()
+                .unwrap_err();
+            assert!(e.to_string().contains("must be > 0"), "{e}");
+        }
+        let loose = SimOptions {
+            rtol: 0.05,
+            ..SimOptions::default()
+        };
+        assert!(matches!(
+            loose.validate(),
+            Err(SimError::Option { field: "rtol", .. })
+        ));
     }
 
     #[test]

@@ -79,7 +79,8 @@ pub struct StabilityOptions {
     /// tau0` of the Galerkin eigenvalue (-, a fraction of the spacing of the delay
     /// equation's root chains). Converging within a quarter of the spacing means Newton
     /// found the candidate's own root, not a neighbour; the spurious surface modes lie
-    /// several spacings from any true root.
+    /// several spacings from any true root. In `(0, 1]`: beyond one spacing Newton may
+    /// land on a neighbouring root of the chain.
     pub verify_radius: f64,
     /// Newton stops when its step is below `newton_tol * max(1, |l|)` (relative, -).
     pub newton_tol: f64,
@@ -110,9 +111,12 @@ impl StabilityOptions {
                 self.tolerance
             ));
         }
-        if !(self.verify_radius.is_finite() && self.verify_radius > 0.0) {
+        if !(self.verify_radius.is_finite()
+            && self.verify_radius > 0.0
+            && self.verify_radius <= 1.0)
+        {
             return Err(format!(
-                "`verify_radius` = {} must be finite and > 0",
+                "`verify_radius` = {} must be in (0, 1]",
                 self.verify_radius
             ));
         }
@@ -718,6 +722,23 @@ mod tests {
             n,
         )
         .unwrap()
+    }
+
+    #[test]
+    fn options_validation_names_field_value_rule() {
+        assert!(StabilityOptions::default().validate().is_ok());
+        for (tolerance, verify_radius, needle) in [
+            (-1.0, 0.25, "`tolerance` = -1 must be finite and >= 0"),
+            (1e-9, 0.0, "`verify_radius` = 0 must be in (0, 1]"),
+            (1e-9, 2.0, "`verify_radius` = 2 must be in (0, 1]"),
+        ] {
+            let o = StabilityOptions {
+                tolerance,
+                verify_radius,
+                ..StabilityOptions::default()
+            };
+            assert_eq!(o.validate().unwrap_err(), needle);
+        }
     }
 
     #[test]

@@ -13,7 +13,6 @@ use crate::params::Params;
 use crate::stability::{RootKind, StabilityOptions, StabilityStatus, Workspace};
 use crate::system::Model;
 use crate::Galerkin;
-use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -308,7 +307,7 @@ pub fn crossings(a: &[BoundaryPoint], b: &[BoundaryPoint]) -> Vec<DoubleHopfGues
 /// bracket, to two distinct frequencies, with relative residuals below `tol`.
 pub fn double_hopf(base: &Params, guess: &DoubleHopfGuess, tol: f64) -> Option<BoundaryPoint> {
     let f_f = base.sigma * base.a * base.l;
-    let eval = |x: &Vector4<f64>| -> Option<Vector4<f64>> {
+    let eval = |x: &[f64; 4]| -> Option<[f64; 4]> {
         let (om0, w0, oa, ob) = (x[0], x[1], x[2], x[3]);
         if !(om0 > 0.0 && w0 > f_f && oa > 0.0 && ob > 0.0) {
             return None;
@@ -325,22 +324,26 @@ pub fn double_hopf(base: &Params, guess: &DoubleHopfGuess, tol: f64) -> Option<B
             f / size.max(1e-300)
         };
         let (fa, fb) = (scaled(oa), scaled(ob));
-        Some(Vector4::new(fa.re, fa.im, fb.re, fb.im))
+        Some([fa.re, fa.im, fb.re, fb.im])
     };
-    let mut x = Vector4::from(guess.x);
+    let mut x = guess.x;
     for it in 1..=60 {
         let f = eval(&x)?;
-        let mut j = Matrix4::zeros();
+        let mut j = [[0.0; 4]; 4];
         for c in 0..4 {
             let h = 1e-7 * x[c].abs().max(1e-3);
             let (mut xp, mut xm) = (x, x);
             xp[c] += h;
             xm[c] -= h;
-            let col = (eval(&xp)? - eval(&xm)?) / (2.0 * h);
-            j.set_column(c, &col);
+            let (fp, fm) = (eval(&xp)?, eval(&xm)?);
+            for r in 0..4 {
+                j[r][c] = (fp[r] - fm[r]) / (2.0 * h);
+            }
         }
-        let dx = j.lu().solve(&(-f))?;
-        x += dx;
+        let dx = solve4(j, f.map(|v| -v))?;
+        for c in 0..4 {
+            x[c] += dx[c];
+        }
         if (0..4).all(|c| dx[c].abs() <= 1e-12 * x[c].abs().max(1.0)) {
             let (om0, w0, oa, ob) = (x[0], x[1], x[2], x[3]);
             let (lo, hi) = guess.omega0_range;
@@ -369,4 +372,57 @@ pub fn double_hopf(base: &Params, guess: &DoubleHopfGuess, tol: f64) -> Option<B
         }
     }
     None
+}
+
+/// Solves `a x = b` (4 x 4, row-major) by Gaussian elimination with partial pivoting;
+/// `None` when a pivot is zero (a singular matrix).
+fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
+    for k in 0..4 {
+        let p = (k..4)
+            .max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))
+            .unwrap_or(k);
+        if a[p][k] == 0.0 {
+            return None;
+        }
+        a.swap(k, p);
+        b.swap(k, p);
+        for i in k + 1..4 {
+            let f = a[i][k] / a[k][k];
+            for c in k..4 {
+                a[i][c] -= f * a[k][c];
+            }
+            b[i] -= f * b[k];
+        }
+    }
+    let mut x = [0.0; 4];
+    for k in (0..4).rev() {
+        let s: f64 = (k + 1..4).map(|c| a[k][c] * x[c]).sum();
+        x[k] = (b[k] - s) / a[k][k];
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solve4_solves_and_refuses_a_singular_matrix() {
+        // A permuted, non-symmetric system with a zero leading entry (pivoting needed).
+        let a = [
+            [0.0, 2.0, -1.0, 3.0],
+            [4.0, 1.0, 0.5, -2.0],
+            [-1.0, 3.0, 2.0, 1.0],
+            [2.0, -1.0, 1.0, 5.0],
+        ];
+        let want = [1.5, -2.0, 0.25, 3.0];
+        let b = a.map(|row| (0..4).map(|c| row[c] * want[c]).sum::<f64>());
+        let x = solve4(a, b).unwrap();
+        for c in 0..4 {
+            assert!((x[c] - want[c]).abs() < 1e-14, "{x:?}");
+        }
+        // The last row twice the second: elimination leaves an exactly zero row.
+        let singular = [a[0], a[1], a[2], a[1].map(|v| 2.0 * v)];
+        assert_eq!(solve4(singular, b), None);
+    }
 }

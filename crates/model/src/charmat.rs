@@ -13,11 +13,13 @@
 //! same roots (its determinant is `det Delta / (M I)`), so the 2 x 2 form is used.
 
 use crate::system::Model;
-use nalgebra::Matrix2;
 use std::f64::consts::PI;
 
-/// Complex double, as used by nalgebra and faer (both re-export `num_complex`).
-pub type C64 = nalgebra::Complex<f64>;
+/// Complex double: faer's `c64`, which is `num_complex::Complex<f64>`.
+pub type C64 = faer::c64;
+
+/// A 2 x 2 complex matrix, row-major: `m[row][col]`.
+pub type Mat2 = [[C64; 2]; 2];
 
 /// The coefficients of `Delta(l)` for one parameter set.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,14 +98,15 @@ impl CharMatrix {
     }
 
     /// `Delta(l)` as a 2 x 2 complex matrix (rows: axial, torsional; columns: X, Theta).
-    pub fn matrix(&self, l: C64) -> Matrix2<C64> {
+    pub fn matrix(&self, l: C64) -> Mat2 {
         let q = self.parts(l);
-        Matrix2::new(
-            q.px + q.e * self.k_cut,
-            -q.e * (self.k_cut * self.lead),
-            q.e * self.k_torque,
-            q.pt - q.e * (self.k_torque * self.lead),
-        )
+        [
+            [q.px + q.e * self.k_cut, -q.e * (self.k_cut * self.lead)],
+            [
+                q.e * self.k_torque,
+                q.pt - q.e * (self.k_torque * self.lead),
+            ],
+        ]
     }
 
     /// `d det Delta(l) / d lead`, where `lead = d0 / (2 pi)` (m/rad) is the only place
@@ -195,12 +198,12 @@ impl CharMatrix {
     /// norm (so that it is well defined whichever entry vanishes).
     pub fn null_vector(&self, l: C64) -> (C64, C64) {
         let m = self.matrix(l);
-        let r0 = m[(0, 0)].norm_sqr() + m[(0, 1)].norm_sqr();
-        let r1 = m[(1, 0)].norm_sqr() + m[(1, 1)].norm_sqr();
+        let r0 = m[0][0].norm_sqr() + m[0][1].norm_sqr();
+        let r1 = m[1][0].norm_sqr() + m[1][1].norm_sqr();
         let (a, b) = if r0 >= r1 {
-            (m[(0, 0)], m[(0, 1)])
+            (m[0][0], m[0][1])
         } else {
-            (m[(1, 0)], m[(1, 1)])
+            (m[1][0], m[1][1])
         };
         // a X + b Theta = 0.
         if a.norm() + b.norm() == 0.0 {
@@ -429,7 +432,8 @@ mod tests {
             C64::new(-10.0, 100.0),
         ] {
             let d1 = c.det(l);
-            let d2 = c.matrix(l).determinant();
+            let m = c.matrix(l);
+            let d2 = m[0][0] * m[1][1] - m[1][0] * m[0][1];
             assert!(
                 (d1 - d2).norm() <= 1e-9 * d1.norm().max(d2.norm()),
                 "{d1} vs {d2}"
@@ -465,8 +469,13 @@ mod tests {
             assert!(r.residual < 1e-13);
             let (x, th) = c.null_vector(r.root);
             let m = c.matrix(r.root);
-            let res = m * nalgebra::Vector2::new(x, th);
-            assert!(res.norm() < 1e-9 * m.norm() * (x.norm() + th.norm()));
+            // |Delta (X, Theta)| and the Frobenius norm of Delta.
+            let res = (0..2)
+                .map(|i| (m[i][0] * x + m[i][1] * th).norm_sqr())
+                .sum::<f64>()
+                .sqrt();
+            let m_norm = m.iter().flatten().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+            assert!(res < 1e-9 * m_norm * (x.norm() + th.norm()));
         }
     }
 }

@@ -503,11 +503,9 @@ mod tests {
         fn centre_manifold_l1(&self) -> f64 {
             let (w, k, h) = (self.s.w, self.k, self.h);
             // Unknowns (z20, z11, z02).
-            let m = nalgebra::Matrix3::new(k, w, 0.0, -2.0 * w, k, 2.0 * w, 0.0, -w, k);
-            let z = m
-                .lu()
-                .solve(&nalgebra::Vector3::new(h[0], h[1], h[2]))
-                .unwrap();
+            let rows = [[k, w, 0.0], [-2.0 * w, k, 2.0 * w], [0.0, -w, k]];
+            let m = Mat::from_fn(3, 3, |i, j| rows[i][j]);
+            let z = m.partial_piv_lu().solve(Col::from_fn(3, |i| h[i]));
             let (z20, z11, z02) = (z[0], z[1], z[2]);
             let [e1, e2] = self.e;
             let mut red = self.s;

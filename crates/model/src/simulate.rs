@@ -41,7 +41,8 @@
 
 use crate::events::Affine;
 use crate::integrate::{
-    self, EventAction, Integrator, Method, Observables, Options, StepView, System, Termination,
+    self, EventAction, Integrator, Method, Observables, Options, SolveRequest, StepView, System,
+    Termination,
 };
 use crate::stability::{StabilityOptions, StabilityStatus, Workspace};
 use crate::system::{Model, Phase, A1, THETA, V, W, X};
@@ -862,27 +863,29 @@ impl Simulator {
                     tr.chip.push(Model::contact(y).max(0.0));
                     tr.bit_speed.push(omega0 + y[W]);
                 };
-                self.integrator.solve(
-                    &mut sys,
-                    0.0,
-                    &mut self.y,
-                    opts.horizon,
-                    &io,
-                    &mut self.raw_events,
-                    opts.sample_dt,
-                    &mut obs,
-                )
+                let req = SolveRequest {
+                    t0: 0.0,
+                    y: &mut self.y,
+                    t_end: opts.horizon,
+                    opts: &io,
+                    events: &mut self.raw_events,
+                    sample_dt: opts.sample_dt,
+                    observer: &mut obs,
+                };
+                self.integrator.solve(&mut sys, req)
             }
-            None => self.integrator.solve(
-                &mut sys,
-                0.0,
-                &mut self.y,
-                opts.horizon,
-                &io,
-                &mut self.raw_events,
-                None,
-                &mut |_, _| {},
-            ),
+            None => {
+                let req = SolveRequest {
+                    t0: 0.0,
+                    y: &mut self.y,
+                    t_end: opts.horizon,
+                    opts: &io,
+                    events: &mut self.raw_events,
+                    sample_dt: None,
+                    observer: &mut |_, _| {},
+                };
+                self.integrator.solve(&mut sys, req)
+            }
         };
         self.phase = phase.get();
         let termination = match outcome.termination {

@@ -123,7 +123,7 @@ fn stage_states([s14, s15, s16]: [&mut [f64]; 3], y: &[f64], h: f64, ks: [&[f64]
 /// core's); `scratch` two state-sized buffers; `dt` is [`DT`] (passed as data so that
 /// the compiler keeps the products plain). A non-finite result is caught by the event
 /// scan (its error bound sums the magnitudes of every row); false only when the system
-/// has no observables (which [`super::solve::reducible`] rules out).
+/// has no observables (which [`super::step_loop::reducible`] rules out).
 #[inline(always)]
 pub(super) fn rows_dop853<S: System>(
     c: &mut Core,

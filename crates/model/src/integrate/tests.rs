@@ -1,6 +1,7 @@
 //! Tests of the step loop, the dense output and the events with both methods.
 
-use super::solve::reducible;
+use super::dense::Dense;
+use super::step_loop::reducible;
 use super::*;
 
 const METHODS: [Method; 2] = [Method::Dopri5, Method::Dop853];
@@ -91,9 +92,17 @@ fn run<S: System>(
 ) -> (Outcome, Vec<Event>, Samples) {
     let mut s = Integrator::new(sys.dim(), sys.n_events());
     let (mut ev, mut smp) = (Vec::new(), Vec::new());
-    let r = s.solve(sys, 0.0, y, t1, o, &mut ev, dt, &mut |t, y| {
-        smp.push((t, y[0]))
-    });
+    let mut observer = |t: f64, y: &[f64]| smp.push((t, y[0]));
+    let req = SolveRequest {
+        t0: 0.0,
+        y,
+        t_end: t1,
+        opts: o,
+        events: &mut ev,
+        sample_dt: dt,
+        observer: &mut observer,
+    };
+    let r = s.solve(sys, req);
     (r, ev, smp)
 }
 
@@ -634,7 +643,16 @@ fn atol_scale_is_per_component() {
         let run = |s: &mut Integrator| {
             let mut y = [1.0, 1e-9];
             let (mut ev, mut obs) = (Vec::new(), |_: f64, _: &[f64]| {});
-            let r = s.solve(&mut sys(), 0.0, &mut y, 1.0, &o, &mut ev, None, &mut obs);
+            let req = SolveRequest {
+                t0: 0.0,
+                y: &mut y,
+                t_end: 1.0,
+                opts: &o,
+                events: &mut ev,
+                sample_dt: None,
+                observer: &mut obs,
+            };
+            let r = s.solve(&mut sys(), req);
             let e1 = ((y[1] - 1e-9 * (-3f64).exp()) / 1e-9).abs();
             (r.stats.accepted, e1)
         };

@@ -1,17 +1,33 @@
 //! The step loop shared by both methods: step control, dense output on demand, the
 //! event scan of every accepted step, the certified restart at events, and sampling.
 
+use super::controller::{hinit, Controller};
 use super::dense::{Dense, Sampler};
 use super::{
-    all_finite, reduced, Event, EventAction, Options, Outcome, Stats, StepView, System, Termination,
+    reduced, Event, EventAction, Options, Outcome, SolveRequest, Stats, StepView, System,
+    Termination,
 };
 use crate::events::{EventLocator, StepRows, MAX_TERMS, ROW};
 
-/// Safety factor of the step-size controller (both methods, as in Hairer's codes).
-const SAFE: f64 = 0.9;
-
 /// Largest number of forward moves of an event time while certifying its restart state.
 const CERTIFY_TRIES: usize = 12;
+
+/// True when every entry is finite. Branch-free, so that it vectorises: `x * 0` is 0
+/// for finite x and NaN for infinite or NaN x, and a NaN survives the sums.
+#[inline(always)]
+pub(in crate::integrate) fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for l in 0..4 {
+            acc[l] += c[l] * 0.0;
+        }
+    }
+    for (l, &x) in chunks.remainder().iter().enumerate() {
+        acc[l] += x * 0.0;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) == 0.0
+}
 
 /// The buffers every method needs, so that stepping never allocates.
 #[derive(Debug, Clone)]
@@ -177,23 +193,65 @@ pub(in crate::integrate) fn reducible<M: Scheme, S: System>(
     true
 }
 
-/// The step loop of every method: step control, then [`scan_step`] and, when events
-/// fire, [`fire_events`]. (One body of some length: it is the whole stepper, inlined into
-/// the AVX2 copy of [`super::Integrator::solve`].)
+/// The receiver of trajectory samples `(t (s), state)`.
+type SampleObserver<'o> = dyn FnMut(f64, &[f64]) + 'o;
+
+/// The caller's buffers and the counters of one run, shared by the parts of the loop.
+struct Run<'r> {
+    /// The current state: the start of the next step.
+    y: &'r mut [f64],
+    opts: &'r Options,
+    events: &'r mut Vec<Event>,
+    sampler: Option<Sampler>,
+    observer: &'r mut SampleObserver<'r>,
+    stats: Stats,
+}
+
+impl Run<'_> {
+    /// The outcome of a run that ends at `t` (s).
+    fn end(&self, t: f64, termination: Termination, loc: &EventLocator) -> Outcome {
+        let mut stats = self.stats;
+        stats.searched_steps = loc.searched();
+        Outcome {
+            t,
+            termination,
+            stats,
+        }
+    }
+}
+
+/// The sampler of a run from `t0` to `t_end` (s) with samples every `dt` (s).
+fn sampler(t0: f64, dt: f64, t_end: f64) -> Sampler {
+    assert!(dt > 0.0 && dt.is_finite(), "sample_dt must be positive");
+    let limit = t_end + 4.0 * f64::EPSILON * t_end.abs().max(1.0);
+    Sampler {
+        t0,
+        dt,
+        k: 0,
+        t_end,
+        limit,
+    }
+}
+
+/// The whole run of every method: the start ([`begin`], the first step), then
+/// [`steps`]. Inlined, with all its parts, into the AVX2 copy of
+/// [`super::Integrator::solve`].
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(in crate::integrate) fn solve_with<M: Scheme, S: System>(
     m: &mut M,
     c: &mut Core,
     sys: &mut S,
-    t0: f64,
-    y: &mut [f64],
-    t_end: f64,
-    opts: &Options,
-    events: &mut Vec<Event>,
-    sample_dt: Option<f64>,
-    observer: &mut dyn FnMut(f64, &[f64]),
+    req: SolveRequest<'_>,
 ) -> Outcome {
+    let SolveRequest {
+        t0,
+        y,
+        t_end,
+        opts,
+        events,
+        sample_dt,
+        observer,
+    } = req;
     assert!(
         y.len() == c.dim && sys.dim() == c.dim,
         "state dimension mismatch"
@@ -208,145 +266,155 @@ pub(in crate::integrate) fn solve_with<M: Scheme, S: System>(
         "need t0 <= t_end"
     );
     events.clear();
-    let mut stats = Stats::default();
-    let out = |t, termination, mut stats: Stats, loc: &EventLocator| {
-        stats.searched_steps = loc.searched();
-        Outcome {
-            t,
-            termination,
-            stats,
-        }
+    let mut run = Run {
+        y,
+        opts,
+        events,
+        sampler: sample_dt.map(|dt| sampler(t0, dt, t_end)),
+        observer,
+        stats: Stats::default(),
     };
-    let mut sampler = sample_dt.map(|dt| {
-        assert!(dt > 0.0 && dt.is_finite(), "sample_dt must be positive");
-        let limit = t_end + 4.0 * f64::EPSILON * t_end.abs().max(1.0);
-        Sampler {
-            t0,
-            dt,
-            k: 0,
-            t_end,
-            limit,
-        }
-    });
+    if let Some(termination) = begin(c, sys, t0, t_end, &mut run) {
+        return run.end(t0, termination, &c.loc);
+    }
+    let reduce = reducible::<M, S>(sys, c, opts);
+    let h_max = opts.h_max.min(t_end - t0);
+    let h = match opts.h0 {
+        Some(h0) => h0.abs().min(h_max),
+        None => hinit::<M, S>(c, sys, t0, run.y, opts, h_max, &mut run.stats),
+    };
+    steps(m, c, sys, &mut run, (t0, t_end, h_max), h, reduce)
+}
+
+/// The start of a run at `t0` (s): the event directions and switching forms, the
+/// sample at t0 and the first stage f(t0, y). Returns the termination when the run
+/// ends at t0 (a non-finite start, or `t_end == t0`).
+#[inline(always)]
+fn begin<S: System>(
+    c: &mut Core,
+    sys: &mut S,
+    t0: f64,
+    t_end: f64,
+    run: &mut Run<'_>,
+) -> Option<Termination> {
     let n_ev = c.loc.len();
     if n_ev > 0 {
         for i in 0..n_ev {
             c.loc.set_direction(i, sys.event_direction(i));
         }
     }
-    c.loc.start(y, |i| sys.switching(i));
+    c.loc.start(run.y, |i| sys.switching(i));
     c.refresh_inputs();
-    if !all_finite(y) {
-        return out(t0, Termination::NonFinite { t: t0 }, stats, &c.loc);
+    if !all_finite(run.y) {
+        return Some(Termination::NonFinite { t: t0 });
     }
-    if let Some(s) = sampler.as_mut() {
-        observer(t0, y);
+    if let Some(s) = run.sampler.as_mut() {
+        (run.observer)(t0, run.y);
         s.k = 1;
     }
-    sys.rhs(t0, y, &mut c.k1);
-    stats.rhs_calls += 1;
+    sys.rhs(t0, run.y, &mut c.k1);
+    run.stats.rhs_calls += 1;
     if !all_finite(&c.k1) {
-        return out(t0, Termination::NonFinite { t: t0 }, stats, &c.loc);
+        return Some(Termination::NonFinite { t: t0 });
     }
     if t_end == t0 {
-        return out(t0, Termination::ReachedEnd, stats, &c.loc);
+        return Some(Termination::ReachedEnd);
     }
-    let mut reduce = reducible::<M, S>(sys, c, opts);
-    let h_max = opts.h_max.min(t_end - t0);
-    let mut h = match opts.h0 {
-        Some(h0) => h0.abs().min(h_max),
-        None => hinit::<M, S>(c, sys, t0, y, opts, h_max, &mut stats),
-    };
+    None
+}
+
+/// The step loop from `t0` to `t_end` (s) with steps up to `h_max` (s), first trying
+/// `h` (s): attempts and step control, then [`accept`] on every accepted step.
+#[inline(always)]
+fn steps<M: Scheme, S: System>(
+    m: &mut M,
+    c: &mut Core,
+    sys: &mut S,
+    run: &mut Run<'_>,
+    (t0, t_end, h_max): (f64, f64, f64),
+    mut h: f64,
+    mut reduce: bool,
+) -> Outcome {
+    let opts = run.opts;
     let mut t = t0;
-    let mut facold: f64 = 1e-4;
-    let mut reject = false;
+    let mut ctl = Controller::new();
     loop {
         if t >= t_end {
-            return out(t, Termination::ReachedEnd, stats, &c.loc);
+            return run.end(t, Termination::ReachedEnd, &c.loc);
         }
-        if stats.accepted + stats.rejected >= opts.max_steps {
-            return out(t, Termination::MaxSteps { t }, stats, &c.loc);
+        if run.stats.accepted + run.stats.rejected >= opts.max_steps {
+            return run.end(t, Termination::MaxSteps { t }, &c.loc);
         }
         // Stretching by up to 1% avoids a sliver of a last step (as dopri5.f does).
         let last = t + 1.01 * h >= t_end;
         let t_new = if last { t_end } else { t + h };
         if !last && (h < opts.h_min * t.abs().max(1.0) || h.is_nan()) {
-            return out(t, Termination::StepTooSmall { t, h }, stats, &c.loc);
+            return run.end(t, Termination::StepTooSmall { t, h }, &c.loc);
         }
         // Use the representable step so that t + h lands exactly on t_new.
         h = t_new - t;
-        let err = m.attempt(c, sys, t, h, y, opts);
-        stats.rhs_calls += M::RHS_PER_ATTEMPT;
+        let err = m.attempt(c, sys, t, h, run.y, opts);
+        run.stats.rhs_calls += M::RHS_PER_ATTEMPT;
         if !err.is_finite() || !all_finite(&c.y_new) {
-            return out(t, Termination::NonFinite { t }, stats, &c.loc);
+            return run.end(t, Termination::NonFinite { t }, &c.loc);
         }
-        let fac11 = err.powf(M::EXPO1);
         if err > 1.0 {
-            stats.rejected += 1;
-            h /= M::FACC1.min(fac11 / SAFE);
-            reject = true;
+            run.stats.rejected += 1;
+            h = ctl.rejected::<M>(h, err);
             continue;
         }
         m.finish_accepted(c, sys, t_new);
-        stats.rhs_calls += M::RHS_PER_ACCEPT;
+        run.stats.rhs_calls += M::RHS_PER_ACCEPT;
         if M::RHS_PER_ACCEPT > 0 && !all_finite(&c.k_end) {
-            return out(t, Termination::NonFinite { t }, stats, &c.loc);
+            return run.end(t, Termination::NonFinite { t }, &c.loc);
         }
-        stats.accepted += 1;
-        let fac = if M::BETA == 0.0 {
-            fac11 / SAFE
-        } else {
-            fac11 / facold.powf(M::BETA) / SAFE
-        };
-        let fac = M::FACC2.max(M::FACC1.min(fac));
-        let mut h_next = (h / fac).min(h_max);
-        facold = err.max(1e-4);
-        if reject {
-            h_next = h_next.min(h);
+        run.stats.accepted += 1;
+        let h_next = ctl.accepted::<M>(h, err, h_max);
+        match accept(m, c, sys, run, (t, t_new, h), &mut reduce) {
+            Ok(Some(t_star)) => {
+                t = t_star;
+                // The dynamics past the event are unknown to the controller; do not grow.
+                h = h_next.min(h);
+            }
+            Ok(None) => {
+                t = t_new;
+                h = h_next;
+            }
+            Err((t_last, termination)) => return run.end(t_last, termination, &c.loc),
         }
-        reject = false;
-
-        let step = (t, t_new, h);
-        let sampling = sampler.is_some();
-        let Some((n_hits, full)) =
-            scan_step(m, c, sys, step, y, (sampling, reduce), opts, &mut stats)
-        else {
-            return out(t, Termination::NonFinite { t }, stats, &c.loc);
-        };
-        if n_hits > 0 {
-            let samples = (sampler.as_mut(), &mut *observer);
-            let fired = fire_events(
-                m,
-                c,
-                sys,
-                step,
-                y,
-                (n_hits, full),
-                samples,
-                events,
-                &mut stats,
-                opts,
-            );
-            let t_star = match fired {
-                Ok(t_star) => t_star,
-                Err((t_last, termination)) => return out(t_last, termination, stats, &c.loc),
-            };
-            t = t_star;
-            reduce = reducible::<M, S>(sys, c, opts);
-            // The dynamics past the event are unknown to the controller; do not grow.
-            h = h_next.min(h);
-            continue;
-        }
-        c.loc.finish_step(t_new);
-        sys.on_step(&view(c, step, t_new, 0, (full, M::DEPTH)));
-        if let Some(s) = sampler.as_mut() {
-            s.emit(t_new, &c.dense, &mut c.y_tmp, observer);
-        }
-        y.copy_from_slice(&c.y_new);
-        std::mem::swap(&mut c.k1, &mut c.k_end);
-        t = t_new;
-        h = h_next;
     }
+}
+
+/// After the accepted step `(t, t_new, h)` (s): its event scan, then either the events
+/// fire ([`fire_events`]; returns the restart time, s, and refreshes `reduce`) or the
+/// run moves to `t_new` (returns `None`). `Err` holds the time and termination that
+/// end the run.
+#[inline(always)]
+fn accept<M: Scheme, S: System>(
+    m: &mut M,
+    c: &mut Core,
+    sys: &mut S,
+    run: &mut Run<'_>,
+    step: (f64, f64, f64),
+    reduce: &mut bool,
+) -> Result<Option<f64>, (f64, Termination)> {
+    let (t, t_new, _) = step;
+    let Some((n_hits, full)) = scan_step(m, c, sys, step, run, *reduce) else {
+        return Err((t, Termination::NonFinite { t }));
+    };
+    if n_hits > 0 {
+        let t_star = fire_events(m, c, sys, step, run, (n_hits, full))?;
+        *reduce = reducible::<M, S>(sys, c, run.opts);
+        return Ok(Some(t_star));
+    }
+    c.loc.finish_step(t_new);
+    sys.on_step(&view(c, step, t_new, 0, (full, M::DEPTH)));
+    if let Some(s) = run.sampler.as_mut() {
+        s.emit(t_new, &c.dense, &mut c.y_tmp, run.observer);
+    }
+    run.y.copy_from_slice(&c.y_new);
+    std::mem::swap(&mut c.k1, &mut c.k_end);
+    Ok(None)
 }
 
 /// The dense output a step needs, and its event scan: in full for samples (or on every
@@ -355,22 +423,19 @@ pub(in crate::integrate) fn solve_with<M: Scheme, S: System>(
 /// how many events fire and whether the full extension was built; `None` when the
 /// step's data were not finite.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn scan_step<M: Scheme, S: System>(
     m: &mut M,
     c: &mut Core,
     sys: &S,
     step: (f64, f64, f64),
-    y: &[f64],
-    (sampling, reduce): (bool, bool),
-    opts: &Options,
-    stats: &mut Stats,
+    run: &mut Run<'_>,
+    reduce: bool,
 ) -> Option<(usize, bool)> {
     let (t, t_new, h) = step;
     let n_ev = c.loc.len();
     let mut full = false;
-    if sampling || (n_ev > 0 && !reduce && M::DENSE_RHS > 0) {
-        if !full_dense(m, c, sys, step, y, stats) {
+    if run.sampler.is_some() || (n_ev > 0 && !reduce && M::DENSE_RHS > 0) {
+        if !full_dense(m, c, sys, step, run.y, &mut run.stats) {
             return None;
         }
         full = true;
@@ -379,7 +444,7 @@ fn scan_step<M: Scheme, S: System>(
         return Some((0, full));
     }
     if reduce || M::DENSE_RHS == 0 {
-        if !m.switching_rows(c, sys, t, h, y) {
+        if !m.switching_rows(c, sys, t, h, run.y) {
             return None;
         }
         if full {
@@ -394,65 +459,58 @@ fn scan_step<M: Scheme, S: System>(
         depth: M::DEPTH,
         rows: &c.rows,
     };
-    let n = c.loc.scan(&rows, opts.event_tol).ok()?;
+    let n = c.loc.scan(&rows, run.opts.event_tol).ok()?;
     Some((n, full))
 }
 
-/// The receiver of trajectory samples `(t (s), state)`.
-type SampleObserver<'o> = dyn FnMut(f64, &[f64]) + 'o;
-
-/// Fires the `n` events the scan found in the accepted step (from initial state `y`):
-/// builds the full extension if it is not there, certifies the event time, shows the
-/// step to the system, emits the samples up to the event, moves `y` to the restart
-/// state, calls `on_event` for each, and restarts the locator with the system's new
-/// forms. Returns the restart time (s), or
-/// the time and termination that end the run (`Stopped`, `NonFinite`).
+/// Fires the `n` events the scan found in the accepted step (from initial state
+/// `run.y`): builds the full extension if it is not there, certifies the event time,
+/// shows the step to the system, emits the samples up to the event, moves `run.y` to
+/// the restart state, calls `on_event` for each, and restarts the locator with the
+/// system's new forms. Returns the restart time (s), or the time and termination that
+/// end the run (`Stopped`, `NonFinite`).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn fire_events<'o, M: Scheme, S: System>(
+fn fire_events<M: Scheme, S: System>(
     m: &mut M,
     c: &mut Core,
     sys: &mut S,
     step: (f64, f64, f64),
-    y: &mut [f64],
+    run: &mut Run<'_>,
     (n, mut full): (usize, bool),
-    (sampler, observer): (Option<&mut Sampler>, &mut SampleObserver<'o>),
-    events: &mut Vec<Event>,
-    stats: &mut Stats,
-    opts: &Options,
 ) -> Result<f64, (f64, Termination)> {
     let (t, t_new, _) = step;
     if !full {
         // y still holds the step's initial state here.
-        if !full_dense(m, c, sys, step, y, stats) {
+        if !full_dense(m, c, sys, step, run.y, &mut run.stats) {
             return Err((t, Termination::NonFinite { t }));
         }
         c.dense.install_rows(&c.inputs, &c.rows);
         full = true;
     }
-    let t_star = certified_time(c, n, t_new, opts.event_tol);
+    let t_star = certified_time(c, n, t_new, run.opts.event_tol);
     sys.on_step(&view(c, step, t_star, n, (full, M::DEPTH)));
-    if let Some(s) = sampler {
-        s.emit(t_star, &c.dense, &mut c.y_tmp, observer);
+    if let Some(s) = run.sampler.as_mut() {
+        s.emit(t_star, &c.dense, &mut c.y_tmp, run.observer);
     }
+    let y = &mut *run.y;
     c.dense.eval(t_star, y);
     c.loc.finish_step(t_star);
     for k in 0..n {
         let hit = c.loc.hit(k);
         let action = sys.on_event(hit.index, hit.direction, t_star, y);
-        events.push(Event {
+        run.events.push(Event {
             index: hit.index,
             direction: hit.direction,
             t: t_star,
         });
-        stats.events += 1;
+        run.stats.events += 1;
         if action == EventAction::Stop {
             return Err((t_star, Termination::Stopped));
         }
     }
     // Fresh FSAL stage: on_event may have changed the state or the phase of rhs.
     sys.rhs(t_star, y, &mut c.k1);
-    stats.rhs_calls += 1;
+    run.stats.rhs_calls += 1;
     if !all_finite(y) || !all_finite(&c.k1) {
         return Err((t_star, Termination::NonFinite { t: t_star }));
     }
@@ -527,55 +585,4 @@ fn full_dense<M: Scheme, S: System>(
     stats.rhs_calls += M::DENSE_RHS;
     stats.dense_builds += 1;
     m.dense_is_finite(c)
-}
-
-/// Hairer's `hinit`: an explicit Euler step probes the second derivative so that the
-/// first step's local error is about the tolerance. Needs k1 = f(t, y); costs one rhs
-/// call (into `k_end`, free at this point).
-fn hinit<M: Scheme, S: System>(
-    c: &mut Core,
-    sys: &S,
-    t: f64,
-    y: &[f64],
-    opts: &Options,
-    h_max: f64,
-    stats: &mut Stats,
-) -> f64 {
-    let n = c.dim;
-    let inv_n = 1.0 / n.max(1) as f64;
-    let scale = &c.atol_scale;
-    let sk = |i: usize| opts.atol * scale[i] + opts.rtol * y[i].abs();
-    let (mut dnf, mut dny) = (0.0, 0.0);
-    for i in 0..n {
-        dnf += (c.k1[i] / sk(i)).powi(2) * inv_n;
-        dny += (y[i] / sk(i)).powi(2) * inv_n;
-    }
-    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
-        1e-6
-    } else {
-        (dny / dnf).sqrt() * 0.01
-    };
-    h = h.min(h_max);
-    for i in 0..n {
-        c.ys[i] = y[i] + h * c.k1[i];
-    }
-    sys.rhs(t + h, &c.ys, &mut c.k_end);
-    stats.rhs_calls += 1;
-    let mut der2 = 0.0;
-    for i in 0..n {
-        der2 += ((c.k_end[i] - c.k1[i]) / sk(i)).powi(2) * inv_n;
-    }
-    let der12 = (der2.sqrt() / h).max(dnf.sqrt());
-    let h1 = if der12 <= 1e-15 {
-        (h * 1e-3).max(1e-6)
-    } else {
-        (0.01 / der12).powf(1.0 / M::ORDER)
-    };
-    let h = (100.0 * h).min(h1).min(h_max);
-    // A non-finite probe (e.g. rhs undefined past t) must not poison the run.
-    if h.is_finite() && h > 0.0 {
-        h
-    } else {
-        1e-6f64.min(h_max)
-    }
 }

@@ -402,37 +402,9 @@ impl SimTermination {
     }
 }
 
-/// Work counters of one run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct SimStats {
-    /// Accepted steps.
-    pub accepted: u64,
-    /// Rejected steps.
-    pub rejected: u64,
-    /// Right-hand-side evaluations.
-    pub rhs_calls: u64,
-    /// Events located (bounces, re-contacts and stick).
-    pub events: u64,
-    /// Full continuous extensions built (events and trajectory samples; every step with
-    /// `lazy_dense = false`).
-    pub dense_builds: u64,
-    /// Steps on which a switching function came near zero, so that the exact search of
-    /// [`crate::events`] ran (the others were cleared by a cheap bound).
-    pub searched_steps: u64,
-}
-
-impl From<integrate::Stats> for SimStats {
-    fn from(s: integrate::Stats) -> Self {
-        SimStats {
-            accepted: s.accepted,
-            rejected: s.rejected,
-            rhs_calls: s.rhs_calls,
-            events: s.events,
-            dense_builds: s.dense_builds,
-            searched_steps: s.searched_steps,
-        }
-    }
-}
+/// Work counters of one run: the integrator's [`integrate::Stats`] (the name the
+/// simulation's results and reports use).
+pub type SimStats = integrate::Stats;
 
 /// The summary of one run. The events themselves, in order, are in
 /// [`Simulator::events`] until the next run.
@@ -910,7 +882,7 @@ impl Simulator {
             first_bounce,
             first_stick,
             termination,
-            stats: outcome.stats.into(),
+            stats: outcome.stats,
             final_phase: self.phase,
         }
     }

@@ -3,17 +3,19 @@
 
 #[cfg(doc)]
 use super::{EventAction, Integrator, System};
+use serde::{Deserialize, Serialize};
 
-/// Work counters of one run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Work counters of one run. The serialised field names and their order are part of
+/// the simulation results' format ([`crate::simulate::SimResult`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Stats {
     /// Accepted steps (including steps later truncated at an event).
     pub accepted: u64,
     /// Rejected steps.
     pub rejected: u64,
-    /// Calls of [`System::rhs`].
+    /// Calls of [`System::rhs`] (right-hand-side evaluations).
     pub rhs_calls: u64,
-    /// Events fired.
+    /// Events fired (for the drill string: bounces, re-contacts and stick).
     pub events: u64,
     /// Full continuous extensions built (for 8(5,3) three right-hand sides each, counted
     /// in `rhs_calls` too).

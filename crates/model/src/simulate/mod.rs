@@ -1,0 +1,338 @@
+//! Simulation of the switched drill-string system (MODEL.md sections 3, 5, 6): the
+//! Galerkin state of [`crate::system`] integrated by [`crate::integrate::Integrator`], with
+//! the phase switching at located events.
+//!
+//! # Events
+//! Two switching functions are watched on every step, on the dense output:
+//! - contact, `g_c = a1 + x` (m). While cutting, `g_c` falling through 0 is a
+//!   [`EventKind::Bounce`] and the phase becomes [`Phase::Interrupted`]; while
+//!   interrupted, `g_c` rising through 0 is a [`EventKind::Recontact`] and cutting
+//!   resumes. The integrator sees the phase-oriented function `+g_c` (cutting) or
+//!   `-g_c` (interrupted), so that the event is always a falling crossing; `a0` is
+//!   continuous at both switches because `a0 = -x = a1` there, so the state is not
+//!   changed at an event.
+//! - bit speed, `g_s = Omega0 + w` (rad/s), falling through 0: [`EventKind::Stick`].
+//!   The model cannot go past it, so the run ends there with [`SimTermination::Stick`].
+//!
+//! Both are affine in the state, so on every step they are polynomials of the dense
+//! output, and [`crate::events`] finds their zeros exactly (certified root isolation on
+//! the Bernstein form; no sampling): a dip below zero by more than the rounding bound
+//! is an event however short it is, a touch within round-off is none. Inside a phase the
+//! field is that phase's smooth field (the chip is `a1 + x`, unclipped, while cutting),
+//! so the dense output of a step that holds an event has no kink, and event times follow
+//! `rtol`. The 7th-order dense output of dop853 for `x`, `w`, `a1` comes from the
+//! observables chain of [`Model::observables`] on every step (a few dot products of
+//! length N); the full extension (three right-hand sides) only at events and samples.
+//!
+//! # Tolerances
+//! The state mixes metres (`x`, `a1`, `b_k`, around `c0 ~ 1e-3 m`), m/s, radians
+//! (`theta ~ phi_s ~ 1..5 rad`) and rad/s. The error test of component `i` is
+//! `atol * scale_i + rtol * |u_i|` with the scales of [`state_scales`]: `c0` for `x`,
+//! `a1` and every `b_k`; `V0 = c0 / tau0` for `v`; `c0 / a` (the twist that moves the
+//! cutter by one chip at the bit radius) for `theta`; `V0 / a` for `w`. So `atol` is
+//! dimensionless, a fraction of the chip per blade; by default it equals `rtol`.
+//!
+//! # Cost
+//! [`Simulator`] is a per-thread workspace: after [`Simulator::new`], a run without a
+//! trajectory allocates nothing (the event list is reused; its capacity only grows).
+//! The right-hand side is [`Model::rhs`] itself, the same vector field as the steady
+//! state, the Jacobian and the eigenvalues use; its cost is what makes it fast (see
+//! there).
+
+mod options;
+mod result;
+mod switched;
+
+pub use options::{
+    default_h_max_tau0, state_scales, Perturbation, SimError, SimOptions, MAX_SAMPLES,
+};
+pub use result::{
+    state_names, EventKind, Outcome, SimEvent, SimResult, SimStats, SimTermination, Trajectory,
+};
+pub use switched::StepObserver;
+
+use crate::integrate::{self, Integrator, SolveRequest};
+use crate::stability::{StabilityOptions, StabilityStatus, Workspace};
+use crate::system::{Model, Phase, THETA, V, W, X};
+use std::cell::Cell;
+use switched::Switched;
+
+/// A reusable simulation workspace for one N (one per thread). After the first run,
+/// runs without a trajectory allocate nothing.
+pub struct Simulator {
+    modes: usize,
+    integrator: Integrator,
+    y: Vec<f64>,
+    scale: Vec<f64>,
+    raw_events: Vec<integrate::Event>,
+    events: Vec<SimEvent>,
+    stability: Option<Box<Workspace>>,
+    ev_re: Vec<f64>,
+    ev_im: Vec<f64>,
+    phase: Phase,
+}
+
+impl std::fmt::Debug for Simulator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulator")
+            .field("modes", &self.modes)
+            .field("events", &self.events)
+            .field("phase", &self.phase)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Simulator {
+    /// A workspace for `modes` Galerkin modes (state dimension `modes + 4`).
+    ///
+    /// # Panics
+    /// If `modes == 0` (validate it first with [`crate::params::validate_modes`]).
+    pub fn new(modes: usize) -> Self {
+        assert!(modes >= 1, "Simulator needs at least one mode");
+        let dim = modes + 4;
+        Simulator {
+            modes,
+            integrator: Integrator::new(dim, 2),
+            y: vec![0.0; dim],
+            scale: vec![1.0; dim],
+            raw_events: Vec::with_capacity(64),
+            events: Vec::with_capacity(64),
+            stability: None,
+            ev_re: vec![0.0; dim],
+            ev_im: vec![0.0; dim],
+            phase: Phase::Cutting,
+        }
+    }
+
+    /// Number of Galerkin modes N.
+    pub fn modes(&self) -> usize {
+        self.modes
+    }
+
+    /// The events of the last run, in order.
+    pub fn events(&self) -> &[SimEvent] {
+        &self.events
+    }
+
+    /// The state at the end of the last run (SI units, [`state_names`] order); for a
+    /// non-finite failure, the last finite state.
+    pub fn state(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// The initial state of a run from the steady state of `model` with perturbation
+    /// `pert`, written into `u` (length N + 4).
+    pub fn initial_state(
+        &mut self,
+        model: &Model,
+        pert: &Perturbation,
+        u: &mut [f64],
+    ) -> Result<(), SimError> {
+        self.check_modes(model)?;
+        pert.validate()?;
+        model.steady_state_into(u);
+        match *pert {
+            Perturbation::Offsets { dx, dv, dw } => {
+                u[X] += dx;
+                u[V] += dv;
+                u[W] += dw;
+            }
+            Perturbation::Eigenvector { amplitude } => {
+                let ws = self
+                    .stability
+                    .get_or_insert_with(|| Box::new(Workspace::new(model.modes())));
+                let s = ws.analyze(model, &StabilityOptions::default());
+                let root = match (s.status, s.rightmost) {
+                    (StabilityStatus::Converged, Some(r)) => r,
+                    (status, _) => {
+                        return Err(SimError::NoLeadingEigenvector {
+                            status: status.as_str(),
+                        })
+                    }
+                };
+                if !ws.eigenvector(&root, &mut self.ev_re, &mut self.ev_im) {
+                    return Err(SimError::NoLeadingEigenvector {
+                        status: "no_verified_root",
+                    });
+                }
+                let a = model.params.a;
+                // Fix the phase: rotate so that the larger of x and a*theta is real > 0.
+                let zx = (self.ev_re[X], self.ev_im[X]);
+                let zt = (a * self.ev_re[THETA], a * self.ev_im[THETA]);
+                let mag = |z: (f64, f64)| z.0.hypot(z.1);
+                let z = if mag(zx) >= mag(zt) { zx } else { zt };
+                let m = mag(z);
+                if !(m > 0.0 && m.is_finite()) {
+                    return Err(SimError::NoLeadingEigenvector {
+                        status: "no_verified_root",
+                    });
+                }
+                let (cr, ci) = (z.0 / m, -z.1 / m); // conj(z) / |z|
+                let s = amplitude * model.derived.c0 / m;
+                for i in 0..u.len() {
+                    // Re((re + i im) * (cr + i ci)) = re cr - im ci.
+                    u[i] += s * (self.ev_re[i] * cr - self.ev_im[i] * ci);
+                }
+            }
+        }
+        let bit_speed = model.bit_speed(u);
+        if !(bit_speed > 0.0) {
+            return Err(SimError::NoInitialRotation { bit_speed });
+        }
+        Ok(())
+    }
+
+    fn check_modes(&self, model: &Model) -> Result<(), SimError> {
+        if model.modes() != self.modes {
+            return Err(SimError::ModesMismatch {
+                simulator: self.modes,
+                model: model.modes(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Runs `model` from its steady state plus `pert` up to `opts.horizon`. With
+    /// `trajectory`, samples every `opts.sample_dt` (required then) from the dense output
+    /// into it (cleared first). Setup problems are errors; numerical failures are a
+    /// [`Outcome::Failed`] result.
+    pub fn run(
+        &mut self,
+        model: &Model,
+        pert: &Perturbation,
+        opts: &SimOptions,
+        trajectory: Option<&mut Trajectory>,
+    ) -> Result<SimResult, SimError> {
+        opts.validate()?;
+        if trajectory.is_some() && opts.sample_dt.is_none() {
+            return Err(SimError::Option {
+                field: "sample_dt",
+                value: f64::NAN,
+                rule: "must be set when a trajectory is requested",
+            });
+        }
+        let mut y = std::mem::take(&mut self.y);
+        let init = self.initial_state(model, pert, &mut y);
+        self.y = y;
+        init?;
+        Ok(self.integrate(model, opts, trajectory, None))
+    }
+
+    /// As [`Simulator::run`] without a trajectory, calling `on_step` after every accepted
+    /// step with its dense output, forms and sides (for checks of the event location
+    /// against the dense output itself).
+    pub fn run_observed(
+        &mut self,
+        model: &Model,
+        pert: &Perturbation,
+        opts: &SimOptions,
+        on_step: StepObserver<'_>,
+    ) -> Result<SimResult, SimError> {
+        opts.validate()?;
+        let mut y = std::mem::take(&mut self.y);
+        let init = self.initial_state(model, pert, &mut y);
+        self.y = y;
+        init?;
+        Ok(self.integrate(model, opts, None, Some(on_step)))
+    }
+
+    /// Runs from the given initial state `u0` (length N + 4, SI units) instead of a
+    /// perturbation of the steady state; the phase starts as cutting if `a1 + x > 0`,
+    /// else interrupted. Used for checks against independent solutions.
+    pub fn run_from(
+        &mut self,
+        model: &Model,
+        u0: &[f64],
+        opts: &SimOptions,
+        trajectory: Option<&mut Trajectory>,
+    ) -> Result<SimResult, SimError> {
+        opts.validate()?;
+        self.check_modes(model)?;
+        if u0.len() != self.y.len() {
+            return Err(SimError::ModesMismatch {
+                simulator: self.modes,
+                model: u0.len().saturating_sub(4),
+            });
+        }
+        if trajectory.is_some() && opts.sample_dt.is_none() {
+            return Err(SimError::Option {
+                field: "sample_dt",
+                value: f64::NAN,
+                rule: "must be set when a trajectory is requested",
+            });
+        }
+        let bit_speed = model.bit_speed(u0);
+        if !(bit_speed > 0.0) && bit_speed.is_finite() {
+            return Err(SimError::NoInitialRotation { bit_speed });
+        }
+        self.y.copy_from_slice(u0);
+        Ok(self.integrate(model, opts, trajectory, None))
+    }
+
+    fn integrate(
+        &mut self,
+        model: &Model,
+        opts: &SimOptions,
+        trajectory: Option<&mut Trajectory>,
+        on_step: Option<StepObserver<'_>>,
+    ) -> SimResult {
+        state_scales(model, &mut self.scale);
+        self.integrator.set_atol_scale(Some(&self.scale));
+        self.events.clear();
+        let phase = Cell::new(if Model::contact(&self.y) > 0.0 {
+            Phase::Cutting
+        } else {
+            Phase::Interrupted
+        });
+        let io = opts.integrator_options(model);
+        let mut sys = Switched {
+            model,
+            omega0: model.params.omega0,
+            phase: &phase,
+            events: &mut self.events,
+            on_step,
+            wide: crate::integrate::Wide::now(),
+        };
+        let omega0 = model.params.omega0;
+        let outcome = match trajectory {
+            Some(tr) => {
+                tr.reset(self.y.len());
+                let mut obs = |t: f64, y: &[f64]| {
+                    tr.t.push(t);
+                    tr.state.extend_from_slice(y);
+                    tr.phase.push(phase.get());
+                    tr.chip.push(Model::contact(y).max(0.0));
+                    tr.bit_speed.push(omega0 + y[W]);
+                };
+                let req = SolveRequest {
+                    t0: 0.0,
+                    y: &mut self.y,
+                    t_end: opts.horizon,
+                    opts: &io,
+                    events: &mut self.raw_events,
+                    sample_dt: opts.sample_dt,
+                    observer: &mut obs,
+                };
+                self.integrator.solve(&mut sys, req)
+            }
+            None => {
+                let req = SolveRequest {
+                    t0: 0.0,
+                    y: &mut self.y,
+                    t_end: opts.horizon,
+                    opts: &io,
+                    events: &mut self.raw_events,
+                    sample_dt: None,
+                    observer: &mut |_, _| {},
+                };
+                self.integrator.solve(&mut sys, req)
+            }
+        };
+        self.phase = phase.get();
+        let termination = SimTermination::from_integrator(outcome.termination, outcome.t);
+        SimResult::from_events(&self.events, termination, outcome.stats, self.phase)
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,265 @@
+//! The settings of a simulation: [`SimOptions`], the initial [`Perturbation`], the
+//! tolerance scales of the state, and the setup errors ([`SimError`]).
+
+#[cfg(doc)]
+use super::{Outcome, SimTermination};
+use crate::integrate::{Method, Options};
+use crate::system::{Model, THETA, V, W};
+use serde::{Deserialize, Serialize};
+
+/// Largest number of trajectory samples a run may request (`horizon / sample_dt`).
+pub const MAX_SAMPLES: f64 = 1e7;
+
+/// The initial perturbation of the steady cutting state (MODEL.md section 6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Perturbation {
+    /// State offsets added to the steady state.
+    Offsets {
+        /// Axial position offset `dx` (m, positive downward).
+        dx: f64,
+        /// Axial speed offset `dv` (m/s).
+        dv: f64,
+        /// Bit speed offset `dw` (rad/s); must keep `Omega0 + dw > 0`.
+        dw: f64,
+    },
+    /// The real part of the leading eigenvector (the rightmost verified root of the
+    /// stability analysis), with its phase fixed so that the larger of its `x` and
+    /// `a theta` components is real and positive, and scaled so that
+    /// `max(|dx|, a |dtheta|) = amplitude * c0`.
+    Eigenvector {
+        /// Amplitude relative to the chip per blade `c0` (-), > 0.
+        amplitude: f64,
+    },
+}
+
+impl Perturbation {
+    /// Speed offsets only: `dv` (m/s) and `dw` (rad/s), no position jump.
+    pub fn speeds(dv: f64, dw: f64) -> Self {
+        Perturbation::Offsets { dx: 0.0, dv, dw }
+    }
+
+    /// Checks that the perturbation is finite (and a positive amplitude for an
+    /// eigenvector); the error names the field, the value and the rule.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let check = |field: &'static str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(SimError::Perturbation {
+                    field,
+                    value: v,
+                    rule: "must be finite",
+                })
+            }
+        };
+        match *self {
+            Perturbation::Offsets { dx, dv, dw } => {
+                check("dx", dx)?;
+                check("dv", dv)?;
+                check("dw", dw)
+            }
+            Perturbation::Eigenvector { amplitude } => {
+                check("eigenvector", amplitude)?;
+                if !(amplitude > 0.0) {
+                    return Err(SimError::Perturbation {
+                        field: "eigenvector",
+                        value: amplitude,
+                        rule: "must be > 0 (use dx = dv = dw = 0 for the unperturbed state)",
+                    });
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Settings of one simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimOptions {
+    /// End time of the run (s), > 0; the run starts at t = 0.
+    pub horizon: f64,
+    /// Relative tolerance of the integrator (-), in `[1e-14, 1e-2]`.
+    pub rtol: f64,
+    /// Absolute tolerance relative to the state scales of [`state_scales`] (-, a
+    /// fraction of the chip per blade `c0`); `None` uses `rtol`.
+    pub atol: Option<f64>,
+    /// Trajectory sampling interval (s) from the dense output; used when a trajectory
+    /// is requested, and required then.
+    pub sample_dt: Option<f64>,
+    /// Maximum number of attempted (accepted + rejected) steps, >= 1.
+    pub max_steps: u64,
+    /// Width of the final root bracket of an event (s), in `(0, 1e-6]`.
+    pub event_tol: f64,
+    /// Largest step as a fraction of the blade-passing delay `tau0` (-), in `(0, 1]`;
+    /// `None` takes the method's default ([`default_h_max_tau0`]). Events do not need it
+    /// (they are found exactly on every step); it bounds the step by the time scale of
+    /// the regenerative delay. The stability limit of the surface modes is usually
+    /// smaller; it is not at small N and high Omega0.
+    pub h_max_tau0: Option<f64>,
+    /// The Runge-Kutta pair: `dop853` (the default) or `dopri5`.
+    pub method: Method,
+    /// For `dop853`: the 7th-order continuous extension of the switching inputs from the
+    /// observables chain on every step, the full one (three more right-hand sides) only
+    /// at events and samples (the default, `true`); `false` builds the full extension on
+    /// every step and takes the switching inputs from it. The two are the same
+    /// polynomial up to rounding (for checks).
+    pub lazy_dense: bool,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            horizon: 100.0,
+            rtol: 1e-8,
+            atol: None,
+            sample_dt: None,
+            max_steps: 10_000_000,
+            event_tol: 1e-12,
+            h_max_tau0: None,
+            method: Method::default(),
+            lazy_dense: true,
+        }
+    }
+}
+
+impl SimOptions {
+    /// The integrator's settings for a run of `model` (the step cap in s from
+    /// `h_max_tau0` and the model's `tau0`).
+    pub(super) fn integrator_options(&self, model: &Model) -> Options {
+        Options {
+            rtol: self.rtol,
+            atol: self.atol_or_default(),
+            h_max: self
+                .h_max_tau0
+                .unwrap_or_else(|| default_h_max_tau0(self.method))
+                * model.derived.tau0,
+            max_steps: self.max_steps,
+            event_tol: self.event_tol,
+            method: self.method,
+            lazy_dense: self.lazy_dense,
+            ..Options::default()
+        }
+    }
+
+    /// Checks every field; the error names the field, the value and the rule.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |field: &'static str, value: f64, rule: &'static str| {
+            Err(SimError::Option { field, value, rule })
+        };
+        if !(self.horizon.is_finite() && self.horizon > 0.0) {
+            return bad("horizon", self.horizon, "must be finite and > 0 (s)");
+        }
+        if !(self.rtol.is_finite() && (1e-14..=1e-2).contains(&self.rtol)) {
+            return bad("rtol", self.rtol, "must be in [1e-14, 1e-2]");
+        }
+        if let Some(a) = self.atol {
+            if !(a.is_finite() && a > 0.0 && a <= 0.1) {
+                return bad(
+                    "atol",
+                    a,
+                    "must be in (0, 0.1] (relative to the state scales)",
+                );
+            }
+        }
+        if let Some(dt) = self.sample_dt {
+            if !(dt.is_finite() && dt > 0.0) {
+                return bad("sample_dt", dt, "must be finite and > 0 (s)");
+            }
+            if self.horizon / dt > MAX_SAMPLES {
+                return bad(
+                    "sample_dt",
+                    dt,
+                    "gives more than 1e7 samples over the horizon",
+                );
+            }
+        }
+        if self.max_steps == 0 {
+            return bad("max_steps", 0.0, "must be >= 1");
+        }
+        if !(self.event_tol.is_finite() && self.event_tol > 0.0 && self.event_tol <= 1e-6) {
+            return bad("event_tol", self.event_tol, "must be in (0, 1e-6] (s)");
+        }
+        if let Some(f) = self.h_max_tau0 {
+            if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+                return bad("h_max_tau0", f, "must be in (0, 1]");
+            }
+        }
+        Ok(())
+    }
+
+    /// The absolute tolerance actually used (-).
+    pub fn atol_or_default(&self) -> f64 {
+        self.atol.unwrap_or(self.rtol)
+    }
+}
+
+/// The default step cap of [`SimOptions::h_max_tau0`] (-): `tau0 / 4` for dopri5 and
+/// `tau0` for dop853 (dop853's longer stability reach pays off at small N too).
+pub fn default_h_max_tau0(method: Method) -> f64 {
+    match method {
+        Method::Dopri5 => 0.25,
+        Method::Dop853 => 1.0,
+    }
+}
+
+/// Why a simulation could not be set up. Numerical failures during the run are not
+/// errors: they are [`Outcome::Failed`] with their [`SimTermination`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A field of [`SimOptions`] is out of range.
+    #[error("simulation option `{field}` = {value} {rule}")]
+    Option {
+        /// The field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The rule.
+        rule: &'static str,
+    },
+    /// The perturbation is invalid.
+    #[error("perturbation `{field}` = {value} {rule}")]
+    Perturbation {
+        /// `dx`, `dv`, `dw` or `eigenvector`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The rule.
+        rule: &'static str,
+    },
+    /// The perturbed state has no positive bit speed (`Omega0 + w <= 0`): a stick at t = 0.
+    #[error("perturbation `dw`: the initial bit speed Omega0 + w = {bit_speed} rad/s must be > 0")]
+    NoInitialRotation {
+        /// Initial bit speed (rad/s).
+        bit_speed: f64,
+    },
+    /// An eigenvector perturbation needs a verified rightmost root, and there is none.
+    #[error("no leading eigenvector: the stability analysis ended with `{status}`")]
+    NoLeadingEigenvector {
+        /// The stability status (`eigen_no_convergence` or `no_verified_root`).
+        status: &'static str,
+    },
+    /// The model's N differs from the simulator's.
+    #[error("simulator built for N = {simulator} modes, model has N = {model}")]
+    ModesMismatch {
+        /// The simulator's N.
+        simulator: usize,
+        /// The model's N.
+        model: usize,
+    },
+}
+
+/// The per-component scales of the absolute tolerance (units of each component):
+/// `c0` (m) for `x`, `a1`, `b_k`; `V0 = c0 / tau0` (m/s) for `v`; `c0 / a` (rad) for
+/// `theta`; `V0 / a` (rad/s) for `w`. Writes `model.dim()` values.
+pub fn state_scales(model: &Model, out: &mut [f64]) {
+    let d = &model.derived;
+    let a = model.params.a;
+    let c0 = d.c0;
+    let vs = c0 / d.tau0;
+    out.fill(c0);
+    out[V] = vs;
+    out[THETA] = c0 / a;
+    out[W] = vs / a;
+}

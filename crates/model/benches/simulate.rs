@@ -1,4 +1,4 @@
-//! Benchmark of one simulation (issue 3): W0 = 20 kN, Omega0 = 31.416 rad/s, N = 16,
+//! Benchmark of one simulation, the reference run: W0 = 20 kN, Omega0 = 31.416 rad/s, N = 16,
 //! dv = 0.01 m/s, horizon 100 s, rtol 1e-8, one core, reused workspace. Also the
 //! scaling with N and Omega0, and what bounds the step: the largest |lambda| of the
 //! Galerkin Jacobian (the fastest surface modes) against the mean accepted step.

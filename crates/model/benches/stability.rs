@@ -1,4 +1,4 @@
-//! Benchmark of one complete stability point (issue 2): Jacobian, eigenvalues,
+//! Benchmark of one complete stability point: Jacobian, eigenvalues,
 //! verification, labels and the certification by the exact count, on one core, with a
 //! reused workspace. Also counts heap allocations per point with a counting allocator,
 //! and times the faer eigen call and the certifying count on their own to give their

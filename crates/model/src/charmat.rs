@@ -1,5 +1,5 @@
 //! The exact characteristic matrix of the linearised state-dependent delay equation
-//! (MODEL.md section 4), its determinant, and Newton's method on it.
+//! (docs/model.md section 4), its determinant, and Newton's method on it.
 //!
 //! With `E(l) = 1 - exp(-l tau0)`:
 //!

@@ -1,5 +1,5 @@
 //! The exact number of characteristic roots right of a vertical line, by the argument
-//! principle on `det Delta` (MODEL.md section 4), with a certified step control.
+//! principle on `det Delta` (docs/model.md section 4), with a certified step control.
 //!
 //! # The bound on |l|
 //!

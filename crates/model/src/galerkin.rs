@@ -1,4 +1,4 @@
-//! Galerkin projection of the cut-surface transport PDE (MODEL.md section 3).
+//! Galerkin projection of the cut-surface transport PDE (docs/model.md section 3).
 //!
 //! The surface on one blade sector, `s = n phi / (2 pi)` in [0, 1], is
 //! `Lbar(s) = a0 (1 - s) + a1 s + sum_{k=1}^{N-1} b_k sin(k pi s)`. The unknowns are

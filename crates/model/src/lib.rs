@@ -1,6 +1,6 @@
 //! The drillsweep model: a two-degree-of-freedom drill string with a regenerative,
 //! self-interrupting cutting law, reduced by Galerkin projection to a switched ODE of
-//! dimension N + 4 (see `MODEL.md`).
+//! dimension N + 4 (see `docs/model.md`).
 //!
 //! The crate is organised as problem / solver / analysis:
 //! - [`params`]: parameters, validation, derived quantities;

@@ -1,4 +1,4 @@
-//! Model parameters (MODEL.md section 1), their validation, and the derived quantities.
+//! Model parameters (docs/model.md section 1), their validation, and the derived quantities.
 //!
 //! All quantities are SI: N, m, kg, s, rad. The names of the fields are the names used
 //! everywhere else (CLI `--set NAME=VALUE`, TOML specs, Parquet columns), so they are
@@ -187,7 +187,7 @@ impl Params {
         Self::NAMES.map(|n| (n, self.get(n).unwrap_or(f64::NAN)))
     }
 
-    /// Checks the rules of MODEL.md section 1: every parameter finite and > 0, `blades`
+    /// Checks the rules of docs/model.md section 1: every parameter finite and > 0, `blades`
     /// whole, `gamma > 1` and `W0 > F_f`. The first violation found is returned.
     pub fn validate(&self) -> Result<(), ParamError> {
         for (field, value) in self.entries() {
@@ -263,7 +263,7 @@ pub struct Derived {
 }
 
 impl Derived {
-    /// Computes every derived quantity of MODEL.md section 1.
+    /// Computes every derived quantity of docs/model.md section 1.
     pub fn new(p: &Params) -> Self {
         let c_a = 2.0 * p.xi * (p.ka * p.mass).sqrt();
         let c_t = 2.0 * p.kappa * (p.kt * p.inertia).sqrt();
@@ -302,7 +302,7 @@ mod tests {
 
     #[test]
     fn reference_steady_values() {
-        // MODEL.md section 4 table.
+        // docs/model.md section 4 table.
         let d = Params::default().derived();
         assert!((d.d0 - 0.0114574).abs() < 5e-8, "d0 = {}", d.d0);
         assert!((d.phi_s - -4.73564).abs() < 5e-6, "phi_s = {}", d.phi_s);

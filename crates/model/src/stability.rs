@@ -1,4 +1,4 @@
-//! Linear stability of the steady cutting state (MODEL.md section 4), certified on the
+//! Linear stability of the steady cutting state (docs/model.md section 4), certified on the
 //! exact characteristic equation.
 //!
 //! Two methods ([`StabilityMethod`]):

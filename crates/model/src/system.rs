@@ -1,4 +1,4 @@
-//! The switched vector field of MODEL.md section 3: one right-hand side and its
+//! The switched vector field of docs/model.md section 3: one right-hand side and its
 //! analytic Jacobian, for both phases. Integration, the steady state, the Jacobian
 //! and the eigenvalues all go through this module.
 
@@ -99,7 +99,7 @@ impl Model {
         self.params.omega0 + u[W]
     }
 
-    /// The steady cutting state of MODEL.md section 3, exact for every N:
+    /// The steady cutting state of docs/model.md section 3, exact for every N:
     /// `x = v = w = 0`, `theta = phi_s`, `a1 = c0`, `b = 0`.
     pub fn steady_state_into(&self, u: &mut [f64]) {
         u.fill(0.0);
@@ -386,7 +386,7 @@ mod tests {
     }
 
     /// The surface part of [`Model::rhs`] against an independent evaluation from the raw
-    /// integrals: `M_phase q'` must reproduce `r_phase` of MODEL.md section 3, built from
+    /// integrals: `M_phase q'` must reproduce `r_phase` of docs/model.md section 3, built from
     /// `mass_cut`/`mass_int`, `transport`, `load_a0` and `load_one` by plain dense
     /// products (none of the structured storage or the arrowhead solve is used), and
     /// `q'` must agree with the dense `M^-1 T` products stored for the Jacobian.

@@ -1,4 +1,4 @@
-//! Stability boundaries (issue 5): refined Hopf points solve det Delta exactly and
+//! Stability boundaries: refined Hopf points solve det Delta exactly and
 //! agree with the Galerkin map to its resolution; double Hopf points have two pairs on
 //! the axis at once.
 
@@ -29,7 +29,7 @@ fn residual(omega0: f64, w0: f64, omega: f64) -> f64 {
 }
 
 #[test]
-fn issue5_hopf_points_solve_det_delta_and_match_the_galerkin_map() {
+fn hopf_points_solve_det_delta_and_match_the_galerkin_map() {
     let g = Arc::new(Galerkin::new(16));
     let mut ws = Workspace::new(16);
     for omega0 in [5.0, 12.0, 20.549, 38.0] {
@@ -80,7 +80,7 @@ fn issue5_hopf_points_solve_det_delta_and_match_the_galerkin_map() {
 }
 
 #[test]
-fn issue5_double_hopf_point_between_two_lobes() {
+fn double_hopf_point_is_found_where_two_lobes_cross() {
     // Near Omega0 = 8.74 rad/s the destabilising torsional curve (omega ~ 1.93) meets
     // the stabilising curve of the next lobe (omega ~ 26).
     let g = Arc::new(Galerkin::new(16));

@@ -104,9 +104,9 @@ fn point(w0: f64, omega0: f64, blades: f64) -> Params {
     }
 }
 
-/// The three points of the issue where the Galerkin verdict used to say stable or
-/// miscount: (params, N, exact count, rightmost root or NaN).
-fn issue_points() -> [(Params, usize, usize, f64, f64); 3] {
+/// Three points where a small-N Galerkin spectrum says stable or miscounts the
+/// unstable roots: (params, N, exact count, rightmost root or NaN).
+fn miscounted_points() -> [(Params, usize, usize, f64, f64); 3] {
     [
         (point(30e3, 0.5, 6.0), 4, 16, 0.99652, 20.0880),
         (point(8e3, 0.15, 3.0), 16, 74, 0.21422, 14.7028),
@@ -125,14 +125,14 @@ fn the_crossing_count_reproduces_the_known_counts() {
     assert_eq!(crossing_count(&point(30e3, 9.425, 6.0)), Some(0));
     assert_eq!(crossing_count(&point(20e3, 31.416, 6.0)), Some(0));
     assert_eq!(crossing_count(&point(30e3, 4.0, 6.0)), Some(2));
-    for (p, _, n, _, _) in issue_points() {
+    for (p, _, n, _, _) in miscounted_points() {
         assert_eq!(crossing_count(&p), Some(n));
     }
 }
 
 #[test]
 fn points_where_galerkin_missed_roots_are_unstable_with_the_exact_count() {
-    for (p, n, count, re, im) in issue_points() {
+    for (p, n, count, re, im) in miscounted_points() {
         for method in [StabilityMethod::Galerkin, StabilityMethod::Exact] {
             let (s, ws) = analyze(p, n, method);
             assert_eq!(s.status, StabilityStatus::Converged, "{method:?} {p:?}");

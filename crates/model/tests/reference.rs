@@ -1,5 +1,5 @@
-//! Reference values of MODEL.md section 4 and the behaviour issue 2 asks of the
-//! stability analysis: accuracy before and after polishing, the N^-2 convergence of
+//! Reference values of docs/model.md section 4 and what the stability analysis must do
+//! with them: accuracy before and after polishing, the N^-2 convergence of
 //! the rightmost root, spurious surface modes, and the smallest N.
 
 use drillsweep_model::charmat::{CharMatrix, C64};
@@ -23,7 +23,7 @@ fn point(w0: f64, omega0: f64) -> Params {
     }
 }
 
-/// MODEL.md's table: (W0, Omega0, rightmost re, rightmost im), printed to 6 decimals.
+/// docs/model.md's table: (W0, Omega0, rightmost re, rightmost im), printed to 6 decimals.
 const REFERENCE: [(f64, f64, f64, f64); 3] = [
     (30e3, 9.425, -0.051701, 2.185860),
     (20e3, 31.416, -0.044315, 2.256036),
@@ -31,7 +31,7 @@ const REFERENCE: [(f64, f64, f64, f64); 3] = [
 ];
 
 #[test]
-fn issue2_reference_points_after_polishing() {
+fn rightmost_roots_match_the_reference_table_after_polishing() {
     for &(w0, om, re, im) in &REFERENCE {
         let (s, _, m) = analyze(point(w0, om), 16);
         assert_eq!(s.status, StabilityStatus::Converged);
@@ -57,7 +57,7 @@ fn issue2_reference_points_after_polishing() {
 }
 
 #[test]
-fn issue2_reference_points_before_polishing() {
+fn rightmost_roots_match_the_reference_table_before_polishing() {
     // The Galerkin eigenvalue itself, at N = 16, for the two slow-mode points.
     for &(w0, om, re, im) in &REFERENCE[..2] {
         let (s, _, _) = analyze(point(w0, om), 16);
@@ -84,7 +84,7 @@ fn issue2_reference_points_before_polishing() {
 }
 
 #[test]
-fn issue2_rightmost_root_converges_like_n_minus_2() {
+fn rightmost_root_converges_like_n_minus_2() {
     let errs: Vec<f64> = [4, 8, 16, 32]
         .iter()
         .map(|&n| analyze(point(30e3, 9.425), n).0.rightmost.unwrap().error)
@@ -97,7 +97,7 @@ fn issue2_rightmost_root_converges_like_n_minus_2() {
 }
 
 #[test]
-fn issue2_spurious_surface_modes_are_flagged_at_n64() {
+fn spurious_surface_modes_are_flagged_at_n64() {
     let (s, ws, _) = analyze(point(30e3, 9.425), 64);
     let near: Vec<_> = ws
         .roots()
@@ -124,7 +124,7 @@ fn issue2_spurious_surface_modes_are_flagged_at_n64() {
 }
 
 #[test]
-fn issue2_spurious_roots_right_of_the_physical_do_not_set_the_abscissa() {
+fn spurious_roots_right_of_the_physical_do_not_set_the_abscissa() {
     // With strong torsional damping and N = 400 the spurious surface modes (about
     // -0.22 +/- 11212 i) lie right of every true root (-0.381 +/- 27.8 i).
     let mut p = point(30e3, 9.425);
@@ -141,7 +141,7 @@ fn issue2_spurious_roots_right_of_the_physical_do_not_set_the_abscissa() {
 }
 
 #[test]
-fn issue2_one_and_two_modes_still_give_a_verdict() {
+fn one_and_two_modes_still_give_a_verdict() {
     for n in [1, 2] {
         let (s, ws, _) = analyze(point(30e3, 9.425), n);
         assert_eq!(ws.roots().len(), n + 4);
@@ -160,7 +160,7 @@ fn issue2_one_and_two_modes_still_give_a_verdict() {
 }
 
 #[test]
-fn issue2_labels_follow_the_eigenvector() {
+fn labels_follow_the_eigenvector() {
     // The slow mode at the default parameters is torsional.
     let (s, _, _) = analyze(point(30e3, 9.425), 16);
     assert_eq!(s.rightmost.unwrap().kind, RootKind::Torsional);
@@ -177,7 +177,7 @@ fn issue2_labels_follow_the_eigenvector() {
 }
 
 #[test]
-fn issue2_workspace_reuse_is_deterministic() {
+fn workspace_reuse_is_deterministic() {
     let m1 = Model::with_modes(point(30e3, 4.0), 16).unwrap();
     let m2 = Model::with_modes(point(20e3, 31.416), 16).unwrap();
     let mut ws = Workspace::new(16);

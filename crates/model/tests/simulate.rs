@@ -21,7 +21,7 @@ fn model(w0: f64, omega0: f64, n: usize) -> Model {
     .unwrap()
 }
 
-/// Method of steps for the linearised delay equation of MODEL.md section 4, in
+/// Method of steps for the linearised delay equation of docs/model.md section 4, in
 /// deviations from the steady state, classical RK4 with `m` steps per delay.
 struct Dde {
     mass: f64,
@@ -143,7 +143,7 @@ const REF_TIMES: [(EventKind, f64); 3] = [
 ];
 
 #[test]
-fn issue3_reference_event_times() {
+fn event_times_match_the_reference_values() {
     let m = model(30e3, 4.0, 16);
     let mut sim = Simulator::new(16);
     let (r, ev) = reference_run(&mut sim, &m, 1e-10);
@@ -170,7 +170,7 @@ fn issue3_reference_event_times() {
 }
 
 #[test]
-fn issue3_event_times_converge_as_rtol_tightens() {
+fn event_times_converge_as_rtol_tightens() {
     // Each method with the slope of its step count: rtol^(-1/5) for 5(4), rtol^(-1/8)
     // for 8(5,3).
     for (method, slopes) in [(Method::Dopri5, 0.15..=0.25), (Method::Dop853, 0.09..=0.16)] {
@@ -288,7 +288,7 @@ fn dde_gap(w0: f64, omega0: f64, n: usize, t_end: f64) -> (f64, f64, f64) {
 }
 
 #[test]
-fn issue3_dde_sign_conventions_match_charmat() {
+fn dde_sign_conventions_match_charmat() {
     // An exponential solution at a root of det Delta, with its null vector, must satisfy
     // the delay equation as written in `Dde::accel` (real and imaginary parts apart,
     // since the equation is linear with real coefficients).
@@ -322,7 +322,7 @@ fn issue3_dde_sign_conventions_match_charmat() {
 }
 
 #[test]
-fn issue3_galerkin_matches_delay_equation_until_contact_loss() {
+fn galerkin_matches_delay_equation_until_contact_loss() {
     // Unstable point (rightmost root 3.59 +/- 19.03 i): up to |deviation| = 1e-3 c0.
     let (e16, s16, _) = dde_gap(30e3, 4.0, 16, 3.0);
     let (e32, s32, t32) = dde_gap(30e3, 4.0, 32, 3.0);
@@ -344,7 +344,7 @@ fn issue3_galerkin_matches_delay_equation_until_contact_loss() {
 }
 
 #[test]
-fn issue3_grazing_contact_does_not_hang_or_chatter() {
+fn grazing_contact_does_not_hang_or_chatter() {
     for method in [Method::Dopri5, Method::Dop853] {
         println!("-- {}", method.as_str());
         grazing_contact(method);
@@ -434,7 +434,7 @@ fn grazing_contact(method: Method) {
 }
 
 #[test]
-fn issue3_non_finite_state_is_a_value() {
+fn non_finite_state_is_a_value() {
     let m = model(30e3, 9.425, 8);
     let mut sim = Simulator::new(8);
     // Finite, but C_a * v overflows in the right-hand side.
@@ -517,7 +517,7 @@ fn issue3_non_finite_state_is_a_value() {
 }
 
 #[test]
-fn issue3_eigenvector_perturbation_scaling_and_direction() {
+fn eigenvector_perturbation_has_the_requested_scale_and_direction() {
     let n = 16;
     let m = model(30e3, 4.0, n);
     let (a, c0, phi_s) = (m.params.a, m.derived.c0, m.derived.phi_s);
@@ -622,7 +622,7 @@ fn issue3_eigenvector_perturbation_scaling_and_direction() {
 }
 
 #[test]
-fn issue3_trajectory_samples_phase_chip_and_bit_speed() {
+fn trajectory_samples_carry_phase_chip_and_bit_speed() {
     let m = model(30e3, 4.0, 16);
     let mut sim = Simulator::new(16);
     let dt = 0.001;

@@ -29,7 +29,7 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 #[test]
-fn issue3_runs_without_trajectory_do_not_allocate() {
+fn runs_without_trajectory_do_not_allocate() {
     let m = Model::with_modes(
         Params {
             w0: 30e3,

@@ -1,4 +1,4 @@
-//! Criticality of the Hopf bifurcations of the steady cutting state (MODEL.md
+//! Criticality of the Hopf bifurcations of the steady cutting state (docs/model.md
 //! section 8): the first Lyapunov coefficient `l1` of the Galerkin ODE at its Hopf
 //! point, the verdict (supercritical, subcritical, degenerate) and the amplitude law of
 //! the emerging cycle.

@@ -5,7 +5,7 @@ use crate::stability::{RootKind, StabilityOptions, Workspace};
 use faer::linalg::solvers::DenseSolveCore;
 
 /// The destabilising torsional Hopf point `(W0*, omega*)` of `det Delta` at `omega0`
-/// (MODEL.md defaults), found by the boundary search.
+/// (docs/model.md defaults), found by the boundary search.
 fn torsional_point(omega0: f64) -> (f64, f64) {
     let g = Arc::new(Galerkin::new(16));
     let mut ws = Workspace::new(16);
@@ -200,7 +200,7 @@ fn galerkin_hopf_point_is_on_the_axis_and_converges_to_the_exact_one() {
     }
 }
 
-/// The claim: the torsional Hopf of the NW2013 set is subcritical along the
+/// The torsional Hopf of the NW2013 set is subcritical along the
 /// boundary from Omega0 = 12 to 30 rad/s, with `l1` far from degenerate, and `l1`,
 /// `k_w` are converged in N: the N = 16 against 32 differences follow the `N^-2`
 /// rate of the roots (a quarter of them remains between 32 and 64), so the N = 16

@@ -304,7 +304,7 @@ impl Scheme for Dop853 {
     // dop853.f's controller (safety 0.9, step ratio limited to [1/3, 6]) with its
     // optional PI term switched on, beta = 0.04 as in dopri5.f (dop853.f defaults to
     // 0): at the stability limit of the surface modes pure I control rejects ~10 % of
-    // the steps of the issue-3 benchmark, PI control 3 in 21 000.
+    // the steps of the reference run (`benches/simulate.rs`), PI control 3 in 21 000.
     const BETA: f64 = 0.04;
     const EXPO1: f64 = 1.0 / 8.0 - 0.04 * 0.2;
     const FACC1: f64 = 1.0 / 0.333;

@@ -1,4 +1,4 @@
-//! Simulation of the switched drill-string system (MODEL.md sections 3, 5, 6): the
+//! Simulation of the switched drill-string system (docs/model.md sections 3, 5, 6): the
 //! Galerkin state of [`crate::system`] integrated by [`crate::integrate::Integrator`], with
 //! the phase switching at located events.
 //!

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 /// Largest number of trajectory samples a run may request (`horizon / sample_dt`).
 pub const MAX_SAMPLES: f64 = 1e7;
 
-/// The initial perturbation of the steady cutting state (MODEL.md section 6).
+/// The initial perturbation of the steady cutting state (docs/model.md section 6).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Perturbation {

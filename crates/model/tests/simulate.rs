@@ -1,4 +1,4 @@
-//! Issue 3: simulation of the switched system: reference event times, their
+//! Simulation of the switched system: reference event times, their
 //! convergence with the tolerance, an independent check against the linearised delay
 //! equation (method of steps), grazing, failures and the eigenvector perturbation.
 
@@ -135,7 +135,7 @@ fn reference_run_with(
     (r, sim.events().to_vec())
 }
 
-/// Issue 3's reference point: W0 = 30 kN, Omega0 = 4 rad/s, N = 16, dv = 0.01 m/s.
+/// The reference run: W0 = 30 kN, Omega0 = 4 rad/s, N = 16, dv = 0.01 m/s.
 const REF_TIMES: [(EventKind, f64); 3] = [
     (EventKind::Bounce, 0.858143),
     (EventKind::Recontact, 1.066475),

@@ -1,4 +1,4 @@
-//! Issue 3: the simulation hot path allocates nothing once the workspace is warm.
+//! The simulation hot path allocates nothing once the workspace is warm.
 
 use drillsweep_model::simulate::{Perturbation, SimOptions, Simulator};
 use drillsweep_model::{Model, Params};

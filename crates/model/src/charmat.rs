@@ -162,6 +162,23 @@ impl CharMatrix {
     /// Newton's method on `det Delta` from `l0`. Stops when the step is below
     /// `tol * max(1, |l|)`, after `max_iter` steps, or as soon as the iterate is farther
     /// than `leash` from `l0` (then it is not converged: the start was no root nearby).
+    ///
+    /// # Example
+    /// The unstable reference root of docs/model.md section 4 (W0 = 30 kN,
+    /// Omega0 = 4 rad/s): 3.586225 + 19.028099 i (1/s), found from a start 0.1 away. The
+    /// characteristic matrix does not depend on N.
+    /// ```
+    /// use drillsweep_model::charmat::{CharMatrix, C64};
+    /// use drillsweep_model::{Model, Params};
+    ///
+    /// let params = Params { w0: 30e3, omega0: 4.0, ..Params::default() };
+    /// let cm = CharMatrix::new(&Model::with_modes(params, 4)?);
+    /// let r = cm.newton(C64::new(3.5, 19.05), 1e-15, 50, 1.0);
+    /// assert!(r.converged && r.residual < 1e-12, "{r:?}");
+    /// assert!((r.root.re - 3.586225).abs() <= 5e-7 && (r.root.im - 19.028099).abs() <= 5e-7);
+    /// assert!(cm.relative_residual(r.root) < 1e-12);
+    /// # Ok::<(), drillsweep_model::ParamError>(())
+    /// ```
     pub fn newton(&self, l0: C64, tol: f64, max_iter: u32, leash: f64) -> NewtonOutcome {
         let mut l = l0;
         let mut converged = false;

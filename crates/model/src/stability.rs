@@ -410,6 +410,27 @@ impl Workspace {
 
     /// Analyses the steady state of `model` with `opts.method`.
     ///
+    /// # Example
+    /// The first reference point of docs/model.md section 4 (the paper's parameters at
+    /// W0 = 30 kN, Omega0 = 9.425 rad/s) is stable: its rightmost root, a verified root
+    /// of `det Delta`, is -0.051701 +/- 2.185860 i (1/s).
+    /// ```
+    /// use drillsweep_model::stability::{StabilityOptions, StabilityStatus, Workspace};
+    /// use drillsweep_model::{Model, Params};
+    ///
+    /// let params = Params { w0: 30e3, omega0: 9.425, ..Params::default() };
+    /// let model = Model::with_modes(params, 16)?;
+    /// let mut ws = Workspace::new(16);
+    /// let s = ws.analyze(&model, &StabilityOptions::default());
+    /// assert_eq!(s.status, StabilityStatus::Converged);
+    /// assert!(s.stable);
+    /// assert_eq!(s.n_unstable, 0);
+    /// let r = s.rightmost.unwrap();
+    /// assert!(r.verified);
+    /// assert!((r.re + 0.051701).abs() <= 5e-7 && (r.im - 2.185860).abs() <= 5e-7);
+    /// # Ok::<(), drillsweep_model::ParamError>(())
+    /// ```
+    ///
     /// # Panics
     /// In the `galerkin` method, if `model.dim()` differs from the workspace's
     /// dimension.

@@ -59,6 +59,31 @@ use switched::Switched;
 
 /// A reusable simulation workspace for one N (one per thread). After the first run,
 /// runs without a trajectory allocate nothing.
+///
+/// # Example
+/// The tests' reference run: W0 = 30 kN, Omega0 = 4 rad/s (an unstable steady state),
+/// N = 16, the steady state with the axial speed raised by 0.01 m/s. The bit bounces
+/// first, at 0.858143 s (to the digits of the reference), then re-contacts, and the
+/// run ends on the stick.
+/// ```
+/// use drillsweep_model::simulate::{
+///     EventKind, Outcome, Perturbation, SimOptions, SimTermination, Simulator,
+/// };
+/// use drillsweep_model::{Model, Params};
+///
+/// let params = Params { w0: 30e3, omega0: 4.0, ..Params::default() };
+/// let model = Model::with_modes(params, 16)?;
+/// let mut sim = Simulator::new(16);
+/// let opts = SimOptions { horizon: 5.0, ..SimOptions::default() };
+/// let r = sim.run(&model, &Perturbation::speeds(0.01, 0.0), &opts, None)?;
+/// assert_eq!(r.outcome, Outcome::BounceFirst);
+/// let bounce = r.first_bounce.unwrap();
+/// assert!((bounce - 0.858143).abs() < 1e-5, "first bounce at {bounce} s");
+/// let kinds: Vec<EventKind> = sim.events().iter().map(|e| e.kind).collect();
+/// assert_eq!(kinds, [EventKind::Bounce, EventKind::Recontact, EventKind::Stick]);
+/// assert!(matches!(r.termination, SimTermination::Stick { .. }));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct Simulator {
     modes: usize,
     integrator: Integrator,

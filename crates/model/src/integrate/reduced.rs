@@ -21,6 +21,7 @@ use super::dop853::{
     A157, A158, A161, A1613, A1614, A1615, A166, A167, A168, A169, C14, C15, C16, D,
 };
 use super::{Core, Observables, System, LEVELS_DOP853, MAX_DIRECT, MAX_LEVELS};
+use crate::events::ROW;
 
 /// Entries of an observables vector.
 const WIDTH: usize = MAX_DIRECT + MAX_LEVELS;
@@ -150,11 +151,51 @@ pub(super) fn rows_dop853<S: System>(
         h,
         [k1, k6, k7, k8, k9, k10, k11, k12, k13],
     );
+    let [o14, mut o15, mut o16] = stage_observables(&o, &c.obs_weights, [s14, s15, s16]);
+    // Entries past the valid ones stay 0, so the updates below may run over them. The
+    // coefficients h a_sj are formed first: the three stages are in sequence on every
+    // step, so their chain of dependent operations is kept short.
+    let (h1514, h1614, h1615) = (h * A1514, h * A1614, h * A1615);
+    let (mut d14, mut d15, mut d16) = ([0.0; WIDTH], [0.0; WIDTH], [0.0; WIDTH]);
+    sys.observable_rhs(t + C14 * h, &o14, 3, &mut d14);
+    for j in 0..WIDTH {
+        o15[j] += h1514 * d14[j];
+        o16[j] += h1614 * d14[j];
+    }
+    sys.observable_rhs(t + C15 * h, &o15, 2, &mut d15);
+    for j in 0..WIDTH {
+        o16[j] += h1615 * d15[j];
+    }
+    sys.observable_rhs(t + C16 * h, &o16, 1, &mut d16);
+
+    let y_new = &c.y_new[..n];
+    let stages = [k1, k6, k7, k8, k9, k10, k11, k12, k13];
+    let inputs = (&c.inputs[..], &c.input_direct[..]);
+    fill_rows(
+        &mut c.rows,
+        inputs,
+        (y, y_new, h),
+        stages,
+        [&d14, &d15, &d16],
+        dt,
+    );
+    // A non-finite row shows in the event scan's error bound, which is checked there.
+    true
+}
+
+/// The observables of the three extra stage states `[s14, s15, s16]` (`l_1 .. l_3`,
+/// `l_1, l_2` and `l_1` valid, after the direct components), from the interleaved
+/// functionals `w` of [`interleave`].
+#[inline(always)]
+fn stage_observables(
+    o: &Observables,
+    w: &[f64],
+    [s14, s15, s16]: [&[f64]; 3],
+) -> [[f64; WIDTH]; 3] {
     // Their functionals: l_1..l_3 of ys14, l_1, l_2 of ys15, l_1 of ys16 (weights zero
     // outside the span), four positions at a time. Each functional sums four lanes (lane
     // m takes the positions i = m mod 4, in order), so every vector width gives the
     // same bits.
-    let w = &c.obs_weights;
     let (mut a14, mut a15, mut a16) = ([[0.0f64; 4]; 3], [[0.0f64; 4]; 2], [0.0f64; 4]);
     let (x14, r14) = s14.as_chunks::<4>();
     let (x15, r15) = s15.as_chunks::<4>();
@@ -196,24 +237,26 @@ pub(super) fn rows_dop853<S: System>(
     (o14[nd], o14[nd + 1], o14[nd + 2]) = (total(&a14[0]), total(&a14[1]), total(&a14[2]));
     (o15[nd], o15[nd + 1]) = (total(&a15[0]), total(&a15[1]));
     o16[nd] = total(&a16);
-    // Entries past the valid ones stay 0, so the updates below may run over them. The
-    // coefficients h a_sj are formed first: the three stages are in sequence on every
-    // step, so their chain of dependent operations is kept short.
-    let (h1514, h1614, h1615) = (h * A1514, h * A1614, h * A1615);
-    let (mut d14, mut d15, mut d16) = ([0.0; WIDTH], [0.0; WIDTH], [0.0; WIDTH]);
-    sys.observable_rhs(t + C14 * h, &o14, 3, &mut d14);
-    for j in 0..WIDTH {
-        o15[j] += h1514 * d14[j];
-        o16[j] += h1614 * d14[j];
-    }
-    sys.observable_rhs(t + C15 * h, &o15, 2, &mut d15);
-    for j in 0..WIDTH {
-        o16[j] += h1615 * d15[j];
-    }
-    sys.observable_rhs(t + C16 * h, &o16, 1, &mut d16);
+    [o14, o15, o16]
+}
 
-    let y_new = &c.y_new[..n];
-    for ((row, &i), &p) in c.rows.iter_mut().zip(&c.inputs).zip(&c.input_direct) {
+/// The rows `[y0, y1, r3, .., r8]` of the switching inputs `inputs` (at the direct
+/// positions `input_direct`) of the step of size `h` (s) from `y` to `y_new`: the
+/// cubic Hermite part from the ends, `r5 .. r8` from the nine known `stages`
+/// (`k1, k6 .. k13`) and the observables' derivatives `d` at the stages 14 to 16.
+#[inline(always)]
+fn fill_rows(
+    rows: &mut [[f64; ROW]],
+    (inputs, input_direct): (&[usize], &[usize]),
+    (y, y_new, h): (&[f64], &[f64], f64),
+    stages: [&[f64]; 9],
+    d: [&[f64; WIDTH]; 3],
+    dt: &[[f64; 4]; 12],
+) {
+    let n = y.len();
+    let [k1, k6, k7, k8, k9, k10, k11, k12, k13] = stages;
+    let [d14, d15, d16] = d;
+    for ((row, &i), &p) in rows.iter_mut().zip(inputs).zip(input_direct) {
         // One check for all the slices of length n below.
         assert!(i < n && p < WIDTH);
         let kv = [
@@ -251,8 +294,6 @@ pub(super) fn rows_dop853<S: System>(
             h * s[3],
         ];
     }
-    // A non-finite row shows in the event scan's error bound, which is checked there.
-    true
 }
 
 #[cfg(test)]

@@ -2,6 +2,8 @@
 //! the run ended ([`SimTermination`]), the summary ([`SimResult`]) and the sampled
 //! [`Trajectory`].
 
+#[cfg(doc)]
+use super::Simulator;
 use crate::integrate;
 use crate::system::Phase;
 use serde::{Deserialize, Serialize};

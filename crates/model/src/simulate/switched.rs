@@ -1,6 +1,8 @@
 //! The switched drill-string model as the integrator sees it: the phase's vector field,
 //! the contact and bit-speed switching functions, and the phase change at events.
 
+#[cfg(doc)]
+use super::Simulator;
 use super::{EventKind, SimEvent};
 use crate::events::Affine;
 use crate::integrate::{EventAction, Observables, StepView, System};

@@ -3,6 +3,8 @@
 //! ([`Stability`]).
 
 use super::StabilityMethod;
+#[cfg(doc)]
+use super::{suggested_modes, Workspace};
 use crate::locate::{ExactStats, LocateFailure};
 use serde::{Deserialize, Serialize};
 

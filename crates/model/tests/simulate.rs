@@ -788,11 +788,17 @@ proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
     /// The chain's extension gives the events of the full extension on random points
     /// too (see the test above): the same sequence, the first event within 1e-11 s, and
-    /// later times that differ by far less than the integration error. The two runs
-    /// start to differ at the first event (each time is the end of a bracket of width
-    /// 1e-12 s on polynomials equal to rounding), and the dynamics amplify that along the
-    /// run like any perturbation, so the bound for the whole run is 5 % of the error
-    /// against rtol 1e-13, plus 1e-10 s.
+    /// later times within the spread of equally valid computations. The two runs start
+    /// to differ at the first event (each time is the end of a bracket of width
+    /// `event_tol` on polynomials equal to rounding), and the dynamics amplify that along
+    /// the run like any perturbation. How much they amplify it is measured on the point
+    /// itself: the full extension run again with brackets of 2e-13 and 5e-13 s (equally
+    /// valid placements of every event) spreads the later times by `spread`. The bound
+    /// for the whole run is 5 % of the error against rtol 1e-13 plus four times that
+    /// spread plus 1e-10 s: the chain must be no worse a computation than the full
+    /// extension with another bracket. (Where the integration error is itself near the
+    /// amplified rounding floor, as at rtol 1e-10 on a run of 30 bounces, the spread is
+    /// what bounds the difference.)
     #[test]
     fn reduced_dense_output_gives_the_events_of_the_full_extension_on_random_points(
         w0 in 8e3f64..80e3,
@@ -803,27 +809,35 @@ proptest::proptest! {
     ) {
         let m = model(w0, omega0, n);
         let mut sim = Simulator::new(n);
-        let mut go = |lazy_dense: bool, rtol: f64| {
+        let mut go = |lazy_dense: bool, rtol: f64, event_tol: f64| {
             let o = SimOptions {
                 horizon: 5.0,
                 rtol,
                 lazy_dense,
+                event_tol,
                 ..SimOptions::default()
             };
             let r = sim.run(&m, &Perturbation::speeds(dv, 0.0), &o, None).unwrap();
             (r.outcome, r.termination.as_str(), sim.events().to_vec())
         };
+        let bracket = SimOptions::default().event_tol;
         let rtol = 10f64.powi(-rtol_exp);
-        let (full, lazy) = (go(false, rtol), go(true, rtol));
+        let (full, lazy) = (go(false, rtol, bracket), go(true, rtol, bracket));
         proptest::prop_assert_eq!((lazy.0, lazy.1), (full.0, full.1));
         let label = format!("{w0} {omega0} {n} {dv} {rtol_exp}");
-        let reference = go(true, 1e-13).2;
-        let error = if reference.len() == full.2.len() {
-            full.2.iter().zip(&reference).map(|(a, b)| (a.t - b.t).abs()).fold(0.0, f64::max)
-        } else {
-            f64::INFINITY
+        let largest = |a: &[SimEvent], b: &[SimEvent]| {
+            if a.len() == b.len() {
+                a.iter().zip(b).map(|(x, y)| (x.t - y.t).abs()).fold(0.0, f64::max)
+            } else {
+                f64::INFINITY
+            }
         };
-        same_events(&lazy.2, &full.2, 0.05 * error + 1e-10, &label);
+        let error = largest(&full.2, &go(true, 1e-13, bracket).2);
+        let spread = [2e-13, 5e-13]
+            .map(|tol| largest(&full.2, &go(false, rtol, tol).2))
+            .into_iter()
+            .fold(0.0, f64::max);
+        same_events(&lazy.2, &full.2, 0.05 * error + 4.0 * spread + 1e-10, &label);
         if let (Some(a), Some(b)) = (lazy.2.first(), full.2.first()) {
             proptest::prop_assert!((a.t - b.t).abs() <= 1e-11, "{}: first event", label);
         }

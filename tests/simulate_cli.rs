@@ -238,6 +238,22 @@ fn simulate_bad_flags_exit_2_with_one_line() {
     assert_eq!(j["perturbation"]["kind"], "eigenvector");
     assert_eq!(j["perturbation"]["eigenvector"], 1e-4);
     assert!(j["outcome"] == "bounce_first" || j["outcome"] == "stick_first");
+    // A negative amplitude starts on the other side of the steady state: a valid start
+    // with its own sign in the report, and the run differs from the positive one.
+    let o = drillsweep(&[
+        "simulate",
+        "--w0",
+        "30000",
+        "--omega0",
+        "4",
+        "--eigenvector",
+        "-1e-4",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let k: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(k["perturbation"]["eigenvector"], -1e-4);
+    assert_ne!(k["events"], j["events"]);
 }
 
 /// Negative values in scientific notation (`--dv -1e-3`) are values, not flags; a flag

@@ -524,7 +524,7 @@ fn eigenvector_perturbation_has_the_requested_scale_and_direction() {
     let mut sim = Simulator::new(n);
     let dim = m.dim();
     let mut u = vec![0.0; dim];
-    for amp in [1e-4, 3e-2] {
+    for amp in [1e-4, -3e-2, 3e-2] {
         sim.initial_state(&m, &Perturbation::Eigenvector { amplitude: amp }, &mut u)
             .unwrap();
         let dx = u[X];

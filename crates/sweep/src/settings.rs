@@ -352,7 +352,8 @@ pub struct PerturbationInput {
     pub dv: Option<f64>,
     /// Bit speed offset (rad/s).
     pub dw: Option<f64>,
-    /// Amplitude of the leading eigenvector, relative to the chip per blade c0 (-).
+    /// Amplitude of the leading eigenvector, relative to the chip per blade c0 (-),
+    /// nonzero; negative starts along `-Re(z)`.
     pub eigenvector: Option<f64>,
 }
 
@@ -639,13 +640,17 @@ mod tests {
             .resolve(DEFAULT_SPEC_PERTURBATION)
             .unwrap_err();
         assert!(e.rule.contains("not both"), "{e}");
-        for a in [0.0, -1e-4] {
-            let e = p(None, Some(a))
-                .resolve(DEFAULT_SPEC_PERTURBATION)
-                .unwrap_err();
-            assert_eq!(e.setting, Setting::Eigenvector);
-            assert!(e.rule.starts_with("must be > 0"), "{e}");
-        }
+        let e = p(None, Some(0.0))
+            .resolve(DEFAULT_SPEC_PERTURBATION)
+            .unwrap_err();
+        assert_eq!(e.setting, Setting::Eigenvector);
+        assert!(e.rule.starts_with("must be nonzero"), "{e}");
+        // A negative amplitude starts on the other side of the steady state, in a spec
+        // as on the command line.
+        assert_eq!(
+            p(None, Some(-1e-4)).resolve(DEFAULT_SPEC_PERTURBATION),
+            Ok(Perturbation::Eigenvector { amplitude: -1e-4 })
+        );
         let e = p(Some(f64::NAN), None)
             .resolve(DEFAULT_SPEC_PERTURBATION)
             .unwrap_err();

@@ -28,7 +28,8 @@ pub enum Perturbation {
     /// `a theta` components is real and positive, and scaled so that
     /// `max(|dx|, a |dtheta|) = amplitude * c0`.
     Eigenvector {
-        /// Amplitude relative to the chip per blade `c0` (-), > 0.
+        /// Amplitude relative to the chip per blade `c0` (-), nonzero; a negative one
+        /// starts on the other side of the steady state, along `-Re(z)`.
         amplitude: f64,
     },
 }
@@ -39,7 +40,7 @@ impl Perturbation {
         Perturbation::Offsets { dx: 0.0, dv, dw }
     }
 
-    /// Checks that the perturbation is finite (and a positive amplitude for an
+    /// Checks that the perturbation is finite (and a nonzero amplitude for an
     /// eigenvector); the error names the field, the value and the rule.
     pub fn validate(&self) -> Result<(), SimError> {
         let check = |field: &'static str, v: f64| {
@@ -61,11 +62,11 @@ impl Perturbation {
             }
             Perturbation::Eigenvector { amplitude } => {
                 check("eigenvector", amplitude)?;
-                if !(amplitude > 0.0) {
+                if amplitude == 0.0 {
                     return Err(SimError::Perturbation {
                         field: "eigenvector",
                         value: amplitude,
-                        rule: "must be > 0 (use dx = dv = dw = 0 for the unperturbed state)",
+                        rule: "must be nonzero (use dx = dv = dw = 0 for the unperturbed state)",
                     });
                 }
                 Ok(())

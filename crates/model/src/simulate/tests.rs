@@ -52,12 +52,13 @@ fn options_validation_names_field_value_rule() {
     .validate()
     .unwrap_err();
     assert!(e.to_string().contains("`dv` = NaN"), "{e}");
-    for amplitude in [0.0, -1e-4] {
-        let e = Perturbation::Eigenvector { amplitude }
-            .validate()
-            .unwrap_err();
-        assert!(e.to_string().contains("must be > 0"), "{e}");
-    }
+    let e = Perturbation::Eigenvector { amplitude: 0.0 }
+        .validate()
+        .unwrap_err();
+    assert!(e.to_string().contains("must be nonzero"), "{e}");
+    assert!(Perturbation::Eigenvector { amplitude: -1e-4 }
+        .validate()
+        .is_ok());
     let loose = SimOptions {
         rtol: 0.05,
         ..SimOptions::default()

@@ -87,7 +87,7 @@ pub enum ParamError {
         name: String,
     },
     /// A parameter is NaN or infinite.
-    #[error("parameter `{field}` = {value} must be finite")]
+    #[error("parameter `{field}` = {} must be finite", Num(*value))]
     NotFinite {
         /// Parameter name.
         field: &'static str,
@@ -95,7 +95,7 @@ pub enum ParamError {
         value: f64,
     },
     /// A parameter that must be strictly positive is not.
-    #[error("parameter `{field}` = {value} must be > 0")]
+    #[error("parameter `{field}` = {} must be > 0", Num(*value))]
     NotPositive {
         /// Parameter name.
         field: &'static str,
@@ -103,13 +103,13 @@ pub enum ParamError {
         value: f64,
     },
     /// `blades` is not a whole number >= 1.
-    #[error("parameter `blades` = {value} must be a whole number >= 1")]
+    #[error("parameter `blades` = {} must be a whole number >= 1", Num(*value))]
     BladesNotWhole {
         /// Value given.
         value: f64,
     },
     /// `gamma <= 1`.
-    #[error("parameter `gamma` = {value} must be > 1 (bit geometry number)")]
+    #[error("parameter `gamma` = {} must be > 1 (bit geometry number)", Num(*value))]
     GammaNotAboveOne {
         /// Value given.
         value: f64,
@@ -117,8 +117,10 @@ pub enum ParamError {
     /// `W0 <= F_f`: the weight on bit does not exceed the wear-flat friction force, so
     /// there is no cutting steady state (`d0 <= 0`).
     #[error(
-        "parameter `w0` = {w0} N must exceed the friction force F_f = sigma*a*l = {f_f} N: \
-         otherwise there is no cutting steady state (d0 <= 0)"
+        "parameter `w0` = {} N must exceed the friction force F_f = sigma*a*l = {} N: \
+         otherwise there is no cutting steady state (d0 <= 0)",
+        Num(*w0),
+        Num(*f_f)
     )]
     NoCuttingSteadyState {
         /// Weight on bit given (N).
@@ -127,11 +129,99 @@ pub enum ParamError {
         f_f: f64,
     },
     /// The number of Galerkin modes is out of range.
-    #[error("`modes` = {value} must be a whole number in 1..={max}", max = MAX_MODES)]
+    #[error("`modes` = {} must be a whole number in 1..={max}", Num(*value), max = MAX_MODES)]
     Modes {
         /// Value given.
         value: f64,
     },
+    /// A derived quantity (MODEL.md section 1) is not finite, or so large or so small
+    /// that a product of two such numbers leaves the range of `f64`: the parameters
+    /// are valid one by one but absurd together.
+    #[error(
+        "derived quantity `{quantity}` = {} {unit} (from {}) must be finite with magnitude \
+         in [{}, {}]: check the parameters it is computed from",
+        Num(*value),
+        inputs.iter().map(|(n, v)| format!("{n} = {}", Num(*v))).collect::<Vec<_>>().join(", "),
+        Num(MIN_DERIVED_MAGNITUDE),
+        Num(MAX_DERIVED_MAGNITUDE)
+    )]
+    DerivedOutOfRange {
+        /// The derived quantity (`d0`, `phi_s`, ...).
+        quantity: &'static str,
+        /// Its value (in `unit`).
+        value: f64,
+        /// Its SI unit.
+        unit: &'static str,
+        /// The parameters it is computed from, with their values.
+        inputs: Vec<(&'static str, f64)>,
+    },
+}
+
+impl ParamError {
+    /// The parameters the violated rule is about (empty for an unknown name or N).
+    pub fn fields(&self) -> Vec<&'static str> {
+        match self {
+            ParamError::UnknownName { .. } | ParamError::Modes { .. } => Vec::new(),
+            ParamError::NotFinite { field, .. } | ParamError::NotPositive { field, .. } => {
+                vec![field]
+            }
+            ParamError::BladesNotWhole { .. } => vec!["blades"],
+            ParamError::GammaNotAboveOne { .. } => vec!["gamma"],
+            ParamError::NoCuttingSteadyState { .. } => vec!["w0", "sigma", "a", "l"],
+            ParamError::DerivedOutOfRange { inputs, .. } => {
+                inputs.iter().map(|(n, _)| *n).collect()
+            }
+        }
+    }
+}
+
+/// Largest magnitude accepted for a derived quantity: about `sqrt(f64::MAX) / 1e4`, so
+/// that the square of a state scale (an error norm, a Jacobian product) stays finite.
+pub const MAX_DERIVED_MAGNITUDE: f64 = 1e150;
+/// Smallest non-zero magnitude accepted for a derived quantity (the reciprocal of
+/// [`MAX_DERIVED_MAGNITUDE`]): a product of two stays a normal `f64`.
+pub const MIN_DERIVED_MAGNITUDE: f64 = 1e-150;
+
+/// A number for messages: at most 6 significant digits, in plain notation for
+/// magnitudes in [1e-4, 1e6) (`30000`, `0.02`, `9.425`) and in `{:e}` notation
+/// otherwise (`4.98e301`, `5e-12`); `NaN`, `inf` and `-inf` as Rust writes them.
+///
+/// ```
+/// use drillsweep_model::params::Num;
+/// assert_eq!(Num(30e3).to_string(), "30000");
+/// assert_eq!(Num(1e308).to_string(), "1e308");
+/// assert_eq!(Num(4.98123456e301).to_string(), "4.98123e301");
+/// assert_eq!(Num(5e-12).to_string(), "5e-12");
+/// assert_eq!(Num(0.1 + 0.2).to_string(), "0.3");
+/// assert_eq!(Num(-4.735640123).to_string(), "-4.73564");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() {
+            return write!(f, "{x}");
+        }
+        // Rounded to 6 significant digits; the shortest text of that double has at
+        // most those digits.
+        let sci = format!("{x:.5e}");
+        let (mantissa, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
+        let exp: i32 = exp.parse().unwrap_or(0);
+        if (-4..6).contains(&exp) {
+            let rounded: f64 = sci.parse().unwrap_or(x);
+            write!(f, "{rounded}")
+        } else {
+            let m = mantissa.trim_end_matches('0').trim_end_matches('.');
+            write!(f, "{m}e{exp}")
+        }
+    }
+}
+
+/// `x` with at most 6 significant digits (see [`Num`]).
+pub fn fmt_num(x: f64) -> String {
+    Num(x).to_string()
 }
 
 impl Params {
@@ -188,25 +278,36 @@ impl Params {
     }
 
     /// Checks the rules of MODEL.md section 1: every parameter finite and > 0, `blades`
-    /// whole, `gamma > 1` and `W0 > F_f`. The first violation found is returned.
+    /// whole, `gamma > 1` and `W0 > F_f`; and every derived quantity finite with a
+    /// magnitude in [[`MIN_DERIVED_MAGNITUDE`], [`MAX_DERIVED_MAGNITUDE`]]
+    /// ([`ParamError::DerivedOutOfRange`]). The first violation found is returned.
     pub fn validate(&self) -> Result<(), ParamError> {
         for (field, value) in self.entries() {
-            if !value.is_finite() {
-                return Err(ParamError::NotFinite { field, value });
-            }
-            if value <= 0.0 {
-                return Err(ParamError::NotPositive { field, value });
-            }
-        }
-        if self.blades.fract() != 0.0 || self.blades < 1.0 {
-            return Err(ParamError::BladesNotWhole { value: self.blades });
-        }
-        if self.gamma <= 1.0 {
-            return Err(ParamError::GammaNotAboveOne { value: self.gamma });
+            Self::validate_field(field, value)?;
         }
         let f_f = self.sigma * self.a * self.l;
         if self.w0 <= f_f {
             return Err(ParamError::NoCuttingSteadyState { w0: self.w0, f_f });
+        }
+        self.derived().check(self)
+    }
+
+    /// The rule of one parameter on its own (`field` one of [`Params::NAMES`]):
+    /// finite and > 0, `blades` a whole number, `gamma > 1`. The rules that join
+    /// several parameters (`W0 > F_f`, the derived quantities) are in
+    /// [`Params::validate`].
+    pub fn validate_field(field: &'static str, value: f64) -> Result<(), ParamError> {
+        if !value.is_finite() {
+            return Err(ParamError::NotFinite { field, value });
+        }
+        if value <= 0.0 {
+            return Err(ParamError::NotPositive { field, value });
+        }
+        if field == "blades" && (value.fract() != 0.0 || value < 1.0) {
+            return Err(ParamError::BladesNotWhole { value });
+        }
+        if field == "gamma" && value <= 1.0 {
+            return Err(ParamError::GammaNotAboveOne { value });
         }
         Ok(())
     }
@@ -262,7 +363,68 @@ pub struct Derived {
     pub blades_per_rad: f64,
 }
 
+/// The derived quantities that are checked, each with its unit and the parameters it
+/// is computed from.
+const DERIVED_INPUTS: [(&str, &str, &[&'static str]); 9] = [
+    ("c_a", "N s/m", &["xi", "ka", "mass"]),
+    ("c_t", "N m s/rad", &["kappa", "kt", "inertia"]),
+    ("f_f", "N", &["sigma", "a", "l"]),
+    ("t_f", "N m", &["mu", "a", "gamma", "sigma", "l"]),
+    (
+        "d0",
+        "m",
+        &[
+            "w0", "sigma", "a", "l", "zeta", "eps", "xi", "ka", "mass", "omega0",
+        ],
+    ),
+    (
+        "v0",
+        "m/s",
+        &[
+            "omega0", "w0", "sigma", "a", "l", "zeta", "eps", "xi", "ka", "mass",
+        ],
+    ),
+    (
+        "c0",
+        "m",
+        &["w0", "blades", "sigma", "a", "l", "zeta", "eps"],
+    ),
+    (
+        "phi_s",
+        "rad",
+        &[
+            "kt", "a", "eps", "w0", "mu", "gamma", "sigma", "l", "kappa", "inertia", "omega0",
+        ],
+    ),
+    ("tau0", "s", &["blades", "omega0"]),
+];
+
 impl Derived {
+    /// Checks that every derived quantity is finite with a magnitude in
+    /// [[`MIN_DERIVED_MAGNITUDE`], [`MAX_DERIVED_MAGNITUDE`]]; `p` are the parameters
+    /// they were computed from (named in the error).
+    pub fn check(&self, p: &Params) -> Result<(), ParamError> {
+        let values = [
+            self.c_a, self.c_t, self.f_f, self.t_f, self.d0, self.v0, self.c0, self.phi_s,
+            self.tau0,
+        ];
+        for ((quantity, unit, inputs), value) in DERIVED_INPUTS.into_iter().zip(values) {
+            let m = value.abs();
+            if !(MIN_DERIVED_MAGNITUDE..=MAX_DERIVED_MAGNITUDE).contains(&m) {
+                return Err(ParamError::DerivedOutOfRange {
+                    quantity,
+                    value,
+                    unit,
+                    inputs: inputs
+                        .iter()
+                        .map(|n| (*n, p.get(n).unwrap_or(f64::NAN)))
+                        .collect(),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Computes every derived quantity of MODEL.md section 1.
     pub fn new(p: &Params) -> Self {
         let c_a = 2.0 * p.xi * (p.ka * p.mass).sqrt();
@@ -364,6 +526,63 @@ mod tests {
             p.set("W0", 1.0),
             Err(ParamError::UnknownName { .. })
         ));
+    }
+
+    #[test]
+    fn absurd_parameters_are_refused_by_their_derived_quantities() {
+        let p = Params {
+            w0: 1e308,
+            ..Params::default()
+        };
+        let e = p.validate().unwrap_err();
+        let ParamError::DerivedOutOfRange {
+            quantity, inputs, ..
+        } = &e
+        else {
+            panic!("{e}")
+        };
+        assert_eq!(*quantity, "d0");
+        assert!(inputs.contains(&("w0", 1e308)));
+        let text = e.to_string();
+        assert!(text.starts_with("derived quantity `d0` = 4.98"), "{text}");
+        assert!(text.contains("w0 = 1e308") && text.len() < 400, "{text}");
+        let p = Params {
+            omega0: 1e308,
+            ..Params::default()
+        };
+        let e = p.validate().unwrap_err();
+        assert!(matches!(e, ParamError::DerivedOutOfRange { .. }), "{e}");
+        assert!(e.to_string().contains("omega0 = 1e308"), "{e}");
+        // Small but sane values pass: d0 = 5e-12 m is a valid (if tiny) cut.
+        let f_f = Params::default().derived().f_f;
+        let p = Params {
+            w0: f_f * (1.0 + 1e-9),
+            ..Params::default()
+        };
+        assert!(p.validate().is_ok());
+        assert!(p.derived().d0 < 1e-10);
+    }
+
+    #[test]
+    fn numbers_in_messages_have_at_most_six_significant_digits() {
+        for (x, text) in [
+            (30e3, "30000"),
+            (0.02, "0.02"),
+            (1e-4, "0.0001"),
+            (123456.7, "123457"),
+            (1e6, "1e6"),
+            (5e-12, "5e-12"),
+            (-1e308, "-1e308"),
+            (f64::NAN, "NaN"),
+            (f64::NEG_INFINITY, "-inf"),
+            (0.0, "0"),
+        ] {
+            assert_eq!(fmt_num(x), text);
+        }
+        let e = Params::validate_field("xi", -5.0).unwrap_err();
+        assert_eq!(e.to_string(), "parameter `xi` = -5 must be > 0");
+        let e = Params::validate_field("w0", 1e300 * 1e10).unwrap_err();
+        assert_eq!(e.to_string(), "parameter `w0` = inf must be finite");
     }
 
     #[test]

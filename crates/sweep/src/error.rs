@@ -86,7 +86,10 @@ pub enum CheckpointProblem {
         chunks: usize,
     },
     /// They are from another spec or shard.
-    #[error("the finished chunks there are from another spec or shard (hash {found}, this run {hash}): delete the directory to start over")]
+    #[error(
+        "the finished chunks there are from another spec or shard (their hash {}, this run's {hash}): delete the directory to start over",
+        if found.is_empty() { "missing" } else { found.as_str() }
+    )]
     OtherRun {
         /// The hash in their manifest.
         found: String,
@@ -152,3 +155,21 @@ impl Error {
 
 /// Result alias of the sweep crate.
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_checkpoint_hash_is_said_in_words() {
+        let p = CheckpointProblem::OtherRun {
+            found: String::new(),
+            hash: "abc".into(),
+        };
+        let text = p.to_string();
+        assert!(
+            text.contains("(their hash missing, this run's abc)"),
+            "{text}"
+        );
+    }
+}

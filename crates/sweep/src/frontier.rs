@@ -149,7 +149,8 @@ fn brackets(plan: &FrontierPlan, outcomes: &[&'static str]) -> Vec<(u64, u64)> {
         .collect()
 }
 
-/// Every frontier point of the plan, ordered like the grid.
+/// Every frontier point of the plan, sorted by N, the other swept parameters (in grid
+/// order), `omega0`, then `w0_low`: each curve of the frontier in Omega0 order.
 pub fn points(plan: &FrontierPlan, exec: &Executor) -> Vec<FrontierPoint> {
     let study = &plan.study;
     let cx = Ctx {
@@ -166,10 +167,25 @@ pub fn points(plan: &FrontierPlan, exec: &Executor) -> Vec<FrontierPoint> {
     exec.observer().end();
     let brackets = brackets(plan, &outcomes);
     exec.observer().begin("brackets", brackets.len() as u64);
-    let points = exec.map(&scratch, 0..brackets.len() as u64, |buf, i| {
+    let mut points = exec.map(&scratch, 0..brackets.len() as u64, |buf, i| {
         cx.bisect(buf, &outcomes, brackets[i as usize])
     });
     exec.observer().end();
+    let others = other_axes(plan);
+    let key = |p: &FrontierPoint| {
+        let mut k = vec![p.modes as f64];
+        k.extend(others.iter().map(|o| p.params.get(o).unwrap_or(f64::NAN)));
+        k.extend([p.params.omega0, p.w0_low]);
+        k
+    };
+    points.sort_by(|a, b| {
+        key(a)
+            .iter()
+            .zip(key(b).iter())
+            .map(|(x, y)| x.total_cmp(y))
+            .find(|o| o.is_ne())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
     points
 }
 

@@ -212,10 +212,21 @@ pub fn batch(
     RecordBatch::try_new(schema, cols)
 }
 
+/// The file-level metadata of a lobes file: the study's, with `drillsweep.points` the
+/// number of Omega0 values (the lobes study has no grid of its own).
+pub fn metadata(plan: &LobesPlan) -> Metadata {
+    let mut meta = plan.study.metadata(Shard::WHOLE);
+    meta.set(
+        crate::io::metadata::POINTS,
+        plan.lobes.omega0.len().to_string(),
+    );
+    meta
+}
+
 /// Computes the diagram of `plan` on `exec` and writes it to `sink` as one batch.
 pub fn run(plan: &LobesPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<LobesSummary> {
     let t = Instant::now();
-    let meta = plan.study.metadata(Shard::WHOLE);
+    let meta = metadata(plan);
     let schema = schema(&meta);
     sink.open(&schema, &meta)?;
     let (pts, evaluations) = diagram(plan, exec);

@@ -13,8 +13,9 @@
 //! with the spec key and the line and column ([`InvalidSetting::spec_message`]), the
 //! binary with the flag.
 
+use crate::shard::Shard;
 use drillsweep_model::integrate::Method;
-use drillsweep_model::params::{validate_modes, MAX_MODES};
+use drillsweep_model::params::{fmt_num, validate_modes, MAX_MODES};
 use drillsweep_model::simulate::{Perturbation, SimError, SimOptions};
 use drillsweep_model::stability::{StabilityMethod, StabilityOptions};
 use std::path::PathBuf;
@@ -37,8 +38,10 @@ pub const DEFAULT_LOBE_RESOLUTION: f64 = 0.004;
 pub const DEFAULT_LOBE_SCAN: usize = 60;
 /// Largest `[output] row_group` (rows).
 pub const MAX_ROW_GROUP: usize = 1 << 20;
-/// Largest grid accepted (points).
-pub const MAX_POINTS: u64 = 1 << 32;
+/// Largest grid accepted (points), checked on the axis lengths before any axis is
+/// made: 1e8 rows are about 30 GB of Parquet and, at a millisecond a point, more than
+/// a day on one core. A larger study is several specs.
+pub const MAX_POINTS: u64 = 100_000_000;
 
 /// A setting, as a user gives it: by a key in a spec, by a command-line flag, or both.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -99,6 +102,8 @@ pub enum Setting {
     Shard,
     /// Whether a run reuses an interrupted run's finished chunks (`--resume`).
     Resume,
+    /// The number of points of a grid: the product of its axis lengths.
+    GridSize,
 }
 
 /// How a setting's value is written in a message.
@@ -142,7 +147,7 @@ impl Setting {
             FrontierTolerance => "frontier.tolerance",
             OutputPath => "output.path",
             RowGroup => "output.row_group",
-            SampleDt | Threads | Output | ShardDir | Shard | Resume => return None,
+            SampleDt | Threads | Output | ShardDir | Shard | Resume | GridSize => return None,
         })
     }
 
@@ -155,6 +160,7 @@ impl Setting {
             Setting::ShardDir => "shard directory",
             Setting::Shard => "shard",
             Setting::Resume => "resume",
+            Setting::GridSize => "grid",
             s => s.spec_key().unwrap_or("setting"),
         }
     }
@@ -164,7 +170,9 @@ impl Setting {
         match self {
             Setting::StabilityMethod | Setting::SimulationMethod => ValueKind::Text,
             Setting::Modes | Setting::LobesOmega0 => ValueKind::Item,
-            Setting::Name | Setting::OutputPath | Setting::Perturbation => ValueKind::Hidden,
+            Setting::Name | Setting::OutputPath | Setting::Perturbation | Setting::GridSize => {
+                ValueKind::Hidden
+            }
             _ => ValueKind::Number,
         }
     }
@@ -222,13 +230,14 @@ impl InvalidSetting {
     /// A value refused by a model validator whose `message` starts with the field and
     /// the value (`` `tolerance` = -1 must be ...``): the rule is the rest.
     fn from_message(setting: Setting, field: &str, value: f64, message: String) -> Self {
+        // The model writes the value with `{}`.
         let subject = format!("`{field}` = {value} ");
         let rule = message
             .strip_prefix(&subject)
             .map_or_else(|| message.clone(), str::to_string);
         InvalidSetting {
             setting,
-            value: value.to_string(),
+            value: fmt_num(value),
             rule,
             message,
         }
@@ -243,7 +252,7 @@ impl InvalidSetting {
         };
         InvalidSetting {
             setting: Setting::of_simulation_field(field),
-            value: value.to_string(),
+            value: fmt_num(value),
             rule,
             message: e.to_string(),
         }
@@ -393,7 +402,7 @@ impl PerturbationInput {
 pub fn modes(value: f64, setting: Setting) -> Result<usize, InvalidSetting> {
     validate_modes(value).map_err(|e| InvalidSetting {
         setting,
-        value: value.to_string(),
+        value: fmt_num(value),
         rule: format!("must be a whole number in 1..={MAX_MODES}"),
         message: e.to_string(),
     })
@@ -454,18 +463,19 @@ impl LobesInput {
         if let Some(bad) = self.omega0.iter().find(|x| !(**x > 0.0)) {
             return Err(InvalidSetting::new(
                 Setting::LobesOmega0,
-                bad,
+                fmt_num(*bad),
                 "must be > 0 (rad/s)",
             ));
         }
         let w0_range = match self.w0 {
             (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => (a, b),
             (a, b) => {
+                let text = |x: Option<f64>| x.map_or_else(|| "(missing)".to_string(), fmt_num);
                 return Err(InvalidSetting::new(
                     Setting::LobesW0,
-                    format!("{{ from = {a:?}, to = {b:?} }}"),
-                    "must have 0 < from < to (N)",
-                ))
+                    format!("{{ from = {}, to = {} }}", text(a), text(b)),
+                    "must have finite from and to with 0 < from < to (N)",
+                ));
             }
         };
         let modes = match self.modes {
@@ -489,7 +499,7 @@ impl LobesInput {
             Some(r) => {
                 return Err(InvalidSetting::new(
                     Setting::LobesResolution,
-                    r,
+                    fmt_num(r),
                     "must be in (0, 0.1]",
                 ))
             }
@@ -505,6 +515,49 @@ impl LobesInput {
     }
 }
 
+/// A count for messages: exact up to 1e12, then with 6 significant digits (`1e20`).
+fn count_text(n: u128) -> String {
+    if n < 1_000_000_000_000 {
+        n.to_string()
+    } else {
+        fmt_num(n as f64)
+    }
+}
+
+/// The size of a grid from its axis lengths (`(name, length)`, `modes` included): the
+/// exact product, refused above [`MAX_POINTS`] with the true count (no saturation),
+/// before any axis is made.
+pub fn grid_size(axes: &[(&str, u64)]) -> Result<u64, InvalidSetting> {
+    let exact = axes
+        .iter()
+        .try_fold(1u128, |acc, (_, n)| acc.checked_mul(*n as u128));
+    match exact {
+        Some(n) if n <= MAX_POINTS as u128 => Ok(n as u64),
+        _ => {
+            let count = exact.map_or_else(
+                || {
+                    let f: f64 = axes.iter().map(|(_, n)| *n as f64).product();
+                    fmt_num(f)
+                },
+                count_text,
+            );
+            let factors = axes
+                .iter()
+                .map(|(k, n)| format!("{k} {}", count_text(*n as u128)))
+                .collect::<Vec<_>>()
+                .join(" x ");
+            Err(InvalidSetting::new(
+                Setting::GridSize,
+                &count,
+                format!(
+                    "has {count} points ({factors}), more than the limit of {} points: use fewer steps or split the study into several specs",
+                    count_text(MAX_POINTS as u128)
+                ),
+            ))
+        }
+    }
+}
+
 /// `[frontier] tolerance` (N): bisection stops when the W0 bracket is narrower.
 pub fn frontier_tolerance(value: f64) -> Result<f64, InvalidSetting> {
     if value.is_finite() && value > 0.0 {
@@ -512,7 +565,7 @@ pub fn frontier_tolerance(value: f64) -> Result<f64, InvalidSetting> {
     } else {
         Err(InvalidSetting::new(
             Setting::FrontierTolerance,
-            value,
+            fmt_num(value),
             "must be finite and > 0 (N)",
         ))
     }
@@ -546,13 +599,47 @@ pub fn output_path(value: Option<&str>, name: &str) -> Result<PathBuf, InvalidSe
     }
 }
 
-/// Worker threads: given (>= 1), or every core.
+/// Most worker threads per available core: more only contend for the cores (1000
+/// threads on 2 cores ran 40 times slower than 2).
+pub const MAX_THREADS_PER_CORE: usize = 4;
+
+/// Worker threads: given (in `1..=MAX_THREADS_PER_CORE x cores`), or every core. The
+/// cores are what this process may use (`std::thread::available_parallelism`: the
+/// affinity mask and cgroup quota, as under SLURM).
 pub fn threads(value: Option<usize>) -> Result<usize, InvalidSetting> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let max = MAX_THREADS_PER_CORE * cores;
     match value {
         Some(0) => Err(InvalidSetting::new(Setting::Threads, 0, "must be >= 1")),
+        Some(k) if k > max => Err(InvalidSetting::new(
+            Setting::Threads,
+            k,
+            format!(
+                "must be at most {max} ({MAX_THREADS_PER_CORE} per available core, {cores} here): more threads only contend for the cores"
+            ),
+        )),
         Some(k) => Ok(k),
-        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+        None => Ok(cores),
     }
+}
+
+/// `--shard K/N` of a grid of `points` points: the format `K/N` with `0 <= K < N`,
+/// and `N <= points` (a shard without points is a wasted task).
+pub fn shard(value: &str, points: u64) -> Result<Shard, InvalidSetting> {
+    let s: Shard = value
+        .parse()
+        .map_err(|e: crate::shard::BadShard| InvalidSetting::new(Setting::Shard, value, e.0))?;
+    if s.count > points {
+        return Err(InvalidSetting::new(
+            Setting::Shard,
+            value,
+            format!(
+                "N = {} must not exceed the grid's {points} points (a shard without points is a wasted task)",
+                s.count
+            ),
+        ));
+    }
+    Ok(s)
 }
 
 #[cfg(test)]
@@ -682,6 +769,33 @@ mod tests {
     }
 
     #[test]
+    fn grid_size_is_checked_exactly_before_any_axis_is_made() {
+        assert_eq!(grid_size(&[("modes", 1), ("w0", 400)]).unwrap(), 400);
+        assert_eq!(
+            grid_size(&[("modes", 1), ("w0", MAX_POINTS)]).unwrap(),
+            MAX_POINTS
+        );
+        let e = grid_size(&[("modes", 1), ("w0", 1 << 32)]).unwrap_err();
+        assert!(
+            e.spec_message()
+                .starts_with("`grid` has 4294967296 points (modes 1 x w0 4294967296)"),
+            "{}",
+            e.spec_message()
+        );
+        // 1e20 points: the true count, not a saturated u64.
+        let e = grid_size(&[("w0", 10_000_000_000), ("omega0", 10_000_000_000)]).unwrap_err();
+        assert!(e.rule.contains("has 1e20 points"), "{}", e.rule);
+        // Beyond u128 too.
+        let big = [("a", u64::MAX), ("b", u64::MAX), ("c", u64::MAX)];
+        let e = grid_size(&big).unwrap_err();
+        assert!(
+            e.rule.contains("has 6.27710e57") || e.rule.contains("has 6.2771e57"),
+            "{}",
+            e.rule
+        );
+    }
+
+    #[test]
     fn run_settings() {
         assert_eq!(row_group(None, true).unwrap(), 256);
         assert_eq!(row_group(None, false).unwrap(), 4096);
@@ -694,6 +808,24 @@ mod tests {
         assert_eq!(e.spec_message(), "`output.path` must not be empty");
         assert_eq!(name(" t ").unwrap(), "t");
         assert!(threads(Some(0)).is_err());
+        let e = threads(Some(100_000)).unwrap_err();
+        assert!(e.rule.starts_with("must be at most"), "{}", e.rule);
+        assert_eq!(threads(Some(1)).unwrap(), 1);
+        assert_eq!(
+            shard("1/24", 24).unwrap(),
+            Shard {
+                index: 1,
+                count: 24
+            }
+        );
+        let e = shard("0/25", 24).unwrap_err();
+        assert_eq!(
+            e.rule,
+            "N = 25 must not exceed the grid's 24 points (a shard without points is a wasted task)"
+        );
+        let e = shard("0/2/3", 24).unwrap_err();
+        assert!(e.rule.contains("K/N"), "{}", e.rule);
+        assert!(!e.rule.contains(">= 0"), "{}", e.rule);
         assert!(threads(None).unwrap() >= 1);
         assert_eq!(
             modes(600.0, Setting::Modes).unwrap_err().spec_message(),

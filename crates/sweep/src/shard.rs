@@ -88,14 +88,17 @@ impl std::str::FromStr for Shard {
 
     /// Parses `K/N` with `N >= 1` and `0 <= K < N`; the error states the rule.
     fn from_str(s: &str) -> Result<Shard, BadShard> {
+        const FORMAT: &str = "expected K/N, shard K of N counted from 0, e.g. 0/4";
         let bad = |rule: String| BadShard(rule);
         let (k, n) = s
             .split_once('/')
-            .ok_or_else(|| bad("expected K/N, shard K of N counted from 0, e.g. 0/4".into()))?;
+            .filter(|(_, n)| !n.contains('/'))
+            .ok_or_else(|| bad(FORMAT.into()))?;
         let num = |t: &str, what: &str| {
             t.trim().parse::<u64>().map_err(|_| {
                 bad(format!(
-                    "{what} must be a whole number >= 0 (expected K/N, e.g. 0/4)"
+                    "{what} = {:?} is not a whole number ({FORMAT})",
+                    t.trim()
                 ))
             })
         };
@@ -139,10 +142,11 @@ mod tests {
         for (bad, needle) in [
             ("3/3", "0 <= K < N"),
             ("1/0", "N (the number of shards) must be >= 1"),
-            ("-1/2", "K must be a whole number"),
-            ("a/2", "K must be a whole number"),
-            ("1/x", "N must be a whole number"),
+            ("-1/2", "K = \"-1\" is not a whole number"),
+            ("a/2", "K = \"a\" is not a whole number"),
+            ("1/x", "N = \"x\" is not a whole number"),
             ("1", "expected K/N"),
+            ("0/2/3", "expected K/N"),
             ("", "expected K/N"),
         ] {
             let e = bad.parse::<Shard>().unwrap_err().to_string();

@@ -77,6 +77,14 @@ impl Metadata {
         self.entries.push((key.into(), value.into()));
     }
 
+    /// Sets `key = value`: in place if `key` is there, else appended.
+    pub fn set(&mut self, key: &str, value: impl Into<String>) {
+        match self.entries.iter_mut().find(|(k, _)| k == key) {
+            Some((_, v)) => *v = value.into(),
+            None => self.push(key, value),
+        }
+    }
+
     /// The entries in order.
     pub fn entries(&self) -> &[(String, String)] {
         &self.entries

@@ -2,15 +2,60 @@
 //! `{ from, to, steps, spacing = "linear" | "log" }`.
 
 use super::{as_f64, Ctx, SpecError};
-use crate::settings::MAX_POINTS;
+use crate::settings;
+use drillsweep_model::params::Num;
 use toml::{Spanned, Value};
 
-/// The values of the axis `key` (as named in messages, e.g. `axes.w0`).
-pub(super) fn axis_values(cx: &Ctx, key: &str, v: &Spanned<Value>) -> Result<Vec<f64>, SpecError> {
+/// An axis as written, checked but not yet materialised: a range's values are only
+/// made once the size of the whole grid is known to be within [`settings::MAX_POINTS`].
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum AxisDef {
+    /// Listed values (finite).
+    List(Vec<f64>),
+    /// `steps` values from `from` to `to` inclusive.
+    Range {
+        /// First value.
+        from: f64,
+        /// Last value.
+        to: f64,
+        /// Number of values (>= 1).
+        steps: u64,
+        /// Geometric spacing.
+        log: bool,
+    },
+}
+
+impl AxisDef {
+    /// Its number of values.
+    pub(super) fn len(&self) -> u64 {
+        match self {
+            AxisDef::List(v) => v.len() as u64,
+            AxisDef::Range { steps, .. } => *steps,
+        }
+    }
+
+    /// Its values; call only for a length checked against [`settings::MAX_POINTS`].
+    pub(super) fn values(self) -> Vec<f64> {
+        match self {
+            AxisDef::List(v) => v,
+            AxisDef::Range {
+                from,
+                to,
+                steps,
+                log,
+            } => crate::grid::range(from, to, steps as usize, log),
+        }
+    }
+}
+
+/// The axis `key` (as named in messages, e.g. `axes.w0`), checked, not materialised.
+pub(super) fn axis_def(cx: &Ctx, key: &str, v: &Spanned<Value>) -> Result<AxisDef, SpecError> {
     let err = |message: String| cx.err(Some(v.span()), message);
-    let values = match v.get_ref() {
-        Value::Array(items) => list(key, items).map_err(err)?,
-        Value::Integer(_) | Value::Float(_) => vec![as_f64(v.get_ref()).unwrap_or(f64::NAN)],
+    let def = match v.get_ref() {
+        Value::Array(items) => AxisDef::List(list(key, items).map_err(err)?),
+        Value::Integer(_) | Value::Float(_) => {
+            AxisDef::List(vec![as_f64(v.get_ref()).unwrap_or(f64::NAN)])
+        }
         Value::Table(t) => range(key, t).map_err(err)?,
         other => {
             return Err(err(format!(
@@ -18,10 +63,20 @@ pub(super) fn axis_values(cx: &Ctx, key: &str, v: &Spanned<Value>) -> Result<Vec
             )))
         }
     };
-    if let Some(bad) = values.iter().find(|x| !x.is_finite()) {
-        return Err(err(format!("`{key}`: value {bad} must be finite")));
+    if let AxisDef::List(values) = &def {
+        if let Some(bad) = values.iter().find(|x| !x.is_finite()) {
+            return Err(err(format!("`{key}`: value {bad} must be finite")));
+        }
     }
-    Ok(values)
+    Ok(def)
+}
+
+/// The values of the axis `key` on its own (`[lobes] omega0`): at most [`settings::MAX_POINTS`].
+pub(super) fn axis_values(cx: &Ctx, key: &str, v: &Spanned<Value>) -> Result<Vec<f64>, SpecError> {
+    let def = axis_def(cx, key, v)?;
+    settings::grid_size(&[(key, def.len())])
+        .map_err(|e| cx.err(Some(v.span()), e.spec_message()))?;
+    Ok(def.values())
 }
 
 fn list(key: &str, items: &[Value]) -> Result<Vec<f64>, String> {
@@ -34,7 +89,7 @@ fn list(key: &str, items: &[Value]) -> Result<Vec<f64>, String> {
         .collect()
 }
 
-fn range(key: &str, t: &toml::Table) -> Result<Vec<f64>, String> {
+fn range(key: &str, t: &toml::Table) -> Result<AxisDef, String> {
     if let Some(k) = t
         .keys()
         .find(|k| !["from", "to", "steps", "spacing"].contains(&k.as_str()))
@@ -54,9 +109,6 @@ fn range(key: &str, t: &toml::Table) -> Result<Vec<f64>, String> {
         Some(s) => return Err(format!("`{key}.steps` = {s} must be a whole number >= 1")),
         None => return Err(format!("`{key}.steps` is missing")),
     };
-    if steps > MAX_POINTS {
-        return Err(format!("`{key}.steps` = {steps} is more than {MAX_POINTS}"));
-    }
     let log = match t.get("spacing") {
         None => false,
         Some(Value::String(s)) if s == "linear" => false,
@@ -67,20 +119,24 @@ fn range(key: &str, t: &toml::Table) -> Result<Vec<f64>, String> {
             ))
         }
     };
+    let (f, t) = (Num(from), Num(to));
     if !(from.is_finite() && to.is_finite()) {
-        return Err(format!(
-            "`{key}`: from = {from} and to = {to} must be finite"
-        ));
+        return Err(format!("`{key}`: from = {f} and to = {t} must be finite"));
     }
     if steps == 1 && from != to {
         return Err(format!(
-            "`{key}`: steps = 1 needs from == to (got {from} and {to})"
+            "`{key}`: steps = 1 needs from == to (got {f} and {t})"
         ));
     }
     if log && !(from > 0.0 && to > 0.0) {
         return Err(format!(
-            "`{key}`: log spacing needs from > 0 and to > 0 (got {from} and {to})"
+            "`{key}`: log spacing needs from > 0 and to > 0 (got {f} and {t})"
         ));
     }
-    Ok(crate::grid::range(from, to, steps as usize, log))
+    Ok(AxisDef::Range {
+        from,
+        to,
+        steps,
+        log,
+    })
 }

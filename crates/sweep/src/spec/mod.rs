@@ -13,8 +13,8 @@ mod tables;
 use crate::error::{Error, Result};
 use crate::grid::{Axis, Grid};
 use crate::plan::{Analyses, FrontierPlan, LobesPlan, SimulationPlan, Study, SweepPlan};
-use crate::settings::{self, LobesSettings, Setting, DEFAULT_MODES, MAX_POINTS};
-use axes::axis_values;
+use crate::settings::{self, LobesSettings, Setting, DEFAULT_MODES};
+use axes::axis_def;
 use drillsweep_model::stability::StabilityOptions;
 use drillsweep_model::Params;
 use raw::RawSpec;
@@ -47,12 +47,95 @@ impl SpecError {
     }
 }
 
+/// A TOML reader's message in the words of a spec: the key as written, and the kind of
+/// value expected instead of the Rust type (`expected i64`, `expected struct
+/// RawPerturbation`).
+fn serde_message(src: &str, span: Option<Range<usize>>, message: &str) -> String {
+    let mut m = message.trim().replace('\n', "; ");
+    for (rust, words) in [
+        ("expected i64", "expected a whole number"),
+        ("expected u64", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        (
+            "expected struct RawPerturbation",
+            "expected a table such as { dv = 0.01 } or { eigenvector = 1e-4 }",
+        ),
+        ("expected struct RawLobes", "expected the table [lobes]"),
+        (
+            "expected struct RawFrontier",
+            "expected the table [frontier]",
+        ),
+        (
+            "expected struct RawStability",
+            "expected the table [stability]",
+        ),
+        (
+            "expected struct RawSimulation",
+            "expected the table [simulation]",
+        ),
+        ("expected struct RawOutput", "expected the table [output]"),
+        ("expected struct RawSpec", "expected a spec (TOML tables)"),
+        ("floating point `", "number `"),
+    ] {
+        m = m.replace(rust, words);
+    }
+    match span.and_then(|s| key_at(src, s.start)) {
+        Some(key) if m.starts_with("invalid type") || m.starts_with("invalid value") => {
+            format!("`{key}`: {m}")
+        }
+        _ => m,
+    }
+}
+
+/// The dotted key (`output.row_group`) whose value starts at byte `offset`, from the
+/// line's `key =` and the last `[table]` header above it.
+fn key_at(src: &str, offset: usize) -> Option<String> {
+    let before = src.get(..offset)?;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let (key, _) = src.get(line_start..offset)?.split_once('=')?;
+    let key = key.trim();
+    if key.is_empty() || key.starts_with('[') {
+        return None;
+    }
+    let table = before[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('[') && !l.starts_with("[["))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    Some(match table {
+        Some(t) => format!("{t}.{key}"),
+        None => key.to_string(),
+    })
+}
+
 /// 1-based (line, column) of a byte offset.
 pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
     let before = &src[..offset.min(src.len())];
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, col)
+}
+
+/// The text of the spec file `path`: UTF-8, or a spec error placed at the first byte
+/// that is not (line, column and byte offset).
+pub fn read_text(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    String::from_utf8(bytes).map_err(|e| Error::spec(path.display(), not_utf8(&e)))
+}
+
+/// The spec error of text that is not UTF-8.
+fn not_utf8(e: &std::string::FromUtf8Error) -> SpecError {
+    let at = e.utf8_error().valid_up_to();
+    let bytes = e.as_bytes();
+    let valid = std::str::from_utf8(&bytes[..at]).unwrap_or_default();
+    SpecError {
+        location: Some(line_col(valid, at)),
+        message: format!(
+            "the spec is not UTF-8 text: byte {at} (0x{:02x}) is not valid UTF-8 (save the file as UTF-8)",
+            bytes[at]
+        ),
+    }
 }
 
 /// The spec text, for the locations of its errors.
@@ -97,14 +180,14 @@ impl Spec {
     pub fn parse(src: &str) -> std::result::Result<Spec, SpecError> {
         let raw = toml::from_str::<RawSpec>(src).map_err(|e| SpecError {
             location: e.span().map(|s| line_col(src, s.start)),
-            message: e.message().trim().replace('\n', "; "),
+            message: serde_message(src, e.span(), e.message()),
         })?;
         validate(&raw, src)
     }
 
     /// Reads and validates the spec file `path`; errors name the file.
     pub fn read(path: &Path) -> Result<Spec> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = read_text(path)?;
         Spec::parse(&text).map_err(|e| Error::spec(path.display(), e))
     }
 
@@ -176,8 +259,8 @@ fn validate(raw: &RawSpec, src: &str) -> std::result::Result<Spec, SpecError> {
     let cx = Ctx { src };
     let name = settings::name(raw.name.get_ref())
         .map_err(|e| cx.err(Some(raw.name.span()), e.spec_message()))?;
-    let base = model(&cx, raw)?;
     let grid = grid(&cx, raw)?;
+    let base = model(&cx, raw, &grid)?;
     let stability = raw
         .stability
         .as_ref()
@@ -221,8 +304,12 @@ fn validate(raw: &RawSpec, src: &str) -> std::result::Result<Spec, SpecError> {
     })
 }
 
-/// The model defaults with `[model]` applied.
-fn model(cx: &Ctx, raw: &RawSpec) -> std::result::Result<Params, SpecError> {
+/// The model defaults with `[model]` applied. Every value is checked against its
+/// parameter's own rule; a parameter that is also an axis is refused (one place per
+/// parameter); and the rules that join parameters (`W0 > F_f`, the derived
+/// quantities) are checked when no axis takes part in them, since then they would
+/// fail at every point of the grid alike.
+fn model(cx: &Ctx, raw: &RawSpec, grid: &Grid) -> std::result::Result<Params, SpecError> {
     let mut base = Params::default();
     for (key, v) in &raw.model {
         let at = |m: String| cx.err(Some(v.span()), m);
@@ -230,6 +317,11 @@ fn model(cx: &Ctx, raw: &RawSpec) -> std::result::Result<Params, SpecError> {
             return Err(at(
                 "`model.modes`: N is swept, put it in [axes] as `modes = [16]`".into(),
             ));
+        }
+        if raw.axes.contains_key(key) {
+            return Err(at(format!(
+                "`model.{key}` and `axes.{key}` both give `{key}`: keep one ([model] fixes a parameter, [axes] sweeps it)"
+            )));
         }
         let x = as_f64(v.get_ref()).ok_or_else(|| {
             at(format!(
@@ -239,18 +331,53 @@ fn model(cx: &Ctx, raw: &RawSpec) -> std::result::Result<Params, SpecError> {
         })?;
         base.set(key, x)
             .map_err(|e| at(format!("`model.{key}`: {e}")))?;
+        let field = Params::NAMES.iter().find(|n| **n == key).copied();
+        if let Some(field) = field {
+            Params::validate_field(field, x).map_err(|e| at(format!("`model.{key}`: {e}")))?;
+        }
+    }
+    let mut varied = grid.axis_names();
+    if raw.lobes.is_some() {
+        // `drillsweep lobes` varies W0 and Omega0 over its own window.
+        varied.extend(["w0", "omega0"]);
+    }
+    if let Err(e) = base.validate() {
+        let fields = e.fields();
+        if fields.iter().all(|f| !varied.contains(f)) {
+            let span = fields
+                .iter()
+                .find_map(|f| raw.model.get(*f))
+                .map(Spanned::span);
+            let key = fields
+                .iter()
+                .find(|f| raw.model.contains_key(**f))
+                .map_or_else(|| "[model]".to_string(), |f| format!("`model.{f}`"));
+            return Err(cx.err(
+                span,
+                format!("{key}: {e} (no axis varies these, so every point would be invalid)"),
+            ));
+        }
     }
     Ok(base)
 }
 
 /// The grid of `[axes]`: N values (default one, [`DEFAULT_MODES`]) and the parameter
-/// axes in the canonical order of [`Params::NAMES`].
+/// axes in the canonical order of [`Params::NAMES`]. The number of points is checked
+/// ([`settings::grid_size`]) on the axes' lengths before any range is made.
 fn grid(cx: &Ctx, raw: &RawSpec) -> std::result::Result<Grid, SpecError> {
-    let mut axes = Vec::new();
+    let mut defs = Vec::new();
     let mut modes = vec![DEFAULT_MODES];
     for (key, v) in &raw.axes {
-        let values = axis_values(cx, &format!("axes.{key}"), v)?;
+        let def = axis_def(cx, &format!("axes.{key}"), v)?;
         if key == "modes" {
+            let values = match def {
+                axes::AxisDef::List(values) => values,
+                range => {
+                    settings::grid_size(&[("axes.modes", range.len())])
+                        .map_err(|e| cx.err(Some(v.span()), e.spec_message()))?;
+                    range.values()
+                }
+            };
             modes = values
                 .iter()
                 .map(|&m| {
@@ -259,21 +386,21 @@ fn grid(cx: &Ctx, raw: &RawSpec) -> std::result::Result<Grid, SpecError> {
                 })
                 .collect::<std::result::Result<_, _>>()?;
         } else {
-            axes.push(Axis {
-                name: axis_name(cx, key, v)?,
-                values,
-            });
+            defs.push((axis_name(cx, key, v)?, def));
         }
     }
+    let mut lengths = vec![("modes", modes.len() as u64)];
+    lengths.extend(defs.iter().map(|(name, d)| (*name, d.len())));
+    settings::grid_size(&lengths).map_err(|e| cx.err(None, e.spec_message()))?;
+    let mut axes: Vec<Axis> = defs
+        .into_iter()
+        .map(|(name, d)| Axis {
+            name,
+            values: d.values(),
+        })
+        .collect();
     axes.sort_by_key(|a| Params::NAMES.iter().position(|n| *n == a.name));
-    let grid = Grid::new(modes, axes);
-    if grid.len() > MAX_POINTS {
-        return Err(SpecError::whole(&format!(
-            "the grid has {} points, more than the limit {MAX_POINTS}",
-            grid.len()
-        )));
-    }
-    Ok(grid)
+    Ok(Grid::new(modes, axes))
 }
 
 /// The parameter an axis key names.
@@ -405,6 +532,31 @@ tolerance = 1e-9
         let e = plan("method = \"qr\"\n").unwrap_err().to_string();
         assert!(
             e.starts_with("line 3") && e.contains("`stability.method` = \"qr\""),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn type_errors_name_the_key_and_no_rust_type() {
+        let e = err("name = \"t\"\n[output]\nrow_group = 1.5\n[stability]\n");
+        assert!(
+            e.starts_with("line 3, column 13: `output.row_group`: invalid type: number `1.5`, expected a whole number"),
+            "{e}"
+        );
+        let e = err("name = \"t\"\n[simulation]\nperturbation = 5\n");
+        assert!(e.contains("`simulation.perturbation`"), "{e}");
+        assert!(!e.contains("Raw") && !e.contains("i64"), "{e}");
+        assert!(e.contains("expected a table such as { dv = 0.01 }"), "{e}");
+    }
+
+    #[test]
+    fn a_spec_that_is_not_utf8_is_placed_at_its_first_bad_byte() {
+        let e = String::from_utf8(b"name = \"t\"\n# caf\xe9\n".to_vec()).unwrap_err();
+        let e = not_utf8(&e);
+        assert_eq!(e.location, Some((2, 6)));
+        assert!(
+            e.to_string()
+                .starts_with("line 2, column 6: the spec is not UTF-8 text: byte 16 (0xe9)"),
             "{e}"
         );
     }

@@ -8,6 +8,7 @@ use crate::error::CliError;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 use drillsweep_model::integrate::Method;
+use drillsweep_model::params::fmt_num;
 use drillsweep_model::simulate::SimOptions;
 use drillsweep_model::stability::{StabilityMethod, StabilityOptions};
 use drillsweep_model::Params;
@@ -135,10 +136,10 @@ pub struct SlurmArgs {
 /// The parameters of one point: W0, Omega0, N and any override by name.
 #[derive(Debug, Clone, Args)]
 pub struct PointArgs {
-    /// Weight on bit W0 (N).
+    /// Weight on bit W0 (N) [default: 30000, the model's].
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub w0: Option<f64>,
-    /// Top-drive speed Omega0 (rad/s).
+    /// Top-drive speed Omega0 (rad/s) [default: 9.425, the model's].
     #[arg(long, value_name = "RAD_PER_S", allow_hyphen_values = true)]
     pub omega0: Option<f64>,
     /// Number of Galerkin modes N (state dimension N + 4).
@@ -153,17 +154,42 @@ pub struct PointArgs {
 
 impl PointArgs {
     /// The resolved, validated parameters and N: the model defaults, then every
-    /// `--set` in order, then `--w0` and `--omega0`.
+    /// `--set`, `--w0` and `--omega0`. A parameter given twice (`--w0 30000 --set
+    /// w0=40000`, or two `--set xi=...`) is refused, naming both.
     pub fn resolve(&self) -> Result<(Params, usize), CliError> {
         let mut p = Params::default();
+        let mut given: Vec<(&str, String)> = Vec::new();
+        let mut give = |name: &'static str,
+                        flag: &'static str,
+                        value: String,
+                        as_written: String|
+         -> Result<(), CliError> {
+            if let Some((_, first)) = given.iter().find(|(n, _)| *n == name) {
+                return Err(CliError::flag(
+                    flag,
+                    value,
+                    format!("`{name}` is also given by `{first}`: give it once"),
+                ));
+            }
+            given.push((name, as_written));
+            Ok(())
+        };
         for s in &self.set {
             let (name, value) = parse_assignment(s)?;
+            give(name, "--set", s.clone(), format!("--set {s}"))?;
             p.set(name, value)?;
         }
         if let Some(w0) = self.w0 {
+            give("w0", "--w0", fmt_num(w0), format!("--w0 {}", fmt_num(w0)))?;
             p.w0 = w0;
         }
         if let Some(om) = self.omega0 {
+            give(
+                "omega0",
+                "--omega0",
+                fmt_num(om),
+                format!("--omega0 {}", fmt_num(om)),
+            )?;
             p.omega0 = om;
         }
         p.validate()?;
@@ -172,8 +198,8 @@ impl PointArgs {
     }
 }
 
-/// Splits `NAME=VALUE` with a finite real VALUE.
-pub fn parse_assignment(s: &str) -> Result<(&str, f64), CliError> {
+/// Splits `NAME=VALUE` (NAME one of the parameters, VALUE a real number).
+pub fn parse_assignment(s: &str) -> Result<(&'static str, f64), CliError> {
     let bad = |rule: &str| CliError::flag("--set", s, rule);
     let (name, value) = s
         .split_once('=')
@@ -183,7 +209,7 @@ pub fn parse_assignment(s: &str) -> Result<(&str, f64), CliError> {
         .trim()
         .parse()
         .map_err(|_| bad("VALUE must be a real number in SI units"))?;
-    if Params::NAMES.contains(&name) {
+    if let Some(name) = Params::NAMES.iter().find(|n| **n == name) {
         Ok((name, v))
     } else {
         Err(drillsweep_model::ParamError::UnknownName {
@@ -223,13 +249,13 @@ pub struct SimulateArgs {
     /// The point.
     #[command(flatten)]
     pub point: PointArgs,
-    /// Initial axial speed offset dv (m/s).
+    /// Initial axial speed offset dv (m/s) [default: 0].
     #[arg(long, value_name = "M_PER_S", allow_hyphen_values = true)]
     pub dv: Option<f64>,
-    /// Initial bit speed offset dw (rad/s).
+    /// Initial bit speed offset dw (rad/s) [default: 0].
     #[arg(long, value_name = "RAD_PER_S", allow_hyphen_values = true)]
     pub dw: Option<f64>,
-    /// Initial axial position offset dx (m, positive downward).
+    /// Initial axial position offset dx (m, positive downward) [default: 0].
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub dx: Option<f64>,
     /// Start along the real part of the leading eigenvector instead, scaled so that
@@ -265,7 +291,7 @@ pub struct SimulateArgs {
     /// Parquet file.
     #[arg(long, value_name = "PATH")]
     pub trajectory: Option<PathBuf>,
-    /// Trajectory sampling interval (s); needs --trajectory. Default 0.01 s.
+    /// Trajectory sampling interval (s); needs --trajectory [default: 0.01].
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub sample_dt: Option<f64>,
 }
@@ -431,6 +457,26 @@ mod tests {
     }
 
     #[test]
+    fn help_states_the_defaults_of_the_point() {
+        let mut cmd = Cli::command();
+        let help = cmd
+            .find_subcommand_mut("simulate")
+            .unwrap()
+            .render_help()
+            .to_string();
+        let d = Params::default();
+        for needle in [
+            format!("[default: {}, the model's]", d.w0),
+            format!("[default: {}, the model's]", d.omega0),
+            format!("[default: {DEFAULT_SAMPLE_DT}]"),
+            format!("[default: {}]", SimOptions::default().horizon),
+            format!("[default: {DEFAULT_MODES}]"),
+        ] {
+            assert!(help.contains(&needle), "{needle} not in\n{help}");
+        }
+    }
+
+    #[test]
     fn assignments_name_the_rule() {
         assert_eq!(parse_assignment("xi=0.05").unwrap(), ("xi", 0.05));
         for bad in ["xi", "xi=abc"] {
@@ -438,5 +484,28 @@ mod tests {
             assert!(e.starts_with(&format!("--set {bad:?}")), "{e}");
         }
         assert!(parse_assignment("nope=1").is_err());
+    }
+
+    fn point(args: &[&str]) -> Result<(Params, usize), CliError> {
+        let mut argv = vec!["drillsweep", "stability"];
+        argv.extend_from_slice(args);
+        let Command::Stability(a) = Cli::try_parse_from(argv).unwrap().command else {
+            panic!("stability")
+        };
+        a.point.resolve()
+    }
+
+    #[test]
+    fn a_parameter_given_twice_is_refused_naming_both() {
+        let e = point(&["--w0", "30000", "--set", "w0=40000"]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "--w0 \"30000\": `w0` is also given by `--set w0=40000`: give it once"
+        );
+        assert_eq!(e.exit_code(), crate::error::EXIT_USAGE);
+        let e = point(&["--set", "xi=0.1", "--set", "xi=0.2"]).unwrap_err();
+        assert!(e.to_string().contains("`--set xi=0.1`"), "{e}");
+        let (p, _) = point(&["--w0", "40000", "--set", "xi=0.05"]).unwrap();
+        assert_eq!((p.w0, p.xi), (40000.0, 0.05));
     }
 }

@@ -50,7 +50,9 @@ impl CliError {
     /// The process exit code: 2 for bad input, 1 for a failure.
     pub fn exit_code(&self) -> u8 {
         let bad_input = match self {
-            CliError::Sweep(e) => e.is_bad_input(),
+            CliError::Sweep(e) | CliError::Plot(drillsweep_plot::Error::Sweep(e)) => {
+                sweep_is_bad_input(e)
+            }
             CliError::Plot(e) => e.is_bad_input(),
             CliError::Flag { .. } => true,
             CliError::Stdout(_) => false,
@@ -60,6 +62,26 @@ impl CliError {
         } else {
             EXIT_FAILURE
         }
+    }
+}
+
+/// Whether a sweep-library error is the input's fault (exit 2) or the environment's
+/// (exit 1). Every variant is listed, so that a new one is decided here.
+///
+/// A file that reads but holds what the command cannot take (a column of another
+/// type, a non-finite coordinate, a shard whose metadata another tool rewrote: the
+/// sweep crate's `Damaged`) is input the user chose, so it is bad input; a file that
+/// cannot be read or written (I/O, Parquet, Arrow errors) is a failure.
+fn sweep_is_bad_input(e: &drillsweep_sweep::Error) -> bool {
+    use drillsweep_sweep::Error as E;
+    match e {
+        E::Param(_)
+        | E::Setting(_)
+        | E::Spec { .. }
+        | E::Checkpoints { .. }
+        | E::Shards { .. }
+        | E::Damaged { .. } => true,
+        E::Io { .. } | E::Parquet { .. } | E::Arrow { .. } => false,
     }
 }
 
@@ -91,7 +113,7 @@ impl From<drillsweep_sweep::settings::InvalidSetting> for CliError {
 fn sweep_message(e: &drillsweep_sweep::Error, f: &mut fmt::Formatter<'_>) -> fmt::Result {
     use drillsweep_sweep::Error as E;
     match e {
-        E::Setting(s) => write!(f, "{} {:?}: {}", flag_of(s.setting), s.value, s.message),
+        E::Setting(s) => write!(f, "{} {:?}: {}", flag_of(s.setting), s.value, s.rule),
         E::Checkpoints { dir, problem } => {
             let dir = dir.display().to_string();
             match problem {
@@ -162,5 +184,18 @@ mod tests {
             std::io::Error::other("gone"),
         ));
         assert_eq!(e.exit_code(), EXIT_FAILURE);
+    }
+
+    #[test]
+    fn a_file_the_command_cannot_take_is_bad_input() {
+        let e = CliError::Sweep(drillsweep_sweep::Error::damaged(
+            "part-0-of-2.parquet",
+            "its metadata (order) differs from the run's: not a shard of this run",
+        ));
+        assert_eq!(e.exit_code(), EXIT_USAGE);
+        let e = CliError::Plot(drillsweep_plot::Error::Sweep(
+            drillsweep_sweep::Error::damaged("m.parquet", "column `w0`: must be Float64"),
+        ));
+        assert_eq!(e.exit_code(), EXIT_USAGE);
     }
 }

@@ -44,7 +44,8 @@ fn main() -> ExitCode {
 }
 
 /// `--help` and `--version` succeed; a bare command prints its help and is a usage
-/// error; anything else is one line on stderr.
+/// error; anything else is clap's message on stderr (what is missing or unexpected,
+/// clap's suggestion of a similar name, the usage line), after `drillsweep: `.
 fn usage_error(e: clap::Error) -> ExitCode {
     use clap::error::ErrorKind::*;
     if matches!(
@@ -58,8 +59,64 @@ fn usage_error(e: clap::Error) -> ExitCode {
             ExitCode::SUCCESS
         };
     }
-    let text = e.to_string();
-    let line = text.lines().next().unwrap_or("bad arguments");
-    eprintln!("drillsweep: {}", line.trim_start_matches("error: "));
+    eprint!("{}", usage_message(&e.render().to_string()));
     ExitCode::from(EXIT_USAGE)
+}
+
+/// clap's rendered error with `drillsweep: ` for its `error: `, the names of missing
+/// arguments joined onto the first line (`... not provided: <SPEC>`), and its tips and
+/// usage line kept.
+fn usage_message(text: &str) -> String {
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let first = lines.next().unwrap_or("bad arguments");
+    let mut head = format!("drillsweep: {}", first.trim_start_matches("error: "));
+    let mut rest: Vec<&str> = lines.collect();
+    if head.ends_with(':') {
+        // The indented lines that follow are what is missing.
+        let n = rest.iter().take_while(|l| l.starts_with("  ")).count();
+        let missing: Vec<&str> = rest.drain(..n).map(str::trim).collect();
+        head.push(' ');
+        head.push_str(&missing.join(", "));
+    }
+    let mut out = head;
+    out.push('\n');
+    for l in rest {
+        out.push_str(l);
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn message(args: &[&str]) -> String {
+        let e = Cli::try_parse_from(args).unwrap_err();
+        usage_message(&e.render().to_string())
+    }
+
+    #[test]
+    fn a_missing_argument_is_named() {
+        let m = message(&["drillsweep", "lobes"]);
+        assert!(
+            m.starts_with(
+                "drillsweep: the following required arguments were not provided: <SPEC>\n"
+            ),
+            "{m}"
+        );
+        assert!(m.contains("Usage: drillsweep lobes"), "{m}");
+        let m = message(&["drillsweep", "slurm", "s.toml"]);
+        assert!(m.contains("not provided: --shards <N>"), "{m}");
+        let m = message(&["drillsweep", "merge"]);
+        assert!(m.contains("not provided: <DIR>"), "{m}");
+    }
+
+    #[test]
+    fn a_misspelt_flag_or_command_gets_a_suggestion() {
+        let m = message(&["drillsweep", "run", "--thread", "2"]);
+        assert!(m.contains("'--threads'"), "{m}");
+        let m = message(&["drillsweep", "simulat"]);
+        assert!(m.contains("'simulate'"), "{m}");
+    }
 }

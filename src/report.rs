@@ -2,6 +2,7 @@
 //! contract and the human-readable tables.
 
 use drillsweep_model::locate::ExactStats;
+use drillsweep_model::params::Num;
 use drillsweep_model::simulate::{
     Perturbation, SimEvent, SimOptions, SimResult, SimStats, SimTermination,
 };
@@ -23,6 +24,19 @@ pub struct Steady {
     pub phi_s: f64,
     /// Blade-passing delay (s).
     pub tau0: f64,
+}
+
+impl Steady {
+    /// The steady state in one line, each number with 6 significant digits.
+    pub fn line(&self) -> String {
+        format!(
+            "steady: d0 = {} m, V0 = {} m/s, phi_s = {} rad, tau0 = {} s",
+            Num(self.d0),
+            Num(self.v0),
+            Num(self.phi_s),
+            Num(self.tau0)
+        )
+    }
 }
 
 impl From<&Derived> for Steady {
@@ -102,6 +116,8 @@ pub struct StabilityReport {
     pub steady: Steady,
     /// `converged`, `uncertified`, `eigen_no_convergence` or `no_verified_root`.
     pub status: &'static str,
+    /// The same as `status`, under the name of its Parquet column.
+    pub stability_status: &'static str,
     /// `galerkin` or `exact`.
     pub method: &'static str,
     /// No root with Re > tolerance, certified by the exact count; null without a
@@ -149,6 +165,7 @@ impl StabilityReport {
             modes: model.modes(),
             steady: Steady::from(&model.derived),
             status: s.status.as_str(),
+            stability_status: s.status.as_str(),
             method: s.method.as_str(),
             stable: verdict.then_some(s.stable),
             n_unstable: verdict.then_some(s.n_unstable),
@@ -187,13 +204,12 @@ impl StabilityReport {
         let _ = writeln!(
             o,
             "W0 = {} N, Omega0 = {} rad/s, N = {} modes, method {}",
-            p["w0"], p["omega0"], self.modes, self.method
+            Num(p["w0"]),
+            Num(p["omega0"]),
+            self.modes,
+            self.method
         );
-        let _ = writeln!(
-            o,
-            "steady: d0 = {:.7} m, V0 = {:.6e} m/s, phi_s = {:.6} rad, tau0 = {:.6} s",
-            self.steady.d0, self.steady.v0, self.steady.phi_s, self.steady.tau0
-        );
+        let _ = writeln!(o, "{}", self.steady.line());
         match (&self.rightmost, self.stable, self.n_unstable) {
             (Some(r), Some(stable), Some(n)) => {
                 let _ = writeln!(
@@ -325,6 +341,15 @@ pub struct SimulateReport {
     pub final_phase: &'static str,
     /// Work counters: accepted, rejected, rhs_calls, events.
     pub stats: SimStats,
+    /// Accepted steps (`stats.accepted`), under the name of its Parquet column.
+    pub steps: u64,
+    /// Rejected steps (`stats.rejected`), under the name of its Parquet column.
+    pub rejected_steps: u64,
+    /// Right-hand-side evaluations (`stats.rhs_calls`), under the name of its Parquet
+    /// column.
+    pub rhs_calls: u64,
+    /// Number of events (the length of `events`), as the Parquet column.
+    pub n_events: usize,
     /// The trajectory file written, if any.
     pub trajectory: Option<String>,
     /// Number of trajectory samples written (0 without a file).
@@ -367,6 +392,10 @@ impl SimulateReport {
             },
             final_phase: r.final_phase.as_str(),
             stats: r.stats,
+            steps: r.stats.accepted,
+            rejected_steps: r.stats.rejected,
+            rhs_calls: r.stats.rhs_calls,
+            n_events: events.len(),
             trajectory: None,
             samples: 0,
         }
@@ -378,18 +407,23 @@ impl SimulateReport {
         let p = &self.params;
         let _ = writeln!(
             o,
-            "W0 = {} N, Omega0 = {} rad/s, N = {} modes, horizon {} s, rtol {:e}, {}",
-            p["w0"], p["omega0"], self.modes, self.horizon, self.rtol, self.method
+            "W0 = {} N, Omega0 = {} rad/s, N = {} modes, horizon {} s, rtol {}, {}",
+            Num(p["w0"]),
+            Num(p["omega0"]),
+            self.modes,
+            Num(self.horizon),
+            Num(self.rtol),
+            self.method
         );
         let q = &self.perturbation;
         let _ = match q.eigenvector {
-            Some(a) => writeln!(o, "start: leading eigenvector, amplitude {a:e} c0"),
+            Some(a) => writeln!(o, "start: leading eigenvector, amplitude {} c0", Num(a)),
             None => writeln!(
                 o,
-                "start: steady state + dx = {:e} m, dv = {:e} m/s, dw = {:e} rad/s",
-                q.dx.unwrap_or(0.0),
-                q.dv.unwrap_or(0.0),
-                q.dw.unwrap_or(0.0)
+                "start: steady state + dx = {} m, dv = {} m/s, dw = {} rad/s",
+                Num(q.dx.unwrap_or(0.0)),
+                Num(q.dv.unwrap_or(0.0)),
+                Num(q.dw.unwrap_or(0.0))
             ),
         };
         let fmt = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.9} s"));

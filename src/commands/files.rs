@@ -4,7 +4,7 @@
 
 use super::{load, write_out};
 use crate::cli::{MergeArgs, RunArgs, SlurmArgs, SpecArgs};
-use crate::error::{CliError, Result};
+use crate::error::Result;
 use crate::progress::Progress;
 use drillsweep_sweep::exec::Executor;
 use drillsweep_sweep::shard::{shard_output, Shard};
@@ -16,15 +16,12 @@ use std::io::Write;
 /// `drillsweep run`: a whole sweep (or one shard of it) to one Parquet file.
 pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     settings::threads(a.threads)?;
+    let plan = load(a.spec.as_deref(), Spec::sweep)?;
     let shard = a
         .shard
         .as_deref()
-        .map(|s| {
-            s.parse::<Shard>()
-                .map_err(|e| CliError::flag("--shard", s, e.0))
-        })
+        .map(|s| settings::shard(s, plan.study.grid.len()))
         .transpose()?;
-    let plan = load(a.spec.as_deref(), Spec::sweep)?;
     // A shard goes to `<output stem>/part-K-of-N.parquet` unless --output says otherwise.
     let output = match (&a.output, shard) {
         (Some(o), _) => o.clone(),

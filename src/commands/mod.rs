@@ -42,7 +42,7 @@ fn load<T>(
     let (name, text) = match path {
         Some(p) => (
             p.display().to_string(),
-            std::fs::read_to_string(p).map_err(|e| drillsweep_sweep::Error::io(p, e))?,
+            drillsweep_sweep::spec::read_text(p)?,
         ),
         None => (DEFAULT_SPEC_PATH.to_string(), DEFAULT_SPEC.to_string()),
     };

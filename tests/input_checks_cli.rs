@@ -166,7 +166,7 @@ fn messages_use_the_users_words() {
         ),
         (
             "name = \"t\"\n[axes]\nw0 = { from = 1e300, to = 2e300, steps = 1 }\n[stability]\n",
-            &["from = 1e300 and to = 2e300"][..],
+            &["(got 1e300 and 2e300)"][..],
         ),
     ] {
         let o = with_spec(&d, "s.toml", spec, &["run", "s.toml", "-q"]);

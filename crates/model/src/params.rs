@@ -365,7 +365,7 @@ pub struct Derived {
 
 /// The derived quantities that are checked, each with its unit and the parameters it
 /// is computed from.
-const DERIVED_INPUTS: [(&str, &str, &[&'static str]); 9] = [
+const DERIVED_INPUTS: [(&str, &str, &[&str]); 9] = [
     ("c_a", "N s/m", &["xi", "ka", "mass"]),
     ("c_t", "N m s/rad", &["kappa", "kt", "inertia"]),
     ("f_f", "N", &["sigma", "a", "l"]),

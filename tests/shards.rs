@@ -345,9 +345,10 @@ fn bad_shard_flags_exit_2_and_write_nothing() {
     for (v, needle) in [
         ("3/3", "K must satisfy 0 <= K < N"),
         ("1/0", "N (the number of shards) must be >= 1"),
-        ("-1/2", "K must be a whole number >= 0"),
-        ("a/2", "K must be a whole number >= 0"),
-        ("0/two", "N must be a whole number >= 0"),
+        ("-1/2", "K = \"-1\" is not a whole number"),
+        ("a/2", "K = \"a\" is not a whole number"),
+        ("0/two", "N = \"two\" is not a whole number"),
+        ("0/2/3", "expected K/N"),
         ("2", "expected K/N"),
     ] {
         let e = one_line_error(&run_in(&d, &["run", "s.toml", "-q", "--shard", v]), 2);

@@ -63,9 +63,8 @@ fn usage_error(e: clap::Error) -> ExitCode {
     ExitCode::from(EXIT_USAGE)
 }
 
-/// clap's rendered error with `drillsweep: ` for its `error: `, the names of missing
-/// arguments joined onto the first line (`... not provided: <SPEC>`), and its tips and
-/// usage line kept.
+/// clap's rendered error as one line: `drillsweep: ` for its `error: `, the names of
+/// missing arguments (`... not provided: <SPEC>`) and its tips (a similar name) joined on.
 fn usage_message(text: &str) -> String {
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
     let first = lines.next().unwrap_or("bad arguments");
@@ -78,12 +77,13 @@ fn usage_message(text: &str) -> String {
         head.push(' ');
         head.push_str(&missing.join(", "));
     }
+    // One line: clap's tips (a similar name) joined on; its usage lines left to --help.
     let mut out = head;
-    out.push('\n');
-    for l in rest {
-        out.push_str(l);
-        out.push('\n');
+    for tip in rest.iter().filter(|l| l.trim_start().starts_with("tip:")) {
+        out.push_str("; ");
+        out.push_str(tip.trim());
     }
+    out.push('\n');
     out
 }
 
@@ -105,7 +105,7 @@ mod tests {
             ),
             "{m}"
         );
-        assert!(m.contains("Usage: drillsweep lobes"), "{m}");
+        assert_eq!(m.lines().count(), 1, "{m}");
         let m = message(&["drillsweep", "slurm", "s.toml"]);
         assert!(m.contains("not provided: --shards <N>"), "{m}");
         let m = message(&["drillsweep", "merge"]);

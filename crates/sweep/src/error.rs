@@ -66,6 +66,24 @@ pub enum Error {
         /// The cause.
         source: arrow_schema::ArrowError,
     },
+    /// An output path that cannot be written (checked before any work).
+    #[error("{}: {problem}", path.display())]
+    Target {
+        /// The output path.
+        path: PathBuf,
+        /// Why it cannot be written.
+        problem: crate::io::target::TargetProblem,
+    },
+    /// Another process is writing the same output.
+    #[error("{}: another run is writing this output: {holder} holds the lock {}; wait for it to finish (a lock is released when its process ends)", output.display(), lock.display())]
+    Locked {
+        /// The output.
+        output: PathBuf,
+        /// Its lock file (`.<name>.lock`).
+        lock: PathBuf,
+        /// Who holds it: `process PID on HOST since TIME`.
+        holder: String,
+    },
     /// A file holds something it should not: what, in words.
     #[error("{}: {problem}", path.display())]
     Damaged {
@@ -146,6 +164,8 @@ impl Error {
                 | Error::Spec { .. }
                 | Error::Checkpoints { .. }
                 | Error::Shards { .. }
+                | Error::Target { .. }
+                | Error::Locked { .. }
         )
     }
 }

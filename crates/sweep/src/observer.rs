@@ -17,6 +17,12 @@ pub trait Observer: Sync {
 
     /// The phase is over.
     fn end(&self) {}
+
+    /// Something the user should know that does not stop the run (a damaged
+    /// checkpoint recomputed), in words.
+    fn notice(&self, message: &str) {
+        let _ = message;
+    }
 }
 
 /// An observer that ignores everything.

@@ -5,6 +5,7 @@
 //! for a Rust program that wants the rows without a file.
 
 use crate::error::{Error, Result};
+pub use crate::io::checkpoint::Stored;
 use crate::io::{Checkpoints, Metadata, ParquetFile, RowGroups};
 use arrow_array::RecordBatch;
 use arrow_schema::SchemaRef;
@@ -15,11 +16,12 @@ pub trait Sink {
     /// The output's schema and file metadata, before any chunk is computed.
     fn open(&mut self, schema: &SchemaRef, metadata: &Metadata) -> Result<()>;
 
-    /// Chunk `index` of an interrupted run of the same spec, if this sink kept it and it
-    /// has `rows` rows (as a batch of the opened schema); `None` to compute it.
-    fn resume(&mut self, index: u64, rows: usize) -> Result<Option<RecordBatch>> {
+    /// Chunk `index` of an interrupted run of the same plan, if this sink kept it and it
+    /// has `rows` rows (as a batch of the opened schema); [`Stored::Missing`] to compute
+    /// it, [`Stored::Rejected`] (with the reason) to recompute a damaged or foreign one.
+    fn resume(&mut self, index: u64, rows: usize) -> Result<Stored> {
         let _ = (index, rows);
-        Ok(None)
+        Ok(Stored::Missing)
     }
 
     /// Chunk `index`, in order; `reused` when it came from [`Sink::resume`].
@@ -33,7 +35,8 @@ pub trait Sink {
 /// checkpoints, every computed chunk is also kept beside it until the file is complete.
 pub struct ParquetSink {
     target: PathBuf,
-    checkpoints: Option<(String, bool)>,
+    /// The run's hashes (this run's first, then older forms of it) and `resume`.
+    checkpoints: Option<(Vec<String>, bool)>,
     open: Option<OpenFile>,
 }
 
@@ -58,9 +61,19 @@ impl ParquetSink {
     /// the same hash are reused, and without it, leftovers are an error.
     pub fn with_checkpoints(target: impl Into<PathBuf>, hash: String, resume: bool) -> Self {
         ParquetSink {
-            checkpoints: Some((hash, resume)),
-            ..ParquetSink::new(target)
+            target: target.into(),
+            checkpoints: Some((vec![hash], resume)),
+            open: None,
         }
+    }
+
+    /// Also reuses checkpoints whose manifest holds `hash`: an older form of the same
+    /// run's hash (see `SweepPlan::legacy_run_hash`).
+    pub fn also_accepting(mut self, hash: String) -> Self {
+        if let Some((hashes, _)) = self.checkpoints.as_mut() {
+            hashes.push(hash);
+        }
+        self
     }
 
     /// The file written.
@@ -78,12 +91,13 @@ impl ParquetSink {
 
 impl Sink for ParquetSink {
     fn open(&mut self, schema: &SchemaRef, metadata: &Metadata) -> Result<()> {
-        let checkpoints = match &self.checkpoints {
-            Some((hash, resume)) => Some(Checkpoints::open(&self.target, hash, *resume)?),
-            None => None,
-        };
+        // The file first: if it cannot be started, no checkpoint directory is made.
         let file =
             ParquetFile::create(&self.target, schema.clone(), metadata, RowGroups::PerWrite)?;
+        let checkpoints = match &self.checkpoints {
+            Some((hashes, resume)) => Some(Checkpoints::open(&self.target, hashes, *resume)?),
+            None => None,
+        };
         self.open = Some(OpenFile {
             file,
             schema: schema.clone(),
@@ -92,21 +106,21 @@ impl Sink for ParquetSink {
         Ok(())
     }
 
-    fn resume(&mut self, index: u64, rows: usize) -> Result<Option<RecordBatch>> {
-        let target = self.target.clone();
+    fn resume(&mut self, index: u64, rows: usize) -> Result<Stored> {
         let o = self.opened()?;
-        let Some(b) = o.checkpoints.as_ref().and_then(|c| c.load(index, rows)) else {
-            return Ok(None);
+        let Some(c) = o.checkpoints.as_ref() else {
+            return Ok(Stored::Missing);
         };
-        // The checkpoint's own schema has no metadata: give it the file's.
-        RecordBatch::try_new(o.schema.clone(), b.columns().to_vec())
-            .map(Some)
-            .map_err(|e| {
-                Error::damaged(
-                    &target,
-                    format!("checkpoint {index} does not match this spec's columns: {e}"),
-                )
-            })
+        Ok(match c.load(index, rows) {
+            // The checkpoint's own schema has no metadata: give it the file's.
+            Stored::Found(b) => {
+                match RecordBatch::try_new(o.schema.clone(), b.columns().to_vec()) {
+                    Ok(b) => Stored::Found(b),
+                    Err(e) => Stored::Rejected(format!("its columns are not this spec's ({e})")),
+                }
+            }
+            other => other,
+        })
     }
 
     fn write(&mut self, index: u64, batch: &RecordBatch, reused: bool) -> Result<()> {
@@ -125,6 +139,16 @@ impl Sink for ParquetSink {
             }
         }
         Ok(())
+    }
+}
+
+impl Drop for ParquetSink {
+    /// An unfinished run keeps its finished chunks (to resume), and nothing else: the
+    /// temporary file goes with the [`ParquetFile`], an empty checkpoint directory here.
+    fn drop(&mut self) {
+        if let Some(c) = self.open.as_ref().and_then(|o| o.checkpoints.as_ref()) {
+            c.remove_if_empty();
+        }
     }
 }
 

@@ -36,8 +36,10 @@ pub struct AtomicFile {
 }
 
 impl AtomicFile {
-    /// Starts `target` (creating its parent directory if needed).
+    /// Starts `target` (creating its parent directory if needed), after checking that
+    /// it can be written ([`super::target::check`]).
     pub fn create(target: &Path) -> Result<Self> {
+        super::target::check(target)?;
         create_parent(target)?;
         let tmp = tmp_path(target);
         let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;

@@ -2,7 +2,13 @@
 //! own small file in `.<name>.parts/` beside the output (hidden, so that readers of a
 //! directory of outputs skip it), each written atomically. A killed run keeps them, a
 //! resumed run reuses them, and a successful run deletes them. The directory's
-//! manifest holds the hash of the run (spec and shard) the chunks belong to.
+//! manifest holds the hash of the run (the plan and shard) the chunks belong to, and
+//! every chunk file holds it again in its metadata (`drillsweep.run_hash`).
+//!
+//! Nothing is trusted: a stored chunk is reused only when it reads back whole, with
+//! the expected number of rows and its run's hash (the sweep then checks its point ids);
+//! any other is reported and recomputed. A directory without a finished chunk holds no
+//! work, and a new run simply starts over in it.
 
 use super::atomic::AtomicFile;
 use super::metadata::Metadata;
@@ -25,28 +31,56 @@ pub fn parts_dir(output: &Path) -> PathBuf {
 /// The name of the file in a checkpoint directory that identifies its run.
 const MANIFEST: &str = "manifest.txt";
 
+/// `drillsweep.run_hash`: the key of a chunk file's metadata that names its run.
+pub const RUN_HASH: &str = "drillsweep.run_hash";
+
+/// A stored chunk, as found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stored {
+    /// No such chunk: compute it.
+    Missing,
+    /// The chunk, read back whole with the expected rows and run hash.
+    Found(RecordBatch),
+    /// A chunk that cannot be reused, and why (it is recomputed and overwritten).
+    Rejected(String),
+}
+
 /// Finished chunks of a sweep, stored beside its output.
 #[derive(Debug)]
 pub struct Checkpoints {
     dir: PathBuf,
+    /// The hash written into new chunks (this run's).
+    hash: String,
+    /// Whether the manifest holds an older form of this run's hash, whose chunks carry
+    /// no hash of their own.
+    legacy: bool,
 }
 
 impl Checkpoints {
-    /// Opens (or creates) the checkpoints of `output` for a run whose key hashes to
-    /// `hash`. Existing checkpoints are reused only with `resume`, and only if they are
-    /// from the same run; otherwise the error says what to do, and nothing is deleted.
-    pub fn open(output: &Path, hash: &str, resume: bool) -> Result<Self> {
+    /// Opens (or creates) the checkpoints of `output` for a run whose hash is
+    /// `hashes[0]`; a manifest holding any of `hashes` (older forms of the same run's
+    /// hash) matches. Existing checkpoints are reused only with `resume`, and only if
+    /// they are from the same run; otherwise the error says what to do, and nothing is
+    /// deleted. A directory without a finished chunk is cleared and reused.
+    pub fn open(output: &Path, hashes: &[String], resume: bool) -> Result<Self> {
         let dir = parts_dir(output);
         let manifest = dir.join(MANIFEST);
+        let hash = hashes.first().cloned().unwrap_or_default();
+        if dir.exists() && Self::count(&dir) == 0 {
+            // Killed before its first chunk: nothing to keep.
+            std::fs::remove_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        }
         if dir.exists() {
             let found = std::fs::read_to_string(&manifest).unwrap_or_default();
-            let n = Self::count(&dir);
+            let found = found.trim();
             let problem = if !resume {
-                Some(CheckpointProblem::Leftover { chunks: n })
-            } else if found.trim() != hash {
+                Some(CheckpointProblem::Leftover {
+                    chunks: Self::count(&dir),
+                })
+            } else if !hashes.iter().any(|h| h == found) {
                 Some(CheckpointProblem::OtherRun {
-                    found: found.trim().to_string(),
-                    hash: hash.to_string(),
+                    found: found.to_string(),
+                    hash: hash.clone(),
                 })
             } else {
                 None
@@ -54,17 +88,23 @@ impl Checkpoints {
             if let Some(problem) = problem {
                 return Err(Error::Checkpoints { dir, problem });
             }
-        } else {
-            std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-            let mut f = AtomicFile::create(&manifest)?;
-            f.write_all(hash.as_bytes())
-                .map_err(|e| Error::io(f.tmp(), e))?;
-            f.commit()?;
+            let legacy = found != hash;
+            return Ok(Checkpoints { dir, hash, legacy });
         }
-        Ok(Checkpoints { dir })
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        let mut f = AtomicFile::create(&manifest)?;
+        f.write_all(hash.as_bytes())
+            .map_err(|e| Error::io(f.tmp(), e))?;
+        f.commit()?;
+        Ok(Checkpoints {
+            dir,
+            hash,
+            legacy: false,
+        })
     }
 
-    fn count(dir: &Path) -> usize {
+    /// Number of finished chunk files in `dir` (0 if it cannot be read).
+    pub fn count(dir: &Path) -> usize {
         std::fs::read_dir(dir)
             .map(|it| {
                 it.filter_map(|e| e.ok())
@@ -74,29 +114,59 @@ impl Checkpoints {
             .unwrap_or(0)
     }
 
+    /// The directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
     fn path(&self, chunk: u64) -> PathBuf {
         self.dir.join(format!("chunk-{chunk:08}.parquet"))
     }
 
-    /// The stored batch of `chunk`, if present and whole (`rows` rows); a damaged one
-    /// is ignored (and recomputed).
-    pub fn load(&self, chunk: u64, rows: usize) -> Option<RecordBatch> {
+    /// The stored batch of `chunk`, if present, whole (`rows` rows in one row group)
+    /// and of this run; a damaged or foreign one is [`Stored::Rejected`].
+    pub fn load(&self, chunk: u64, rows: usize) -> Stored {
         let p = self.path(chunk);
         if !p.exists() {
-            return None;
+            return Stored::Missing;
         }
-        let back = read_file(&p).ok()?;
-        (back.rows == rows && back.batches.len() == 1)
-            .then(|| back.batches.into_iter().next())
-            .flatten()
+        let name = p.display();
+        let back = match read_file(&p) {
+            Ok(b) => b,
+            Err(e) => return Stored::Rejected(format!("{e}")),
+        };
+        match back.metadata.get(RUN_HASH) {
+            Some(h) if h == self.hash => {}
+            None if self.legacy => {}
+            found => {
+                return Stored::Rejected(format!(
+                    "{name} is from another run (its {RUN_HASH} is {}, this run's {})",
+                    found.unwrap_or("missing"),
+                    self.hash
+                ))
+            }
+        }
+        if back.rows != rows || back.batches.len() != 1 {
+            return Stored::Rejected(format!(
+                "{name} holds {} rows in {} row group(s), chunk {chunk} has {rows} in one",
+                back.rows,
+                back.batches.len()
+            ));
+        }
+        back.batches
+            .into_iter()
+            .next()
+            .map_or(Stored::Missing, Stored::Found)
     }
 
-    /// Stores `batch` as `chunk`, atomically.
+    /// Stores `batch` as `chunk`, atomically (replacing a rejected one).
     pub fn store(&self, chunk: u64, batch: &RecordBatch) -> Result<()> {
+        let mut meta = Metadata::new();
+        meta.push(RUN_HASH, self.hash.clone());
         write_file(
             &self.path(chunk),
             batch.schema(),
-            &Metadata::new(),
+            &meta,
             std::slice::from_ref(batch),
         )
     }
@@ -104,5 +174,13 @@ impl Checkpoints {
     /// Deletes the checkpoints (after the final file is in place).
     pub fn remove(self) -> Result<()> {
         std::fs::remove_dir_all(&self.dir).map_err(|e| Error::io(&self.dir, e))
+    }
+
+    /// Deletes the directory if it holds no finished chunk (a run that failed before
+    /// its first chunk leaves nothing behind).
+    pub fn remove_if_empty(&self) {
+        if Self::count(&self.dir) == 0 {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
     }
 }

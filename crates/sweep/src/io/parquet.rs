@@ -72,6 +72,15 @@ impl ParquetFile {
         Ok(())
     }
 
+    /// Adds `metadata` to the file footer (after the entries given at creation): for
+    /// what is known only when the rows are written.
+    pub fn append_metadata(&mut self, metadata: &Metadata) {
+        for (k, v) in metadata.entries() {
+            self.writer
+                .append_key_value_metadata(KeyValue::new(k.clone(), v.clone()));
+        }
+    }
+
     /// Closes the file, syncs it and renames it to its target.
     pub fn finish(self) -> Result<()> {
         let file = self

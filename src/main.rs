@@ -6,6 +6,7 @@
 mod cli;
 mod commands;
 mod error;
+mod interrupt;
 mod progress;
 mod report;
 mod slurm;

@@ -46,6 +46,14 @@ impl Observer for Progress {
         }
     }
 
+    fn notice(&self, message: &str) {
+        let line = format!("drillsweep: note: {message}");
+        match self.bar() {
+            Some(b) => b.suspend(|| eprintln!("{line}")),
+            None => eprintln!("{line}"),
+        }
+    }
+
     fn end(&self) {
         if let Some(b) = self.bar.lock().unwrap_or_else(|p| p.into_inner()).take() {
             b.finish_and_clear();

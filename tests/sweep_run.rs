@@ -248,6 +248,7 @@ row_group = 25
     // Checkpoints of another spec are refused.
     std::fs::create_dir_all(&parts).unwrap();
     std::fs::write(parts.join("manifest.txt"), "0000000000000000").unwrap();
+    std::fs::write(parts.join("chunk-00000000.parquet"), b"PAR1").unwrap();
     let o = run_in(&d, &["run", "s.toml", "-q", "--resume"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("another spec"), "{}", stderr(&o));

@@ -2,7 +2,7 @@
 //! `merge` and `slurm`. Each runs the library on the progress bar's observer, writes
 //! through a Parquet sink and says in one paragraph what it wrote.
 
-use super::{load, write_out};
+use super::{claim, load, write_out};
 use crate::cli::{MergeArgs, RunArgs, SlurmArgs, SpecArgs};
 use crate::error::{CliError, Result};
 use crate::progress::Progress;
@@ -31,11 +31,18 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
         (None, Some(s)) => shard_output(&plan.study.output, s),
         (None, None) => plan.study.output.clone(),
     };
+    let resume = crate::interrupt::resume_command(
+        a.spec.as_deref(),
+        a.output.as_deref(),
+        a.shard.as_deref(),
+    );
+    let _lock = claim(&output, Some(resume))?;
     let sharded = shard.is_some();
     let shard = shard.unwrap_or(Shard::WHOLE);
     let progress = Progress::new(!a.quiet);
     let exec = Executor::new(a.threads, &progress)?;
-    let mut sink = ParquetSink::with_checkpoints(&output, plan.run_hash(shard), a.resume);
+    let mut sink = ParquetSink::with_checkpoints(&output, plan.run_hash(shard), a.resume)
+        .also_accepting(plan.legacy_run_hash(shard));
     let s = sweep::run(&plan, shard, &exec, &mut sink)?;
     let mut msg = format!(
         "{}: {} points ({} ok, {} invalid_params, {} failed",
@@ -80,6 +87,7 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
         .output
         .clone()
         .unwrap_or_else(|| plan.study.output.clone());
+    let _lock = claim(&output, None)?;
     let progress = Progress::new(!a.quiet);
     let exec = Executor::new(a.threads, &progress)?;
     let s = lobes::run(&plan, &exec, &mut ParquetSink::new(&output))?;
@@ -107,6 +115,7 @@ pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
         .output
         .clone()
         .unwrap_or_else(|| plan.study.output.clone());
+    let _lock = claim(&output, None)?;
     let progress = Progress::new(!a.quiet);
     let exec = Executor::new(a.threads, &progress)?;
     let s = frontier::run(&plan, &exec, &mut ParquetSink::new(&output))?;
@@ -125,7 +134,12 @@ pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
 /// `drillsweep merge`: a directory of shard files into one file, identical to a
 /// single-process run's.
 pub fn merge(a: &MergeArgs, out: &mut dyn Write) -> Result<()> {
-    let s = drillsweep_sweep::merge::merge(&a.dir, a.output.as_deref())?;
+    let output = match &a.output {
+        Some(o) => o.clone(),
+        None => drillsweep_sweep::merge::default_output(&a.dir)?,
+    };
+    let _lock = claim(&output, None)?;
+    let s = drillsweep_sweep::merge::merge(&a.dir, Some(&output))?;
     write_out(
         out,
         &format!(

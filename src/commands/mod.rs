@@ -8,6 +8,8 @@ mod point;
 
 use crate::cli::{Cli, Command};
 use crate::error::{CliError, Result};
+use crate::interrupt::{self, Writing};
+use drillsweep_sweep::io::{check_target, OutputLock};
 use drillsweep_sweep::spec::{Spec, SpecError, DEFAULT_SPEC, DEFAULT_SPEC_PATH};
 use std::io::Write;
 use std::path::Path;
@@ -49,4 +51,23 @@ fn load<T>(
     Ok(Spec::parse(&text)
         .and_then(plan)
         .map_err(|e| drillsweep_sweep::Error::spec(name, e))?)
+}
+
+/// Before any work: checks that `output` can be written, locks it against other runs,
+/// and arranges for Ctrl-C to clean up (with `resume`, the command that resumes it).
+/// The lock is held until the returned value is dropped.
+fn claim(output: &Path, resume: Option<String>) -> Result<OutputLock> {
+    check_target(output)?;
+    let lock = OutputLock::acquire(output)?;
+    if !lock.is_held() {
+        eprintln!(
+            "drillsweep: note: {}: this file system has no file locks; make sure no other run writes this output",
+            output.display()
+        );
+    }
+    interrupt::guard(Writing {
+        output: output.to_path_buf(),
+        resume,
+    });
+    Ok(lock)
 }

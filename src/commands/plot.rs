@@ -7,7 +7,13 @@ use std::io::Write;
 
 /// `drillsweep plot`: draws the chart and says what it drew.
 pub fn plot(a: &PlotArgs, out: &mut dyn Write) -> Result<()> {
-    let s = drillsweep_plot::plot(&a.options())?;
+    let options = a.options();
+    let output = options
+        .output
+        .clone()
+        .unwrap_or_else(|| drillsweep_plot::default_output(&options.input));
+    drillsweep_sweep::io::check_target(&output)?;
+    let s = drillsweep_plot::plot(&options)?;
     let how = if s.detected {
         "picked from the columns"
     } else {

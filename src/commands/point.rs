@@ -1,13 +1,14 @@
 //! The commands of one point: `drillsweep stability` and `drillsweep simulate`.
 
-use super::write_out;
+use super::{claim, write_out};
 use crate::cli::{SimulateArgs, StabilityArgs};
 use crate::error::{CliError, Result};
 use crate::report::{SimulateReport, StabilityReport};
 use drillsweep_model::simulate::{Perturbation, SimError, Simulator, Trajectory};
 use drillsweep_model::stability::Workspace;
 use drillsweep_model::Model;
-use drillsweep_sweep::io::{write_trajectory, TrajectoryRun};
+use drillsweep_sweep::io::trajectory::{self, TrajectoryWriter};
+use drillsweep_sweep::io::TrajectoryRun;
 use drillsweep_sweep::settings::InvalidSetting;
 use serde::Serialize;
 use std::io::Write;
@@ -65,13 +66,28 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
         dw: 0.0,
     })?;
     let model = Model::with_modes(params, n)?;
-    let mut sim = Simulator::new(n);
     let mut tr = Trajectory::default();
+    // The trajectory's size and path are checked (and the path locked) before the run.
+    let mut writer = match (&a.trajectory, opts.sample_dt) {
+        (Some(path), Some(dt)) => {
+            let samples = trajectory::check_size(opts.horizon, dt, n)? as usize;
+            let lock = claim(path, None)?;
+            // The samples, held until the run ends, without slack.
+            tr.t.reserve_exact(samples);
+            tr.state.reserve_exact(samples * (n + 4));
+            tr.phase.reserve_exact(samples);
+            tr.chip.reserve_exact(samples);
+            tr.bit_speed.reserve_exact(samples);
+            Some((TrajectoryWriter::create(path, n)?, lock, path))
+        }
+        _ => None,
+    };
+    let mut sim = Simulator::new(n);
     let r = sim
-        .run(&model, &pert, &opts, a.trajectory.as_ref().map(|_| &mut tr))
+        .run(&model, &pert, &opts, writer.as_ref().map(|_| &mut tr))
         .map_err(|e| sim_flag_error(e, a))?;
     let mut report = SimulateReport::new(&model, &pert, &opts, &r, sim.events());
-    if let Some(path) = &a.trajectory {
+    if let Some((mut w, _lock, path)) = writer.take() {
         let meta = TrajectoryRun {
             params: &params,
             modes: n,
@@ -79,11 +95,13 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
             options: &opts,
             outcome: report.outcome,
             termination: report.termination,
+            events: sim.events(),
         }
         .metadata();
-        write_trajectory(path, &tr, n, &meta)?;
+        w.push_all(&tr)?;
+        drop(tr);
+        report.samples = w.finish(&meta)? as usize;
         report.trajectory = Some(path.display().to_string());
-        report.samples = tr.len();
     }
     write_report(out, a.json, &report, report.table())
 }

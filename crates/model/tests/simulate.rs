@@ -1,4 +1,4 @@
-//! Issue 3: simulation of the switched system: reference event times, their
+//! Simulation of the switched system: reference event times, their
 //! convergence with the tolerance, an independent check against the linearised delay
 //! equation (method of steps), grazing, failures and the eigenvector perturbation.
 
@@ -21,7 +21,7 @@ fn model(w0: f64, omega0: f64, n: usize) -> Model {
     .unwrap()
 }
 
-/// Method of steps for the linearised delay equation of MODEL.md section 4, in
+/// Method of steps for the linearised delay equation of docs/model.md section 4, in
 /// deviations from the steady state, classical RK4 with `m` steps per delay.
 struct Dde {
     mass: f64,
@@ -135,7 +135,7 @@ fn reference_run_with(
     (r, sim.events().to_vec())
 }
 
-/// Issue 3's reference point: W0 = 30 kN, Omega0 = 4 rad/s, N = 16, dv = 0.01 m/s.
+/// The reference run: W0 = 30 kN, Omega0 = 4 rad/s, N = 16, dv = 0.01 m/s.
 const REF_TIMES: [(EventKind, f64); 3] = [
     (EventKind::Bounce, 0.858143),
     (EventKind::Recontact, 1.066475),
@@ -143,7 +143,7 @@ const REF_TIMES: [(EventKind, f64); 3] = [
 ];
 
 #[test]
-fn issue3_reference_event_times() {
+fn event_times_match_the_reference_values() {
     let m = model(30e3, 4.0, 16);
     let mut sim = Simulator::new(16);
     let (r, ev) = reference_run(&mut sim, &m, 1e-10);
@@ -170,7 +170,7 @@ fn issue3_reference_event_times() {
 }
 
 #[test]
-fn issue3_event_times_converge_as_rtol_tightens() {
+fn event_times_converge_as_rtol_tightens() {
     // Each method with the slope of its step count: rtol^(-1/5) for 5(4), rtol^(-1/8)
     // for 8(5,3).
     for (method, slopes) in [(Method::Dopri5, 0.15..=0.25), (Method::Dop853, 0.09..=0.16)] {
@@ -288,7 +288,7 @@ fn dde_gap(w0: f64, omega0: f64, n: usize, t_end: f64) -> (f64, f64, f64) {
 }
 
 #[test]
-fn issue3_dde_sign_conventions_match_charmat() {
+fn dde_sign_conventions_match_charmat() {
     // An exponential solution at a root of det Delta, with its null vector, must satisfy
     // the delay equation as written in `Dde::accel` (real and imaginary parts apart,
     // since the equation is linear with real coefficients).
@@ -322,7 +322,7 @@ fn issue3_dde_sign_conventions_match_charmat() {
 }
 
 #[test]
-fn issue3_galerkin_matches_delay_equation_until_contact_loss() {
+fn galerkin_matches_delay_equation_until_contact_loss() {
     // Unstable point (rightmost root 3.59 +/- 19.03 i): up to |deviation| = 1e-3 c0.
     let (e16, s16, _) = dde_gap(30e3, 4.0, 16, 3.0);
     let (e32, s32, t32) = dde_gap(30e3, 4.0, 32, 3.0);
@@ -344,7 +344,7 @@ fn issue3_galerkin_matches_delay_equation_until_contact_loss() {
 }
 
 #[test]
-fn issue3_grazing_contact_does_not_hang_or_chatter() {
+fn grazing_contact_does_not_hang_or_chatter() {
     for method in [Method::Dopri5, Method::Dop853] {
         println!("-- {}", method.as_str());
         grazing_contact(method);
@@ -434,7 +434,7 @@ fn grazing_contact(method: Method) {
 }
 
 #[test]
-fn issue3_non_finite_state_is_a_value() {
+fn non_finite_state_is_a_value() {
     let m = model(30e3, 9.425, 8);
     let mut sim = Simulator::new(8);
     // Finite, but C_a * v overflows in the right-hand side.
@@ -517,18 +517,14 @@ fn issue3_non_finite_state_is_a_value() {
 }
 
 #[test]
-fn issue3_eigenvector_perturbation_scaling_and_direction() {
+fn eigenvector_perturbation_has_the_requested_scale_and_direction() {
     let n = 16;
     let m = model(30e3, 4.0, n);
     let (a, c0, phi_s) = (m.params.a, m.derived.c0, m.derived.phi_s);
     let mut sim = Simulator::new(n);
     let dim = m.dim();
     let mut u = vec![0.0; dim];
-    // The amplitude is > 0 (Perturbation::validate): a negative one is refused.
-    assert!(sim
-        .initial_state(&m, &Perturbation::Eigenvector { amplitude: -3e-2 }, &mut u)
-        .is_err());
-    for amp in [1e-4, 3e-2] {
+    for amp in [1e-4, -3e-2, 3e-2] {
         sim.initial_state(&m, &Perturbation::Eigenvector { amplitude: amp }, &mut u)
             .unwrap();
         let dx = u[X];
@@ -626,7 +622,7 @@ fn issue3_eigenvector_perturbation_scaling_and_direction() {
 }
 
 #[test]
-fn issue3_trajectory_samples_phase_chip_and_bit_speed() {
+fn trajectory_samples_carry_phase_chip_and_bit_speed() {
     let m = model(30e3, 4.0, 16);
     let mut sim = Simulator::new(16);
     let dt = 0.001;
@@ -792,11 +788,17 @@ proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
     /// The chain's extension gives the events of the full extension on random points
     /// too (see the test above): the same sequence, the first event within 1e-11 s, and
-    /// later times that differ by far less than the integration error. The two runs
-    /// start to differ at the first event (each time is the end of a bracket of width
-    /// 1e-12 s on polynomials equal to rounding), and the dynamics amplify that along the
-    /// run like any perturbation, so the bound for the whole run is 5 % of the error
-    /// against rtol 1e-13, plus 1e-10 s.
+    /// later times within the spread of equally valid computations. The two runs start
+    /// to differ at the first event (each time is the end of a bracket of width
+    /// `event_tol` on polynomials equal to rounding), and the dynamics amplify that along
+    /// the run like any perturbation. How much they amplify it is measured on the point
+    /// itself: the full extension run again with brackets of 2e-13 and 5e-13 s (equally
+    /// valid placements of every event) spreads the later times by `spread`. The bound
+    /// for the whole run is 5 % of the error against rtol 1e-13 plus four times that
+    /// spread plus 1e-10 s: the chain must be no worse a computation than the full
+    /// extension with another bracket. (Where the integration error is itself near the
+    /// amplified rounding floor, as at rtol 1e-10 on a run of 30 bounces, the spread is
+    /// what bounds the difference.)
     #[test]
     fn reduced_dense_output_gives_the_events_of_the_full_extension_on_random_points(
         w0 in 8e3f64..80e3,
@@ -807,27 +809,35 @@ proptest::proptest! {
     ) {
         let m = model(w0, omega0, n);
         let mut sim = Simulator::new(n);
-        let mut go = |lazy_dense: bool, rtol: f64| {
+        let mut go = |lazy_dense: bool, rtol: f64, event_tol: f64| {
             let o = SimOptions {
                 horizon: 5.0,
                 rtol,
                 lazy_dense,
+                event_tol,
                 ..SimOptions::default()
             };
             let r = sim.run(&m, &Perturbation::speeds(dv, 0.0), &o, None).unwrap();
             (r.outcome, r.termination.as_str(), sim.events().to_vec())
         };
+        let bracket = SimOptions::default().event_tol;
         let rtol = 10f64.powi(-rtol_exp);
-        let (full, lazy) = (go(false, rtol), go(true, rtol));
+        let (full, lazy) = (go(false, rtol, bracket), go(true, rtol, bracket));
         proptest::prop_assert_eq!((lazy.0, lazy.1), (full.0, full.1));
         let label = format!("{w0} {omega0} {n} {dv} {rtol_exp}");
-        let reference = go(true, 1e-13).2;
-        let error = if reference.len() == full.2.len() {
-            full.2.iter().zip(&reference).map(|(a, b)| (a.t - b.t).abs()).fold(0.0, f64::max)
-        } else {
-            f64::INFINITY
+        let largest = |a: &[SimEvent], b: &[SimEvent]| {
+            if a.len() == b.len() {
+                a.iter().zip(b).map(|(x, y)| (x.t - y.t).abs()).fold(0.0, f64::max)
+            } else {
+                f64::INFINITY
+            }
         };
-        same_events(&lazy.2, &full.2, 0.05 * error + 1e-10, &label);
+        let error = largest(&full.2, &go(true, 1e-13, bracket).2);
+        let spread = [2e-13, 5e-13]
+            .map(|tol| largest(&full.2, &go(false, rtol, tol).2))
+            .into_iter()
+            .fold(0.0, f64::max);
+        same_events(&lazy.2, &full.2, 0.05 * error + 4.0 * spread + 1e-10, &label);
         if let (Some(a), Some(b)) = (lazy.2.first(), full.2.first()) {
             proptest::prop_assert!((a.t - b.t).abs() <= 1e-11, "{}: first event", label);
         }

@@ -1,4 +1,4 @@
-//! Linear stability of the steady cutting state (MODEL.md section 4), certified on the
+//! Linear stability of the steady cutting state (docs/model.md section 4), certified on the
 //! exact characteristic equation.
 //!
 //! Two methods ([`StabilityMethod`]):
@@ -32,247 +32,13 @@ use crate::system::{Model, Phase};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
 use faer::{Col, Mat, Par, Spec};
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// How the characteristic roots are found.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StabilityMethod {
-    /// Eigenvalues of the Galerkin Jacobian, verified on `det Delta` and certified by
-    /// the exact count.
-    #[default]
-    Galerkin,
-    /// Roots of `det Delta` alone (count, locate, polish), independent of N.
-    Exact,
-}
+mod options;
+mod result;
 
-impl StabilityMethod {
-    /// The name used by `--method` and `[stability] method`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            StabilityMethod::Galerkin => "galerkin",
-            StabilityMethod::Exact => "exact",
-        }
-    }
-}
-
-impl std::str::FromStr for StabilityMethod {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "galerkin" => Ok(StabilityMethod::Galerkin),
-            "exact" => Ok(StabilityMethod::Exact),
-            _ => Err("must be \"galerkin\" (Galerkin eigenvalues certified by the exact count) or \"exact\" (det Delta alone)".into()),
-        }
-    }
-}
-
-/// Options of a stability analysis.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct StabilityOptions {
-    /// A verified root with `Re > tolerance` (1/s) counts as unstable; roots with
-    /// `|Re| <= tolerance` are neutral to this tolerance and do not.
-    pub tolerance: f64,
-    /// A candidate is verified when Newton converges within `verify_radius * 2 pi /
-    /// tau0` of the Galerkin eigenvalue (-, a fraction of the spacing of the delay
-    /// equation's root chains). Converging within a quarter of the spacing means Newton
-    /// found the candidate's own root, not a neighbour; the spurious surface modes lie
-    /// several spacings from any true root. In `(0, 1]`: beyond one spacing Newton may
-    /// land on a neighbouring root of the chain.
-    pub verify_radius: f64,
-    /// Newton stops when its step is below `newton_tol * max(1, |l|)` (relative, -).
-    pub newton_tol: f64,
-    /// Newton iteration limit per candidate.
-    pub newton_max_iter: u32,
-    /// How the roots are found.
-    pub method: StabilityMethod,
-}
-
-impl Default for StabilityOptions {
-    fn default() -> Self {
-        StabilityOptions {
-            tolerance: 1e-9,
-            verify_radius: 0.25,
-            newton_tol: 1e-14,
-            newton_max_iter: 30,
-            method: StabilityMethod::Galerkin,
-        }
-    }
-}
-
-impl StabilityOptions {
-    /// Checks that every option is finite and in range; the error names the field.
-    pub fn validate(&self) -> Result<(), String> {
-        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
-            return Err(format!(
-                "`tolerance` = {} must be finite and >= 0",
-                self.tolerance
-            ));
-        }
-        if !(self.verify_radius.is_finite()
-            && self.verify_radius > 0.0
-            && self.verify_radius <= 1.0)
-        {
-            return Err(format!(
-                "`verify_radius` = {} must be in (0, 1]",
-                self.verify_radius
-            ));
-        }
-        if !(self.newton_tol.is_finite() && self.newton_tol > 0.0) {
-            return Err(format!(
-                "`newton_tol` = {} must be finite and > 0",
-                self.newton_tol
-            ));
-        }
-        if self.newton_max_iter == 0 {
-            return Err("`newton_max_iter` must be >= 1".to_string());
-        }
-        Ok(())
-    }
-}
-
-/// Where an eigenvector's weight lies.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RootKind {
-    /// Most of the mode's energy is axial: `K_a |x|^2 + M |v|^2`.
-    Axial,
-    /// Most of it is torsional: `K_t |theta|^2 + I |w|^2`.
-    Torsional,
-    /// Most of it is in the cut surface: `K_a int_0^1 |Lbar(s)|^2 ds`.
-    Surface,
-}
-
-impl RootKind {
-    /// The label used in tables, JSON and Parquet.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            RootKind::Axial => "axial",
-            RootKind::Torsional => "torsional",
-            RootKind::Surface => "surface",
-        }
-    }
-}
-
-/// Where a root comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RootSource {
-    /// A Galerkin eigenvalue (polished on `det Delta` when verified).
-    Galerkin,
-    /// Located on `det Delta` alone: exact mode, or a root the Galerkin spectrum
-    /// missed that the count found.
-    Exact,
-}
-
-impl RootSource {
-    /// The label used in tables and JSON.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            RootSource::Galerkin => "galerkin",
-            RootSource::Exact => "exact",
-        }
-    }
-}
-
-/// One characteristic root.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Root {
-    /// Real part (1/s): the polished root if verified, else the Galerkin eigenvalue.
-    pub re: f64,
-    /// Imaginary part (rad/s), likewise.
-    pub im: f64,
-    /// The Galerkin eigenvalue's real part (1/s); NaN for a root of source `exact`.
-    pub galerkin_re: f64,
-    /// The Galerkin eigenvalue's imaginary part (rad/s); NaN for source `exact`.
-    pub galerkin_im: f64,
-    /// Whether the value is a true root of `det Delta` (always, for source `exact`).
-    pub verified: bool,
-    /// Distance (1/s) between the Galerkin eigenvalue and the polished root, or, for a
-    /// spurious root, how far Newton got before it stopped; for source `exact`, the
-    /// last Newton step (the error to first order).
-    pub error: f64,
-    /// Relative residual of `det Delta` at `(re, im)`.
-    pub residual: f64,
-    /// Where the eigenvector's energy lies (for source `exact`: the null vector's).
-    pub kind: RootKind,
-    /// Where the root comes from.
-    pub source: RootSource,
-}
-
-/// How the analysis of one point ended; a failure is a value, not an error.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StabilityStatus {
-    /// Eigenvalues computed; the verdict below is meaningful.
-    Converged,
-    /// The eigenvalue iteration did not converge (or the Jacobian was not finite).
-    EigenNoConvergence,
-    /// No candidate could be verified, so there is no verdict (raise N). Not produced
-    /// since the exact count locates missing roots itself; kept for old files.
-    NoVerifiedRoot,
-    /// The roots could not be certified by the exact count (see
-    /// [`Stability::failure`]), so there is no verdict.
-    Uncertified,
-}
-
-impl StabilityStatus {
-    /// The label used in tables, JSON and Parquet.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            StabilityStatus::Converged => "converged",
-            StabilityStatus::EigenNoConvergence => "eigen_no_convergence",
-            StabilityStatus::NoVerifiedRoot => "no_verified_root",
-            StabilityStatus::Uncertified => "uncertified",
-        }
-    }
-}
-
-/// The verdict of one stability analysis; the roots themselves stay in the
-/// [`Workspace`] (see [`Workspace::roots`]) so that a sweep allocates nothing per point.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Stability {
-    /// How the analysis ended; only `converged` carries a verdict.
-    pub status: StabilityStatus,
-    /// `n_unstable == 0`, certified (false without a verdict).
-    pub stable: bool,
-    /// Number of roots with `Re > tolerance`, conjugates counted separately, by the
-    /// exact count (0 without a verdict).
-    pub n_unstable: usize,
-    /// The rightmost root's real part (1/s), certified; NaN without a verdict.
-    pub spectral_abscissa: f64,
-    /// The verified root with the largest real part (`im >= 0` of a pair); without a
-    /// verdict, the best one known.
-    pub rightmost: Option<Root>,
-    /// Number of verified roots (source `exact` included).
-    pub n_verified: usize,
-    /// Number of spurious roots.
-    pub n_spurious: usize,
-    /// The tolerance used (1/s).
-    pub tolerance: f64,
-    /// Roots with `Re > tolerance` by the argument principle, independent of N; `None`
-    /// when the count itself failed (a root within round-off of the line).
-    pub n_unstable_exact: Option<usize>,
-    /// Whether the located roots account for every root the count finds (then
-    /// `status` is `converged`).
-    pub certified: bool,
-    /// Every root with `Re > complete_right_of` (1/s) is in [`Workspace::roots`]
-    /// (NaN when not certified); it is at most the tolerance, just left of the
-    /// rightmost root.
-    pub complete_right_of: f64,
-    /// How the roots were found.
-    pub method: StabilityMethod,
-    /// Why the roots are not certified.
-    #[serde(skip)]
-    pub failure: Option<LocateFailure>,
-    /// A number of Galerkin modes whose spectrum would resolve the missing roots, when
-    /// not certified in the `galerkin` method (see [`suggested_modes`]).
-    pub suggested_modes: Option<usize>,
-    /// The work of the exact count, the Newton polishes and the subdivision.
-    pub work: ExactStats,
-}
+pub use options::{StabilityMethod, StabilityOptions};
+pub use result::{Root, RootKind, RootSource, Stability, StabilityStatus};
 
 /// faer's eigen parameters for these matrices: the multishift QR with aggressive early
 /// deflation from dimension 40 on (faer's default switches at 75). Measured on the
@@ -409,6 +175,27 @@ impl Workspace {
     }
 
     /// Analyses the steady state of `model` with `opts.method`.
+    ///
+    /// # Example
+    /// The first reference point of docs/model.md section 4 (the paper's parameters at
+    /// W0 = 30 kN, Omega0 = 9.425 rad/s) is stable: its rightmost root, a verified root
+    /// of `det Delta`, is -0.051701 +/- 2.185860 i (1/s).
+    /// ```
+    /// use drillsweep_model::stability::{StabilityOptions, StabilityStatus, Workspace};
+    /// use drillsweep_model::{Model, Params};
+    ///
+    /// let params = Params { w0: 30e3, omega0: 9.425, ..Params::default() };
+    /// let model = Model::with_modes(params, 16)?;
+    /// let mut ws = Workspace::new(16);
+    /// let s = ws.analyze(&model, &StabilityOptions::default());
+    /// assert_eq!(s.status, StabilityStatus::Converged);
+    /// assert!(s.stable);
+    /// assert_eq!(s.n_unstable, 0);
+    /// let r = s.rightmost.unwrap();
+    /// assert!(r.verified);
+    /// assert!((r.re + 0.051701).abs() <= 5e-7 && (r.im - 2.185860).abs() <= 5e-7);
+    /// # Ok::<(), drillsweep_model::ParamError>(())
+    /// ```
     ///
     /// # Panics
     /// In the `galerkin` method, if `model.dim()` differs from the workspace's

@@ -80,6 +80,8 @@ fn sweep_is_bad_input(e: &drillsweep_sweep::Error) -> bool {
         | E::Spec { .. }
         | E::Checkpoints { .. }
         | E::Shards { .. }
+        | E::Target { .. }
+        | E::Locked { .. }
         | E::Damaged { .. } => true,
         E::Io { .. } | E::Parquet { .. } | E::Arrow { .. } => false,
     }

@@ -53,8 +53,61 @@ pub enum Command {
     /// Write (and with --submit, submit) a SLURM job array that runs a sweep in shards,
     /// plus a merge job that depends on it.
     Slurm(SlurmArgs),
-    /// Draw a chart of a sweep, lobes or convergence file (SVG or PNG).
+    /// Draw a chart of a sweep, lobes, convergence or trajectory file (SVG or PNG).
     Plot(PlotArgs),
+    /// List every model parameter with its default, unit and rule.
+    Params(ParamsArgs),
+    /// Validate a spec and print its plan (points, settings, estimated cost) without
+    /// running it.
+    Check(CheckArgs),
+    /// Compare two result files row by row: exit 1 when a verdict, outcome or regime
+    /// changed or a number moved beyond tolerance, 0 when they agree.
+    Compare(CompareArgs),
+}
+
+/// `drillsweep params`.
+#[derive(Debug, Clone, Args)]
+pub struct ParamsArgs {
+    /// Print one JSON array instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `drillsweep check`.
+#[derive(Debug, Clone, Args)]
+pub struct CheckArgs {
+    /// The spec (TOML).
+    #[arg(value_name = "SPEC")]
+    pub spec: PathBuf,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `drillsweep compare`.
+#[derive(Debug, Clone, Args)]
+pub struct CompareArgs {
+    /// The reference file.
+    #[arg(value_name = "A")]
+    pub a: PathBuf,
+    /// The file to check against it.
+    #[arg(value_name = "B")]
+    pub b: PathBuf,
+    /// Relative tolerance: numbers agree when |a - b| <= atol + rtol * max(|a|, |b|).
+    #[arg(long, default_value_t = drillsweep_sweep::compare::DEFAULT_RTOL, value_name = "R",
+          allow_hyphen_values = true)]
+    pub rtol: f64,
+    /// Absolute tolerance (in each column's unit).
+    #[arg(long, default_value_t = drillsweep_sweep::compare::DEFAULT_ATOL, value_name = "A",
+          allow_hyphen_values = true)]
+    pub atol: f64,
+    /// Leave this column out of the comparison (repeatable), e.g. `--ignore steps` for
+    /// a solver change that moves the work counts.
+    #[arg(long, value_name = "COLUMN")]
+    pub ignore: Vec<String>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// A command that reads one spec and writes one Parquet file (`lobes`, `frontier`).
@@ -92,6 +145,11 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    /// Override a `[model]` parameter of the spec by name, in SI units (repeatable),
+    /// e.g. `--set xi=0.05`; refused for a parameter swept in `[axes]`. Names: see
+    /// `drillsweep params`.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
     /// Run only shard K of N (0 <= K < N): the points with id % N == K, written to
     /// `<[output].path without extension>/part-K-of-N.parquet`.
     #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
@@ -258,6 +316,11 @@ pub struct SimulateArgs {
     /// dopri5 (5(4), 4th-order dense output).
     #[arg(long, default_value = SimOptions::default().method.as_str(), value_name = "METHOD")]
     pub method: Method,
+    /// The step budget: the run ends with termination `max_steps` after this many
+    /// attempted (accepted + rejected) steps (>= 1).
+    #[arg(long, default_value_t = SimOptions::default().max_steps as i64, value_name = "STEPS",
+          allow_hyphen_values = true)]
+    pub max_steps: i64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -296,6 +359,7 @@ impl SimulateArgs {
                 .trajectory
                 .as_ref()
                 .map(|_| self.sample_dt.unwrap_or(DEFAULT_SAMPLE_DT)),
+            max_steps: Some(self.max_steps),
         })
     }
 
@@ -343,6 +407,17 @@ pub struct PlotArgs {
         value_parser = PossibleValuesParser::new(ColourScale::ALL.map(ColourScale::as_str))
             .try_map(|s| s.parse::<ColourScale>()))]
     pub scale: ColourScale,
+    /// The parameter on the x axis of a map (default omega0).
+    #[arg(long, value_name = "NAME")]
+    pub x: Option<String>,
+    /// The parameter on the y axis of a map (default w0).
+    #[arg(long, value_name = "NAME")]
+    pub y: Option<String>,
+    /// Fix another swept axis at one of its values (repeatable), e.g. `--where
+    /// kappa=0.03`: needed for each axis with several values besides --x and --y.
+    #[arg(long = "where", value_name = "NAME=VALUE",
+          value_parser = |s: &str| drillsweep_plot::parse_where(s).map_err(|e| e.to_string()))]
+    pub fixed: Vec<(String, f64)>,
 }
 
 impl PlotArgs {
@@ -358,6 +433,9 @@ impl PlotArgs {
             width: self.width,
             height: self.height,
             scale: self.scale,
+            x: self.x.clone(),
+            y: self.y.clone(),
+            fixed: self.fixed.clone(),
         }
     }
 }
@@ -381,6 +459,9 @@ pub fn flag_of(setting: Setting) -> &'static str {
         ShardDir => "DIR",
         Shard => "--shard",
         Resume => "--resume",
+        MaxSteps => "--max-steps",
+        CompareRtol => "--rtol",
+        CompareAtol => "--atol",
         other => other.name(),
     }
 }
@@ -396,6 +477,9 @@ pub fn plot_flag(option: PlotOption) -> &'static str {
         PlotOption::Modes => "--modes",
         PlotOption::Width => "--width",
         PlotOption::Height => "--height",
+        PlotOption::X => "--x",
+        PlotOption::Y => "--y",
+        PlotOption::Where => "--where",
     }
 }
 

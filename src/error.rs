@@ -20,6 +20,11 @@ pub enum CliError {
     Plot(drillsweep_plot::Error),
     /// Writing the command's output to stdout failed (a closed pipe among others).
     Stdout(std::io::Error),
+    /// `drillsweep compare`: the files differ (the table is on stdout).
+    Differ {
+        /// Columns that changed.
+        columns: usize,
+    },
     /// A flag's value is malformed: the flag, the value and the rule.
     Flag {
         /// The flag, e.g. `--set`.
@@ -53,7 +58,7 @@ impl CliError {
             CliError::Sweep(e) => e.is_bad_input(),
             CliError::Plot(e) => e.is_bad_input(),
             CliError::Flag { .. } => true,
-            CliError::Stdout(_) => false,
+            CliError::Stdout(_) | CliError::Differ { .. } => false,
         };
         if bad_input {
             EXIT_USAGE
@@ -121,6 +126,9 @@ impl fmt::Display for CliError {
             CliError::Plot(e) => write!(f, "{e}"),
             CliError::Stdout(e) => write!(f, "<stdout>: {e}"),
             CliError::Flag { flag, value, rule } => write!(f, "{flag} {value:?}: {rule}"),
+            CliError::Differ { columns } => {
+                write!(f, "the files differ in {columns} column(s) (see the table)")
+            }
         }
     }
 }
@@ -131,7 +139,7 @@ impl std::error::Error for CliError {
             CliError::Sweep(e) => Some(e),
             CliError::Plot(e) => Some(e),
             CliError::Stdout(e) => Some(e),
-            CliError::Flag { .. } => None,
+            CliError::Flag { .. } | CliError::Differ { .. } => None,
         }
     }
 }

@@ -352,3 +352,28 @@ fn simulate_event_times_follow_rtol_over_many_bounces() {
     assert!(worst(&e11) <= 1e-8, "{e11:?}");
     assert!(worst(&e12) < worst(&e11) / 3.0, "{e11:?} {e12:?}");
 }
+
+#[test]
+fn simulate_stops_at_its_step_limit() {
+    let o = drillsweep(&[
+        "simulate",
+        "--w0",
+        "20000",
+        "--omega0",
+        "31.416",
+        "--dv",
+        "0.01",
+        "--max-steps",
+        "10",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["termination"], "max_steps", "{v}");
+    for bad in ["0", "-5"] {
+        let o = drillsweep(&["simulate", "--max-steps", bad]);
+        assert_eq!(o.status.code(), Some(2));
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains("--max-steps"), "{e}");
+    }
+}

@@ -252,3 +252,61 @@ row_group = 25
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("another spec"), "{}", stderr(&o));
 }
+
+#[test]
+fn run_set_overrides_a_model_parameter_and_refuses_an_axis() {
+    let d = scratch("run-set");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let o = run_in(&d, &["run", "s.toml", "-q", "-o", "a.parquet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run_in(
+        &d,
+        &[
+            "run",
+            "s.toml",
+            "-q",
+            "-o",
+            "b.parquet",
+            "--set",
+            "xi=0.005",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (a, _) = read(&d.join("a.parquet"));
+    let (b, kv) = read(&d.join("b.parquet"));
+    let sa = |bs: &[arrow_array::RecordBatch]| -> Vec<Option<f64>> {
+        bs.iter()
+            .flat_map(|b| {
+                let c = column(b, "spectral_abscissa")
+                    .as_any()
+                    .downcast_ref::<arrow_array::Float64Array>()
+                    .unwrap()
+                    .clone();
+                c.iter().collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    assert_ne!(sa(&a), sa(&b));
+    let params = &kv.iter().find(|(k, _)| k == "drillsweep.params").unwrap().1;
+    assert!(params.contains("\"xi\":0.005"), "{params}");
+    let spec = &kv.iter().find(|(k, _)| k == "drillsweep.spec").unwrap().1;
+    assert!(spec.contains("# override: model.xi = 0.005"), "{spec}");
+    // A swept parameter cannot be fixed; a bad value is refused by the [model] rule.
+    let o = run_in(
+        &d,
+        &["run", "s.toml", "-q", "-o", "c.parquet", "--set", "w0=4e4"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`axes.w0`"), "{}", stderr(&o));
+    let o = run_in(
+        &d,
+        &["run", "s.toml", "-q", "-o", "c.parquet", "--set", "nope=1"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("unknown parameter `nope`"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!d.join("c.parquet").exists());
+}

@@ -2,7 +2,7 @@
 //! `merge` and `slurm`. Each runs the library on the progress bar's observer, writes
 //! through a Parquet sink and says in one paragraph what it wrote.
 
-use super::{load, write_out};
+use super::{load, load_with, write_out};
 use crate::cli::{MergeArgs, RunArgs, SlurmArgs, SpecArgs};
 use crate::error::{CliError, Result};
 use crate::progress::Progress;
@@ -24,7 +24,12 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
                 .map_err(|e| CliError::flag("--shard", s, e.0))
         })
         .transpose()?;
-    let plan = load(a.spec.as_deref(), Spec::sweep)?;
+    let overrides = a
+        .set
+        .iter()
+        .map(|s| crate::cli::parse_assignment(s))
+        .collect::<Result<Vec<_>>>()?;
+    let plan = load_with(a.spec.as_deref(), &overrides, Spec::sweep)?;
     // A shard goes to `<output stem>/part-K-of-N.parquet` unless --output says otherwise.
     let output = match (&a.output, shard) {
         (Some(o), _) => o.clone(),

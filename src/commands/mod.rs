@@ -2,13 +2,17 @@
 //! normal output (a report or a one-paragraph summary) to a writer, so that it can be
 //! tested without a process.
 
+mod check;
+mod compare;
 mod files;
+mod params;
 mod plot;
 mod point;
 
 use crate::cli::{Cli, Command};
 use crate::error::{CliError, Result};
 use drillsweep_sweep::spec::{Spec, SpecError, DEFAULT_SPEC, DEFAULT_SPEC_PATH};
+use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
 
@@ -23,6 +27,9 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Merge(a) => files::merge(&a, out),
         Command::Slurm(a) => files::slurm(&a, out),
         Command::Plot(a) => plot::plot(&a, out),
+        Command::Params(a) => params::params(&a, out),
+        Command::Check(a) => check::check(&a, out),
+        Command::Compare(a) => compare::compare(&a, out),
     }
 }
 
@@ -33,10 +40,36 @@ fn write_out(out: &mut dyn Write, s: &str) -> Result<()> {
         .map_err(CliError::Stdout)
 }
 
+/// A report as one JSON line, or its table.
+pub(super) fn write_report(
+    out: &mut dyn Write,
+    json: bool,
+    report: &impl Serialize,
+    table: String,
+) -> Result<()> {
+    if json {
+        // The reports are plain structs of numbers and strings: serializing cannot fail.
+        let mut j = serde_json::to_string(report).expect("report serializes");
+        j.push('\n');
+        write_out(out, &j)
+    } else {
+        write_out(out, &table)
+    }
+}
+
 /// Reads and validates a spec file (or the embedded default), and takes the plan of a
 /// command from it.
 fn load<T>(
     path: Option<&Path>,
+    plan: impl FnOnce(Spec) -> std::result::Result<T, SpecError>,
+) -> Result<T> {
+    load_with(path, &[], plan)
+}
+
+/// [`load`] with `[model]` overrides (`run --set`).
+fn load_with<T>(
+    path: Option<&Path>,
+    overrides: &[(&str, f64)],
     plan: impl FnOnce(Spec) -> std::result::Result<T, SpecError>,
 ) -> Result<T> {
     let (name, text) = match path {
@@ -46,7 +79,7 @@ fn load<T>(
         ),
         None => (DEFAULT_SPEC_PATH.to_string(), DEFAULT_SPEC.to_string()),
     };
-    Ok(Spec::parse(&text)
+    Ok(Spec::parse_with(&text, overrides)
         .and_then(plan)
         .map_err(|e| drillsweep_sweep::Error::spec(name, e))?)
 }

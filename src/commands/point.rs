@@ -1,6 +1,6 @@
 //! The commands of one point: `drillsweep stability` and `drillsweep simulate`.
 
-use super::write_out;
+use super::write_report;
 use crate::cli::{SimulateArgs, StabilityArgs};
 use crate::error::{CliError, Result};
 use crate::report::{SimulateReport, StabilityReport};
@@ -9,25 +9,7 @@ use drillsweep_model::stability::Workspace;
 use drillsweep_model::Model;
 use drillsweep_sweep::io::{write_trajectory, TrajectoryRun};
 use drillsweep_sweep::settings::InvalidSetting;
-use serde::Serialize;
 use std::io::Write;
-
-/// A report as one JSON line, or its table.
-fn write_report(
-    out: &mut dyn Write,
-    json: bool,
-    report: &impl Serialize,
-    table: String,
-) -> Result<()> {
-    if json {
-        // The reports are plain structs of numbers and strings: serializing cannot fail.
-        let mut j = serde_json::to_string(report).expect("report serializes");
-        j.push('\n');
-        write_out(out, &j)
-    } else {
-        write_out(out, &table)
-    }
-}
 
 /// `drillsweep stability`: one point's verified spectrum.
 pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<()> {

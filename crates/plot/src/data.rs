@@ -225,6 +225,8 @@ pub(super) struct StabilityChart {
     pub(super) boundary: Option<Boundary>,
     pub(super) contour: Vec<[(f64, f64); 2]>,
     pub(super) missing: usize,
+    /// The x and y axes.
+    pub(super) axes: (AxisInfo, AxisInfo),
 }
 
 pub(super) struct EventsChart {
@@ -232,6 +234,8 @@ pub(super) struct EventsChart {
     pub(super) counts: BTreeMap<Event, usize>,
     pub(super) frontier: Curves,
     pub(super) frontier_points: usize,
+    /// The x and y axes.
+    pub(super) axes: (AxisInfo, AxisInfo),
 }
 
 pub(super) struct ConvergenceChart {
@@ -244,6 +248,10 @@ pub(super) enum ChartData {
     Events(EventsChart),
     Convergence(ConvergenceChart),
     Lobes(Boundary),
+    /// A 1-D sweep: the quantity against its one axis.
+    Line(LineChart),
+    /// A trajectory file's time series.
+    Trajectory(TrajectoryChart),
 }
 
 /// The N to map: `--modes` (which must be in the file) or the largest.
@@ -252,6 +260,17 @@ pub(super) fn pick_modes(
     want: Option<u32>,
     notes: &mut Vec<String>,
 ) -> Result<(u32, String)> {
+    if !t.has("modes") {
+        // A file without the column has no N to name (and nothing for --modes to pick).
+        if let Some(n) = want {
+            return Err(Error::Option {
+                option: PlotOption::Modes,
+                value: n.to_string(),
+                rule: format!("{} has no `modes` column", t.path.display()),
+            });
+        }
+        return Ok((0, String::new()));
+    }
     let all = t.distinct_modes()?;
     let list = all
         .iter()
@@ -287,8 +306,47 @@ pub(super) fn pick_modes(
     Ok((n, label))
 }
 
+/// A chart title: what, the parameter set and the N label (when there is one).
+pub(super) fn titled(what: &str, set: &str, nlabel: &str) -> String {
+    if nlabel.is_empty() {
+        format!("{what}: {set}")
+    } else {
+        format!("{what}: {set}, {nlabel}")
+    }
+}
+
 pub(super) fn grid_err(t: &Table) -> impl Fn(String) -> Error + '_ {
     move |m| drillsweep_sweep::Error::damaged(&t.path, m).into()
+}
+
+/// The plane of the N mapped, and the title's N label with the plane's fixed values.
+fn plane_of(t: &Table, a: &PlotOptions, notes: &mut Vec<String>) -> Result<(Plane, String)> {
+    let (n, nlabel) = pick_modes(t, a.modes, notes)?;
+    let modes = t.modes()?;
+    let rows = (0..modes.len()).filter(|&i| modes[i] == n).collect();
+    let plane = pick_plane(t, a, rows)?;
+    let mut label = nlabel;
+    for f in &plane.fixed {
+        if !label.is_empty() {
+            label.push_str(", ");
+        }
+        label.push_str(f);
+    }
+    if !plane.is_default() {
+        for (option, v) in [
+            (PlotOption::Boundary, &a.boundary),
+            (PlotOption::Frontier, &a.frontier),
+        ] {
+            if let Some(p) = v {
+                return Err(Error::Option {
+                    option,
+                    value: p.display().to_string(),
+                    rule: "is drawn on the (Omega0, W0) plane only (--x omega0 --y w0)".into(),
+                });
+            }
+        }
+    }
+    Ok((plane, label))
 }
 
 pub(super) fn stability_chart(
@@ -296,18 +354,45 @@ pub(super) fn stability_chart(
     a: &PlotOptions,
     notes: &mut Vec<String>,
 ) -> Result<(ChartData, String)> {
-    let (n, nlabel) = pick_modes(t, a.modes, notes)?;
-    let modes = t.modes()?;
-    let om = t.f64s_required("omega0")?;
-    let w0 = t.f64s_required("w0")?;
+    let (plane, nlabel) = plane_of(t, a, notes)?;
     let sa = t.f64s("spectral_abscissa")?;
-    let pts: Vec<(f64, f64, Option<f64>)> = (0..om.len())
-        .filter(|&i| modes[i] == n)
-        .map(|i| (om[i], w0[i], sa[i].filter(|v| v.is_finite())))
+    let xv = t.f64s_required(&plane.x.column)?;
+    let Some(yaxis) = plane.y.clone() else {
+        let points = plane
+            .rows
+            .iter()
+            .map(|&i| (xv[i], sa[i].filter(|v| v.is_finite())))
+            .collect();
+        let title = titled("Spectral abscissa", &t.parameter_set(), &nlabel);
+        return Ok((
+            ChartData::Line(LineChart::values(
+                plane.x,
+                "spectral abscissa (1/s): > 0 unstable",
+                points,
+            )),
+            title,
+        ));
+    };
+    let yv = t.f64s_required(&yaxis.column)?;
+    let pts: Vec<(f64, f64, Option<f64>)> = plane
+        .rows
+        .iter()
+        .map(|&i| (xv[i], yv[i], sa[i].filter(|v| v.is_finite())))
         .collect();
     let grid = GridMap::from_points(&pts).map_err(grid_err(t))?;
-    let missing = grid.values.iter().filter(|v| v.is_none()).count();
+    // Points without a verdict (cells of a scattered file hold no point: not counted).
+    let missing = grid
+        .values
+        .iter()
+        .zip(&grid.present)
+        .filter(|(v, p)| v.is_none() && **p)
+        .count();
     let scale = Diverging::fit(grid.values.iter().flatten().copied(), a.scale);
+    let n = t
+        .modes()?
+        .get(plane.rows.first().copied().unwrap_or(0))
+        .copied()
+        .unwrap_or(0);
     let (boundary, contour) = match &a.boundary {
         Some(p) => {
             let bt = Table::read(p)?;
@@ -331,7 +416,7 @@ pub(super) fn stability_chart(
         }
         None => (None, zero_contour(&grid)),
     };
-    let title = format!("Stability map: {}, {nlabel}", t.parameter_set());
+    let title = titled("Stability map", &t.parameter_set(), &nlabel);
     Ok((
         ChartData::Stability(StabilityChart {
             grid,
@@ -339,6 +424,7 @@ pub(super) fn stability_chart(
             boundary,
             contour,
             missing,
+            axes: (plane.x, yaxis),
         }),
         title,
     ))
@@ -417,38 +503,44 @@ pub(super) fn events_chart(
     a: &PlotOptions,
     notes: &mut Vec<String>,
 ) -> Result<(ChartData, String)> {
-    let (n, nlabel) = pick_modes(t, a.modes, notes)?;
-    let modes = t.modes()?;
-    let om = t.f64s_required("omega0")?;
-    let w0 = t.f64s_required("w0")?;
+    let (plane, nlabel) = plane_of(t, a, notes)?;
     let status = t.strs("status")?;
     let outcome = t.strs("outcome")?;
-    let pts: Vec<(f64, f64, Option<Event>)> = (0..om.len())
-        .filter(|&i| modes[i] == n)
-        .map(|i| {
-            (
-                om[i],
-                w0[i],
-                Some(Event::of(status[i].as_deref(), outcome[i].as_deref())),
-            )
-        })
+    let event = |i: usize| Event::of(status[i].as_deref(), outcome[i].as_deref());
+    let xv = t.f64s_required(&plane.x.column)?;
+    let Some(yaxis) = plane.y.clone() else {
+        let points = plane.rows.iter().map(|&i| (xv[i], event(i))).collect();
+        let title = titled("First event", &t.parameter_set(), &nlabel);
+        return Ok((ChartData::Line(LineChart::events(plane.x, points)), title));
+    };
+    let yv = t.f64s_required(&yaxis.column)?;
+    let pts: Vec<(f64, f64, Option<Event>)> = plane
+        .rows
+        .iter()
+        .map(|&i| (xv[i], yv[i], Some(event(i))))
         .collect();
     let grid = GridMap::from_points(&pts).map_err(grid_err(t))?;
     let mut counts = BTreeMap::new();
     for e in grid.values.iter().flatten() {
         *counts.entry(*e).or_insert(0) += 1;
     }
+    let n = t
+        .modes()?
+        .get(plane.rows.first().copied().unwrap_or(0))
+        .copied()
+        .unwrap_or(0);
     let (frontier, frontier_points) = match &a.frontier {
         Some(p) => frontier_overlay(t, p, n, &grid, notes)?,
         None => (vec![], 0),
     };
-    let title = format!("First event: {}, {nlabel}", t.parameter_set());
+    let title = titled("First event", &t.parameter_set(), &nlabel);
     Ok((
         ChartData::Events(EventsChart {
             grid,
             counts,
             frontier,
             frontier_points,
+            axes: (plane.x, yaxis),
         }),
         title,
     ))

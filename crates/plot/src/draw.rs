@@ -118,11 +118,18 @@ pub(super) fn kn_label(v: &f64) -> String {
     short(*v)
 }
 
-/// Draws a map's axes on `main` over cell edges (rad/s, kN) and returns the chart.
+/// How many tick labels fit an axis `px` wide: one per 70 px, 2 to 10 (plotters'
+/// default, which the default chart size keeps).
+pub(super) fn tick_count(px: u32) -> usize {
+    (px as usize / 70).clamp(2, 10)
+}
+
+/// Draws a map's axes on `main` over cell edges (shown units) and returns the chart.
 pub(super) fn map_axes<'a, DB: DrawingBackend>(
     main: &'a DrawingArea<DB, Shift>,
     xe: &[f64],
     ye: &[f64],
+    (xa, ya): &(AxisInfo, AxisInfo),
 ) -> DrawResult<
     ChartContext<
         'a,
@@ -141,11 +148,20 @@ where
         .x_label_area_size(48)
         .y_label_area_size(64)
         .build_cartesian_2d(x0..x1, y0..y1)?;
+    // A narrow chart takes the short axis titles (`Omega0 (rad/s)`), which fit.
+    let (w, h) = main.dim_in_pixel();
+    let (xd, yd) = if w < 500 || h < 400 {
+        (xa.short_label(), ya.short_label())
+    } else {
+        (xa.label.clone(), ya.label.clone())
+    };
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc("Omega0, top-drive speed (rad/s)")
-        .y_desc("W0, weight on bit (kN)")
+        .x_desc(xd)
+        .y_desc(yd)
+        .x_labels(tick_count(w))
+        .y_labels(tick_count(h))
         .x_label_formatter(&kn_label)
         .y_label_formatter(&kn_label)
         .label_style(font(13))
@@ -164,10 +180,54 @@ pub(super) fn plot_rows<DB: DrawingBackend, CT: CoordTranslate>(
     (yr.start - base, yr.end - base)
 }
 
-/// Cell edges of a map: Omega0 (rad/s) on x, W0 in kN on y.
-pub(super) fn map_edges(xs: &[f64], ys: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let ye = cell_edges(ys).iter().map(|y| y / 1e3).collect();
-    (cell_edges(xs), ye)
+/// Cell edges of a map in the units shown (W0 in kN).
+pub(super) fn map_edges(
+    xs: &[f64],
+    ys: &[f64],
+    (xa, ya): &(AxisInfo, AxisInfo),
+) -> (Vec<f64>, Vec<f64>) {
+    let shown = |v: &[f64], a: &AxisInfo| -> Vec<f64> {
+        cell_edges(v).iter().map(|&x| a.shown(x)).collect()
+    };
+    (shown(xs, xa), shown(ys, ya))
+}
+
+/// The axis ranges of scattered points (shown units): their bounds padded by 4 %.
+pub(super) fn scatter_edges(
+    xs: &[f64],
+    ys: &[f64],
+    (xa, ya): &(AxisInfo, AxisInfo),
+) -> (Vec<f64>, Vec<f64>) {
+    let pad = |v: &[f64], a: &AxisInfo| {
+        let r = padded([a.shown(v[0]), a.shown(v[v.len() - 1])].into_iter());
+        vec![r.start, r.end]
+    };
+    (pad(xs, xa), pad(ys, ya))
+}
+
+/// Draws scattered points as markers, filled with `colour(value)` (a point without a
+/// value in `none`), outlined in black.
+pub(super) fn draw_markers<DB: DrawingBackend, T>(
+    chart: &mut MapChart<'_, DB>,
+    g: &GridMap<T>,
+    (xa, ya): &(AxisInfo, AxisInfo),
+    colour: impl Fn(Option<&T>) -> RGBColor,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+    T: Clone,
+{
+    let m = g.markers();
+    let at = |x: f64, y: f64| (xa.shown(x), ya.shown(y));
+    chart.draw_series(
+        m.iter()
+            .map(|(x, y, v)| Circle::new(at(*x, *y), 5, colour(*v).filled())),
+    )?;
+    chart.draw_series(
+        m.iter()
+            .map(|(x, y, _)| Circle::new(at(*x, *y), 5, BLACK.stroke_width(1))),
+    )?;
+    Ok(())
 }
 
 /// Fills the map's cells (`xe`, `ye`: their edges) with `colour(ix, iy)`; `None`
@@ -213,18 +273,29 @@ where
 {
     let (main, side) = layout(root, title, 190)?;
     let g = &c.grid;
-    let (xe, ye) = map_edges(&g.xs, &g.ys);
-    let mut chart = map_axes(&main, &xe, &ye)?;
     let grey = RGBColor(170, 170, 170);
-    draw_cells(&mut chart, &xe, &ye, |ix, iy| {
-        Some(g.at(ix, iy).map_or(grey, |&v| c.scale.colour(v)))
-    })?;
+    let scattered = g.is_scattered();
+    let (xe, ye) = if scattered {
+        scatter_edges(&g.xs, &g.ys, &c.axes)
+    } else {
+        map_edges(&g.xs, &g.ys, &c.axes)
+    };
+    let mut chart = map_axes(&main, &xe, &ye, &c.axes)?;
+    if scattered {
+        draw_markers(&mut chart, g, &c.axes, |v| {
+            v.map_or(grey, |&v| c.scale.colour(v))
+        })?;
+    } else {
+        draw_cells(&mut chart, &xe, &ye, |ix, iy| {
+            Some(g.at(ix, iy).map_or(grey, |&v| c.scale.colour(v)))
+        })?;
+    }
     let (xr, yr) = (xe[0]..=xe[xe.len() - 1], ye[0]..=ye[ye.len() - 1]);
     let inside = |p: &(f64, f64)| xr.contains(&p.0) && yr.contains(&p.1);
     let mut legend = match &c.boundary {
         Some(b) => draw_boundary(&mut chart, b, &inside)?,
         None => {
-            let kn = |p: (f64, f64)| (p.0, p.1 / 1e3);
+            let kn = |p: (f64, f64)| (c.axes.0.shown(p.0), c.axes.1.shown(p.1));
             chart.draw_series(
                 c.contour
                     .iter()
@@ -370,11 +441,22 @@ where
 {
     let (main, side) = layout(root, title, 190)?;
     let g = &c.grid;
-    let (xe, ye) = map_edges(&g.xs, &g.ys);
-    let mut chart = map_axes(&main, &xe, &ye)?;
-    draw_cells(&mut chart, &xe, &ye, |ix, iy| {
-        g.at(ix, iy).map(|e| e.colour())
-    })?;
+    let scattered = g.is_scattered();
+    let (xe, ye) = if scattered {
+        scatter_edges(&g.xs, &g.ys, &c.axes)
+    } else {
+        map_edges(&g.xs, &g.ys, &c.axes)
+    };
+    let mut chart = map_axes(&main, &xe, &ye, &c.axes)?;
+    if scattered {
+        draw_markers(&mut chart, g, &c.axes, |e| {
+            e.map_or(RGBColor(170, 170, 170), |e| e.colour())
+        })?;
+    } else {
+        draw_cells(&mut chart, &xe, &ye, |ix, iy| {
+            g.at(ix, iy).map(|e| e.colour())
+        })?;
+    }
     let (xr, yr) = (xe[0]..=xe[xe.len() - 1], ye[0]..=ye[ye.len() - 1]);
     let inside = |p: &(f64, f64)| xr.contains(&p.0) && yr.contains(&p.1);
     for (_, pts) in &c.frontier {
@@ -557,6 +639,8 @@ where
         ChartData::Events(c) => draw_events(root, title, c),
         ChartData::Convergence(c) => draw_convergence(root, title, c),
         ChartData::Lobes(b) => draw_lobes(root, title, b),
+        ChartData::Line(c) => draw_line(root, title, c),
+        ChartData::Trajectory(c) => draw_trajectory(root, title, c),
     }?;
     root.present()?;
     Ok(())

@@ -23,6 +23,12 @@ pub enum PlotOption {
     Width,
     /// The chart's height (px).
     Height,
+    /// The x axis of a map (a parameter).
+    X,
+    /// The y axis of a map (a parameter).
+    Y,
+    /// The value of another swept axis (`NAME=VALUE`).
+    Where,
 }
 
 impl PlotOption {
@@ -37,6 +43,9 @@ impl PlotOption {
             PlotOption::Modes => "modes",
             PlotOption::Width => "width",
             PlotOption::Height => "height",
+            PlotOption::X => "x",
+            PlotOption::Y => "y",
+            PlotOption::Where => "where",
         }
     }
 }

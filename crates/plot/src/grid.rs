@@ -14,6 +14,8 @@ pub struct GridMap<T> {
     pub ys: Vec<f64>,
     /// Row-major values, W0 outer.
     pub values: Vec<Option<T>>,
+    /// Row-major, whether a cell holds a point (with or without a value).
+    pub present: Vec<bool>,
 }
 
 /// A grid point: Omega0 (rad/s), W0 (N) and its value, if any.
@@ -49,7 +51,33 @@ impl<T: Clone> GridMap<T> {
             seen[k] = true;
             values[k] = v.clone();
         }
-        Ok(GridMap { xs, ys, values })
+        Ok(GridMap {
+            xs,
+            ys,
+            values,
+            present: seen,
+        })
+    }
+
+    /// Whether the points are scattered rather than a grid: fewer than half of the
+    /// cells of `xs` x `ys` hold a point (a file of points that share no coordinates,
+    /// such as random samples). Such points are drawn as markers.
+    pub fn is_scattered(&self) -> bool {
+        let points = self.present.iter().filter(|p| **p).count();
+        self.xs.len() > 1 && self.ys.len() > 1 && 2 * points < self.values.len()
+    }
+
+    /// The points as (x, y, value), for markers.
+    pub fn markers(&self) -> Vec<(f64, f64, Option<&T>)> {
+        let mut out = Vec::new();
+        for (iy, y) in self.ys.iter().enumerate() {
+            for (ix, x) in self.xs.iter().enumerate() {
+                if self.present[iy * self.xs.len() + ix] {
+                    out.push((*x, *y, self.at(ix, iy)));
+                }
+            }
+        }
+        out
     }
 
     /// The value at (ix, iy).
@@ -58,8 +86,12 @@ impl<T: Clone> GridMap<T> {
     }
 }
 
-/// Cell edges around ascending centres: midpoints between neighbours, and half a step
-/// beyond the ends (one centre: +-0.5 % of it, or +-0.5).
+/// Cell edges around ascending centres: midpoints between neighbours; at the ends,
+/// half a step beyond the first and last centre when the centres are evenly spaced (a
+/// range), and the first and last centre themselves otherwise (a list: half the
+/// spacing to its neighbour would be an arbitrary width, and can leave the data's
+/// bounds, below zero for W0 = [5 kN, 20 kN, ...]). One centre: +-0.5 % of it, or
+/// +-0.5.
 pub fn cell_edges(c: &[f64]) -> Vec<f64> {
     match c.len() {
         0 => vec![],
@@ -69,14 +101,35 @@ pub fn cell_edges(c: &[f64]) -> Vec<f64> {
         }
         n => {
             let mut e = Vec::with_capacity(n + 1);
-            e.push(c[0] - (c[1] - c[0]) / 2.0);
+            let even = evenly_spaced(c);
+            e.push(if even {
+                c[0] - (c[1] - c[0]) / 2.0
+            } else {
+                c[0]
+            });
             for w in c.windows(2) {
                 e.push((w[0] + w[1]) / 2.0);
             }
-            e.push(c[n - 1] + (c[n - 1] - c[n - 2]) / 2.0);
+            e.push(if even {
+                c[n - 1] + (c[n - 1] - c[n - 2]) / 2.0
+            } else {
+                c[n - 1]
+            });
             e
         }
     }
+}
+
+/// Whether ascending values are evenly spaced (linearly, to 1e-6 of the step): the
+/// values of a `{ from, to, steps }` range.
+pub fn evenly_spaced(c: &[f64]) -> bool {
+    // Two values say nothing about a spacing.
+    if c.len() < 3 {
+        return false;
+    }
+    let step = (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64;
+    c.windows(2)
+        .all(|w| ((w[1] - w[0]) - step).abs() <= 1e-6 * step.abs())
 }
 
 /// Where `v` changes sign between (a, va) and (b, vb), by linear interpolation; None
@@ -277,7 +330,13 @@ mod tests {
     fn grid_rejects_duplicate_points_and_edges_bracket_centres() {
         let e = GridMap::from_points(&[(1.0, 2.0, Some(0.0)), (1.0, 2.0, Some(1.0))]).unwrap_err();
         assert!(e.contains("two rows at omega0 = 1"), "{e}");
-        assert_eq!(cell_edges(&[1.0, 2.0, 4.0]), vec![0.5, 1.5, 3.0, 5.0]);
+        // A range: cells centred on its values; a list: cells within its bounds.
+        assert_eq!(cell_edges(&[1.0, 2.0, 3.0]), vec![0.5, 1.5, 2.5, 3.5]);
+        assert_eq!(cell_edges(&[1.0, 2.0, 4.0]), vec![1.0, 1.5, 3.0, 4.0]);
+        let w0 = [5e3, 20e3, 30e3, 60e3];
+        let e = cell_edges(&w0);
+        assert_eq!((e[0], e[4]), (5e3, 60e3), "{e:?}");
+        assert_eq!(cell_edges(&[5e3, 60e3]), vec![5e3, 32.5e3, 60e3]);
         assert_eq!(cell_edges(&[10.0]), vec![9.95, 10.05]);
         assert!(cell_edges(&[]).is_empty());
     }

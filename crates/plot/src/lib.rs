@@ -37,19 +37,26 @@ use std::time::Instant;
 pub mod colour;
 pub mod data;
 mod draw;
+mod draw_line;
 mod draw_lobes;
 pub mod error;
 pub mod grid;
+pub mod plane;
 pub mod table;
+pub mod trajectory;
 
 pub use colour::*;
 pub use data::*;
 use draw::*;
+use draw_line::*;
 use draw_lobes::*;
+use plane::pick_plane;
+use trajectory::*;
 // Explicit, so that it wins over the `DrawResult` of plotters' prelude.
 use draw::DrawResult;
 pub use error::{Error, PlotOption, Result};
 pub use grid::*;
+pub use plane::{parse_where, AxisInfo, Plane};
 pub use table::*;
 
 /// The embedded font (DejaVu Sans, see `assets/LICENSE-DejaVu.txt`).
@@ -80,15 +87,18 @@ pub enum Kind {
     Convergence,
     /// A `drillsweep lobes` file: W0* against Omega0.
     Lobes,
+    /// A `drillsweep simulate --trajectory` file: time series with phases and events.
+    Trajectory,
 }
 
 impl Kind {
     /// Every kind.
-    pub const ALL: [Kind; 4] = [
+    pub const ALL: [Kind; 5] = [
         Kind::Stability,
         Kind::Events,
         Kind::Convergence,
         Kind::Lobes,
+        Kind::Trajectory,
     ];
 
     /// Its name (`--kind`).
@@ -98,6 +108,7 @@ impl Kind {
             Kind::Events => "events",
             Kind::Convergence => "convergence",
             Kind::Lobes => "lobes",
+            Kind::Trajectory => "trajectory",
         }
     }
 
@@ -108,6 +119,7 @@ impl Kind {
             Kind::Events => "first-event map",
             Kind::Convergence => "convergence plot",
             Kind::Lobes => "stability boundary chart",
+            Kind::Trajectory => "trajectory chart",
         }
     }
 }
@@ -119,7 +131,9 @@ impl std::str::FromStr for Kind {
         Kind::ALL
             .into_iter()
             .find(|k| k.as_str() == s)
-            .ok_or_else(|| "must be stability, events, convergence or lobes".to_string())
+            .ok_or_else(|| {
+                "must be stability, events, convergence, lobes or trajectory".to_string()
+            })
     }
 }
 
@@ -208,6 +222,13 @@ pub struct PlotOptions {
     pub height: u32,
     /// Colour scale of the stability map.
     pub scale: ColourScale,
+    /// The x axis of a map (a parameter column); `None`: Omega0.
+    pub x: Option<String>,
+    /// The y axis of a map (a parameter column); `None`: W0.
+    pub y: Option<String>,
+    /// The values of the other swept axes (name, SI value): required for each axis
+    /// with several values besides x and y.
+    pub fixed: Vec<(String, f64)>,
 }
 
 impl PlotOptions {
@@ -224,6 +245,9 @@ impl PlotOptions {
             width: DEFAULT_WIDTH,
             height: DEFAULT_HEIGHT,
             scale: ColourScale::default(),
+            x: None,
+            y: None,
+            fixed: Vec::new(),
         }
     }
 }
@@ -265,6 +289,11 @@ pub fn detect_kind(columns: &[&str], distinct_modes: usize) -> Option<Kind> {
         Some(Kind::Events)
     } else if has("omega0") && has("w0") && has("kind") && has("direction") {
         Some(Kind::Lobes)
+    } else if ["t", "v", "phase", "chip", "bit_speed"]
+        .iter()
+        .all(|c| has(c))
+    {
+        Some(Kind::Trajectory)
     } else {
         None
     }
@@ -277,6 +306,7 @@ fn required(kind: Kind) -> &'static [&'static str] {
         Kind::Events => &["omega0", "w0", "modes", "status", "outcome"],
         Kind::Convergence => &["omega0", "w0", "modes", "rightmost_re", "rightmost_error"],
         Kind::Lobes => &["omega0", "w0", "kind", "direction"],
+        Kind::Trajectory => &["t", "v", "phase", "chip", "bit_speed"],
     }
 }
 
@@ -444,6 +474,7 @@ pub fn plot(a: &PlotOptions) -> Result<PlotSummary> {
         Kind::Events => events_chart(&t, a, &mut notes)?,
         Kind::Convergence => convergence_chart(&t, a)?,
         Kind::Lobes => lobes_chart(&t, a)?,
+        Kind::Trajectory => trajectory_chart(&t, a)?,
     };
     let bytes = render(&data, &title, format, (a.width, a.height)).map_err(|e| Error::Draw {
         path: output.clone(),
@@ -525,6 +556,18 @@ mod tests {
             "modes",
         ];
         assert_eq!(detect_kind(&frontier, 1), None);
+        let traj = [
+            "t",
+            "x",
+            "v",
+            "theta",
+            "w",
+            "a1",
+            "phase",
+            "chip",
+            "bit_speed",
+        ];
+        assert_eq!(detect_kind(&traj, 0), Some(Kind::Trajectory));
         assert_eq!(detect_kind(&["t", "x"], 0), None);
     }
 

@@ -146,17 +146,30 @@ pub fn model_overrides(spec: &str) -> Vec<String> {
     let Ok(t) = spec.parse::<toml::Table>() else {
         return vec![];
     };
-    match t.get("model") {
-        Some(toml::Value::Table(m)) => m
-            .iter()
-            .map(|(k, v)| match v {
-                toml::Value::Float(f) => format!("{k} = {}", short(*f)),
-                toml::Value::Integer(i) => format!("{k} = {i}"),
-                other => format!("{k} = {other}"),
-            })
-            .collect(),
-        _ => vec![],
+    let mut m = match t.get("model") {
+        Some(toml::Value::Table(m)) => m.clone(),
+        _ => toml::Table::new(),
+    };
+    // `drillsweep run --set NAME=VALUE` records each override as a comment line
+    // `# override: model.NAME = VALUE` after the spec (applied after `[model]`).
+    for line in spec.lines() {
+        let Some((k, v)) = line
+            .strip_prefix("# override: model.")
+            .and_then(|r| r.split_once(" = "))
+        else {
+            continue;
+        };
+        if let Ok(x) = v.trim().parse::<f64>() {
+            m.insert(k.trim().to_string(), toml::Value::Float(x));
+        }
     }
+    m.iter()
+        .map(|(k, v)| match v {
+            toml::Value::Float(f) => format!("{k} = {}", short(*f)),
+            toml::Value::Integer(i) => format!("{k} = {i}"),
+            other => format!("{k} = {other}"),
+        })
+        .collect()
 }
 
 /// A number in at most 4 significant digits, without trailing zeros.

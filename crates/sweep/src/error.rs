@@ -66,6 +66,16 @@ pub enum Error {
         /// The cause.
         source: arrow_schema::ArrowError,
     },
+    /// Two result files cannot be compared (different grids, columns or row counts).
+    #[error("cannot compare {} with {}: {problem}", a.display(), b.display())]
+    Compare {
+        /// The first file.
+        a: PathBuf,
+        /// The second file.
+        b: PathBuf,
+        /// Why not, in words.
+        problem: String,
+    },
     /// A file holds something it should not: what, in words.
     #[error("{}: {problem}", path.display())]
     Damaged {
@@ -146,6 +156,7 @@ impl Error {
                 | Error::Spec { .. }
                 | Error::Checkpoints { .. }
                 | Error::Shards { .. }
+                | Error::Compare { .. }
         )
     }
 }

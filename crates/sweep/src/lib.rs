@@ -43,6 +43,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod compare;
+pub mod cost;
 pub mod error;
 pub mod exec;
 pub mod frontier;
@@ -51,6 +53,7 @@ pub mod io;
 pub mod lobes;
 pub mod merge;
 pub mod observer;
+pub mod params;
 pub mod plan;
 pub mod point;
 pub mod row;

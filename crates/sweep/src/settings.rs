@@ -99,6 +99,12 @@ pub enum Setting {
     Shard,
     /// Whether a run reuses an interrupted run's finished chunks (`--resume`).
     Resume,
+    /// `[simulation] max_steps`, `simulate --max-steps`: the step budget of a run.
+    MaxSteps,
+    /// The relative tolerance of `drillsweep compare` (`compare --rtol`, -).
+    CompareRtol,
+    /// The absolute tolerance of `drillsweep compare` (`compare --atol`).
+    CompareAtol,
 }
 
 /// How a setting's value is written in a message.
@@ -132,6 +138,7 @@ impl Setting {
             Dv => "simulation.perturbation.dv",
             Dw => "simulation.perturbation.dw",
             Eigenvector => "simulation.perturbation.eigenvector",
+            MaxSteps => "simulation.max_steps",
             Modes => "axes.modes",
             LobesOmega0 => "lobes.omega0",
             LobesW0 => "lobes.w0",
@@ -142,7 +149,9 @@ impl Setting {
             FrontierTolerance => "frontier.tolerance",
             OutputPath => "output.path",
             RowGroup => "output.row_group",
-            SampleDt | Threads | Output | ShardDir | Shard | Resume => return None,
+            SampleDt | Threads | Output | ShardDir | Shard | Resume | CompareRtol | CompareAtol => {
+                return None
+            }
         })
     }
 
@@ -155,6 +164,8 @@ impl Setting {
             Setting::ShardDir => "shard directory",
             Setting::Shard => "shard",
             Setting::Resume => "resume",
+            Setting::CompareRtol => "rtol",
+            Setting::CompareAtol => "atol",
             s => s.spec_key().unwrap_or("setting"),
         }
     }
@@ -181,6 +192,7 @@ impl Setting {
             "dw" => Setting::Dw,
             "eigenvector" => Setting::Eigenvector,
             "method" => Setting::SimulationMethod,
+            "max_steps" => Setting::MaxSteps,
             _ => Setting::Modes,
         }
     }
@@ -324,17 +336,32 @@ pub struct SimulationInput {
     pub method: Option<Method>,
     /// Trajectory sampling interval (s), for a run that records its trajectory.
     pub sample_dt: Option<f64>,
+    /// The step budget (attempted steps, >= 1); a run that uses it up ends with the
+    /// termination `max_steps`.
+    pub max_steps: Option<i64>,
 }
 
 impl SimulationInput {
     /// The options, checked by `SimOptions::validate`.
     pub fn options(&self) -> Result<SimOptions, InvalidSetting> {
         let d = SimOptions::default();
+        let max_steps = match self.max_steps {
+            None => d.max_steps,
+            Some(m) if m >= 0 => m as u64,
+            Some(m) => {
+                return Err(InvalidSetting::new(
+                    Setting::MaxSteps,
+                    m,
+                    "must be a whole number >= 1",
+                ))
+            }
+        };
         let o = SimOptions {
             horizon: self.horizon.unwrap_or(d.horizon),
             rtol: self.rtol.unwrap_or(d.rtol),
             method: self.method.unwrap_or(d.method),
             sample_dt: self.sample_dt,
+            max_steps,
             ..d
         };
         o.validate()
@@ -546,6 +573,19 @@ pub fn output_path(value: Option<&str>, name: &str) -> Result<PathBuf, InvalidSe
     }
 }
 
+/// The tolerances of `drillsweep compare`: each finite and >= 0.
+pub fn compare_tolerance(
+    rtol: f64,
+    atol: f64,
+) -> Result<crate::compare::Tolerance, InvalidSetting> {
+    for (setting, v) in [(Setting::CompareRtol, rtol), (Setting::CompareAtol, atol)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(InvalidSetting::new(setting, v, "must be finite and >= 0"));
+        }
+    }
+    Ok(crate::compare::Tolerance { rtol, atol })
+}
+
 /// Worker threads: given (>= 1), or every core.
 pub fn threads(value: Option<usize>) -> Result<usize, InvalidSetting> {
     match value {
@@ -679,6 +719,28 @@ mod tests {
             e.spec_message(),
             "`lobes.omega0` value -1 must be > 0 (rad/s)"
         );
+    }
+
+    #[test]
+    fn the_step_limit_defaults_to_the_models_and_is_at_least_one() {
+        let o = |m| {
+            SimulationInput {
+                max_steps: m,
+                ..Default::default()
+            }
+            .options()
+        };
+        assert_eq!(o(None).unwrap().max_steps, 10_000_000);
+        assert_eq!(o(Some(5)).unwrap().max_steps, 5);
+        for bad in [0, -3] {
+            let e = o(Some(bad)).unwrap_err();
+            assert_eq!(e.setting, Setting::MaxSteps);
+            assert!(
+                e.spec_message()
+                    .starts_with(&format!("`simulation.max_steps` = {bad} must be")),
+                "{e}"
+            );
+        }
     }
 
     #[test]

@@ -95,11 +95,49 @@ pub struct Spec {
 impl Spec {
     /// Parses and validates spec text (unknown keys rejected, every value checked).
     pub fn parse(src: &str) -> std::result::Result<Spec, SpecError> {
-        let raw = toml::from_str::<RawSpec>(src).map_err(|e| SpecError {
+        Spec::parse_with(src, &[])
+    }
+
+    /// Parses and validates spec text with `overrides` of its `[model]` table (`drillsweep
+    /// run --set NAME=VALUE`), applied after `[model]` in order, each checked as a
+    /// `[model]` value is. A parameter swept in `[axes]` cannot be overridden. The
+    /// overrides are recorded in the spec text of the plan (and so in the output's
+    /// metadata and its resume hash) as a comment line each.
+    pub fn parse_with(
+        src: &str,
+        overrides: &[(&str, f64)],
+    ) -> std::result::Result<Spec, SpecError> {
+        let mut raw = toml::from_str::<RawSpec>(src).map_err(|e| SpecError {
             location: e.span().map(|s| line_col(src, s.start)),
             message: e.message().trim().replace('\n', "; "),
         })?;
-        validate(&raw, src)
+        if overrides.is_empty() {
+            return validate(&raw, src);
+        }
+        let mut text = src.to_string();
+        if !text.ends_with('\n') {
+            text.push('\n');
+        }
+        for &(name, value) in overrides {
+            if raw.axes.contains_key(name) {
+                return Err(SpecError::whole(&format!(
+                    "the override `{name}` = {value} is of a swept parameter (`axes.{name}`): \
+                     remove it from [axes] to fix its value"
+                )));
+            }
+            // Placed at the end of the text: an error in it has no line in the spec.
+            let end = text.len()..text.len();
+            raw.model
+                .insert(name.to_string(), Spanned::new(end, Value::Float(value)));
+            text.push_str(&format!("# override: model.{name} = {value:?}\n"));
+        }
+        validate(&raw, &text).map_err(|e| match e.location {
+            Some((line, _)) if line > src.lines().count() => SpecError {
+                location: None,
+                message: format!("override: {}", e.message),
+            },
+            _ => e,
+        })
     }
 
     /// Reads and validates the spec file `path`; errors name the file.

@@ -77,6 +77,8 @@ pub struct RawSimulation {
     pub rtol: Option<Spanned<f64>>,
     /// The Runge-Kutta pair: `"dop853"` (default) or `"dopri5"`.
     pub method: Option<Spanned<String>>,
+    /// The step budget of each run (attempted steps, >= 1; default 10^7).
+    pub max_steps: Option<Spanned<i64>>,
     /// Initial perturbation: `{ dv = .. }`, `{ dx, dv, dw }` or `{ eigenvector = .. }`.
     pub perturbation: Option<Spanned<RawPerturbation>>,
 }

@@ -60,6 +60,7 @@ pub(super) fn simulation(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, 
             Horizon => span(&s.horizon),
             Rtol => span(&s.rtol),
             SimulationMethod => span(&s.method),
+            MaxSteps => span(&s.max_steps),
             _ => pert_span.clone(),
         };
         cx.err(where_, e.spec_message())
@@ -69,6 +70,7 @@ pub(super) fn simulation(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, 
         rtol: s.rtol.as_ref().map(|r| *r.get_ref()),
         method: text(&s.method, SimulationMethod).map_err(at)?,
         sample_dt: None,
+        max_steps: s.max_steps.as_ref().map(|m| *m.get_ref()),
     };
     let options = input.options().map_err(at)?;
     let perturbation = match &s.perturbation {

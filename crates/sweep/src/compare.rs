@@ -44,6 +44,11 @@ impl Tolerance {
         if a == b || (a.is_nan() && b.is_nan()) {
             return true;
         }
+        // An infinity equals only itself (inf - inf is NaN, -inf vs inf passes the test
+        // below since the allowance is infinite too).
+        if a.is_infinite() || b.is_infinite() {
+            return false;
+        }
         (a - b).abs() <= self.atol + self.rtol * a.abs().max(b.abs())
     }
 

@@ -20,6 +20,11 @@ pub enum CliError {
     Plot(drillsweep_plot::Error),
     /// Writing the command's output to stdout failed (a closed pipe among others).
     Stdout(std::io::Error),
+    /// `drillsweep compare`: the files differ (the table is on stdout).
+    Differ {
+        /// Columns that changed.
+        columns: usize,
+    },
     /// A flag's value is malformed: the flag, the value and the rule.
     Flag {
         /// The flag, e.g. `--set`.
@@ -55,7 +60,7 @@ impl CliError {
             }
             CliError::Plot(e) => e.is_bad_input(),
             CliError::Flag { .. } => true,
-            CliError::Stdout(_) => false,
+            CliError::Stdout(_) | CliError::Differ { .. } => false,
         };
         if bad_input {
             EXIT_USAGE
@@ -82,6 +87,7 @@ fn sweep_is_bad_input(e: &drillsweep_sweep::Error) -> bool {
         | E::Shards { .. }
         | E::Target { .. }
         | E::Locked { .. }
+        | E::Compare { .. }
         | E::Damaged { .. } => true,
         E::Io { .. } | E::Parquet { .. } | E::Arrow { .. } => false,
     }
@@ -145,6 +151,9 @@ impl fmt::Display for CliError {
             CliError::Plot(e) => write!(f, "{e}"),
             CliError::Stdout(e) => write!(f, "<stdout>: {e}"),
             CliError::Flag { flag, value, rule } => write!(f, "{flag} {value:?}: {rule}"),
+            CliError::Differ { columns } => {
+                write!(f, "the files differ in {columns} column(s) (see the table)")
+            }
         }
     }
 }
@@ -155,7 +164,7 @@ impl std::error::Error for CliError {
             CliError::Sweep(e) => Some(e),
             CliError::Plot(e) => Some(e),
             CliError::Stdout(e) => Some(e),
-            CliError::Flag { .. } => None,
+            CliError::Flag { .. } | CliError::Differ { .. } => None,
         }
     }
 }

@@ -2,7 +2,7 @@
 //! `merge` and `slurm`. Each runs the library on the progress bar's observer, writes
 //! through a Parquet sink and says in one paragraph what it wrote.
 
-use super::{claim, load, write_out};
+use super::{claim, load, load_with, write_out};
 use crate::cli::{MergeArgs, RunArgs, SlurmArgs, SpecArgs};
 use crate::error::Result;
 use crate::progress::Progress;
@@ -16,7 +16,12 @@ use std::io::Write;
 /// `drillsweep run`: a whole sweep (or one shard of it) to one Parquet file.
 pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     settings::threads(a.threads)?;
-    let plan = load(a.spec.as_deref(), Spec::sweep)?;
+    let overrides = a
+        .set
+        .iter()
+        .map(|s| crate::cli::parse_assignment(s))
+        .collect::<Result<Vec<_>>>()?;
+    let plan = load_with(a.spec.as_deref(), &overrides, Spec::sweep)?;
     let shard = a
         .shard
         .as_deref()

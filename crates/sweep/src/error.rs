@@ -84,6 +84,16 @@ pub enum Error {
         /// Who holds it: `process PID on HOST since TIME`.
         holder: String,
     },
+    /// Two result files cannot be compared (different grids, columns or row counts).
+    #[error("cannot compare {} with {}: {problem}", a.display(), b.display())]
+    Compare {
+        /// The first file.
+        a: PathBuf,
+        /// The second file.
+        b: PathBuf,
+        /// Why not, in words.
+        problem: String,
+    },
     /// A file holds something it should not: what, in words.
     #[error("{}: {problem}", path.display())]
     Damaged {
@@ -169,6 +179,7 @@ impl Error {
                 | Error::Shards { .. }
                 | Error::Target { .. }
                 | Error::Locked { .. }
+                | Error::Compare { .. }
         )
     }
 }

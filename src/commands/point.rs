@@ -4,7 +4,7 @@ use super::{claim, write_report};
 use crate::cli::{SimulateArgs, StabilityArgs};
 use crate::error::{CliError, Result};
 use crate::report::{SimulateReport, StabilityReport};
-use drillsweep_model::simulate::{Perturbation, SimError, Simulator, Trajectory};
+use drillsweep_model::simulate::{Perturbation, SimError, Simulator};
 use drillsweep_model::stability::Workspace;
 use drillsweep_model::Model;
 use drillsweep_sweep::io::trajectory::{self, TrajectoryWriter};
@@ -48,28 +48,24 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
         dw: 0.0,
     })?;
     let model = Model::with_modes(params, n)?;
-    let mut tr = Trajectory::default();
-    // The trajectory's size and path are checked (and the path locked) before the run.
+    // The trajectory's size and path are checked (and the path locked) before the run;
+    // its samples go to the file as the run makes them, one row group in memory.
     let mut writer = match (&a.trajectory, opts.sample_dt) {
         (Some(path), Some(dt)) => {
-            let samples = trajectory::check_size(opts.horizon, dt, n)? as usize;
+            trajectory::check_size(opts.horizon, dt, n)?;
             let lock = claim(path, None)?;
-            // The samples, held until the run ends, without slack.
-            tr.t.reserve_exact(samples);
-            tr.state.reserve_exact(samples * (n + 4));
-            tr.phase.reserve_exact(samples);
-            tr.chip.reserve_exact(samples);
-            tr.bit_speed.reserve_exact(samples);
             Some((TrajectoryWriter::create(path, n)?, lock, path))
         }
         _ => None,
     };
     let mut sim = Simulator::new(n);
-    let r = sim
-        .run(&model, &pert, &opts, writer.as_ref().map(|_| &mut tr))
-        .map_err(|e| sim_flag_error(e, a))?;
+    let r = match writer.as_mut() {
+        Some((w, _, _)) => sim.run_sampled(&model, &pert, &opts, w),
+        None => sim.run(&model, &pert, &opts, None),
+    }
+    .map_err(|e| sim_flag_error(e, a))?;
     let mut report = SimulateReport::new(&model, &pert, &opts, &r, sim.events());
-    if let Some((mut w, _lock, path)) = writer.take() {
+    if let Some((w, _lock, path)) = writer.take() {
         let meta = TrajectoryRun {
             params: &params,
             modes: n,
@@ -80,8 +76,6 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
             events: sim.events(),
         }
         .metadata();
-        w.push_all(&tr)?;
-        drop(tr);
         report.samples = w.finish(&meta)? as usize;
         report.trajectory = Some(path.display().to_string());
     }

@@ -47,7 +47,8 @@ pub use options::{
     default_h_max_tau0, state_scales, Perturbation, SimError, SimOptions, MAX_SAMPLES,
 };
 pub use result::{
-    state_names, EventKind, Outcome, SimEvent, SimResult, SimStats, SimTermination, Trajectory,
+    state_names, EventKind, Outcome, SampleSink, SimEvent, SimResult, SimStats, SimTermination,
+    Trajectory,
 };
 pub use switched::StepObserver;
 
@@ -240,7 +241,33 @@ impl Simulator {
         let init = self.initial_state(model, pert, &mut y);
         self.y = y;
         init?;
-        Ok(self.integrate(model, opts, trajectory, None))
+        let sink = trajectory.map(|t| t as &mut dyn SampleSink);
+        Ok(self.integrate(model, opts, sink, None))
+    }
+
+    /// As [`Simulator::run`], handing each sample to `sink` as it is made instead of
+    /// collecting a [`Trajectory`] (`opts.sample_dt` required): the same samples, the
+    /// same result, with memory that does not grow with the length of the run.
+    pub fn run_sampled(
+        &mut self,
+        model: &Model,
+        pert: &Perturbation,
+        opts: &SimOptions,
+        sink: &mut dyn SampleSink,
+    ) -> Result<SimResult, SimError> {
+        opts.validate()?;
+        if opts.sample_dt.is_none() {
+            return Err(SimError::Option {
+                field: "sample_dt",
+                value: f64::NAN,
+                rule: "must be set when a trajectory is requested",
+            });
+        }
+        let mut y = std::mem::take(&mut self.y);
+        let init = self.initial_state(model, pert, &mut y);
+        self.y = y;
+        init?;
+        Ok(self.integrate(model, opts, Some(sink), None))
     }
 
     /// As [`Simulator::run`] without a trajectory, calling `on_step` after every accepted
@@ -291,14 +318,15 @@ impl Simulator {
             return Err(SimError::NoInitialRotation { bit_speed });
         }
         self.y.copy_from_slice(u0);
-        Ok(self.integrate(model, opts, trajectory, None))
+        let sink = trajectory.map(|t| t as &mut dyn SampleSink);
+        Ok(self.integrate(model, opts, sink, None))
     }
 
     fn integrate(
         &mut self,
         model: &Model,
         opts: &SimOptions,
-        trajectory: Option<&mut Trajectory>,
+        trajectory: Option<&mut dyn SampleSink>,
         on_step: Option<StepObserver<'_>>,
     ) -> SimResult {
         state_scales(model, &mut self.scale);
@@ -321,13 +349,9 @@ impl Simulator {
         let omega0 = model.params.omega0;
         let outcome = match trajectory {
             Some(tr) => {
-                tr.reset(self.y.len());
+                tr.start(self.y.len());
                 let mut obs = |t: f64, y: &[f64]| {
-                    tr.t.push(t);
-                    tr.state.extend_from_slice(y);
-                    tr.phase.push(phase.get());
-                    tr.chip.push(Model::contact(y).max(0.0));
-                    tr.bit_speed.push(omega0 + y[W]);
+                    tr.push(t, y, phase.get(), Model::contact(y).max(0.0), omega0 + y[W]);
                 };
                 let req = SolveRequest {
                     t0: 0.0,

@@ -243,6 +243,32 @@ impl Trajectory {
     }
 }
 
+/// Where the samples of a run go, one at a time, as the run makes them: a
+/// [`Trajectory`] in memory, or a writer that streams them to a file (so that memory
+/// does not grow with the length of the run).
+pub trait SampleSink {
+    /// Called once before the first sample, with the state dimension N + 4.
+    fn start(&mut self, dim: usize);
+    /// One sample: time `t` (s), the state (N + 4 values, SI, in the order of
+    /// [`state_names`]), the phase, the chip per blade `max(a1 + x, 0)` (m) and the bit
+    /// speed `Omega0 + w` (rad/s).
+    fn push(&mut self, t: f64, state: &[f64], phase: Phase, chip: f64, bit_speed: f64);
+}
+
+impl SampleSink for Trajectory {
+    fn start(&mut self, dim: usize) {
+        self.reset(dim);
+    }
+
+    fn push(&mut self, t: f64, state: &[f64], phase: Phase, chip: f64, bit_speed: f64) {
+        self.t.push(t);
+        self.state.extend_from_slice(state);
+        self.phase.push(phase);
+        self.chip.push(chip);
+        self.bit_speed.push(bit_speed);
+    }
+}
+
 /// The names of the state variables for `modes` Galerkin modes:
 /// `x, v, theta, w, a1, b1 .. b{N-1}` (units: m, m/s, rad, rad/s, m, m...).
 pub fn state_names(modes: usize) -> Vec<String> {

@@ -13,7 +13,9 @@ use crate::error::{Error, Result};
 use crate::settings::{InvalidSetting, Setting};
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
-use drillsweep_model::simulate::{state_names, Perturbation, SimEvent, SimOptions, Trajectory};
+use drillsweep_model::simulate::{
+    state_names, Perturbation, SampleSink, SimEvent, SimOptions, Trajectory,
+};
 use drillsweep_model::{Params, Phase};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -223,6 +225,9 @@ pub struct TrajectoryWriter {
     phase: Vec<&'static str>,
     rows: usize,
     samples: u64,
+    /// The first failure of a sample handed over as a [`SampleSink`] (which cannot
+    /// return one); later samples are dropped and [`TrajectoryWriter::finish`] returns it.
+    failed: Option<Error>,
 }
 
 impl TrajectoryWriter {
@@ -243,6 +248,7 @@ impl TrajectoryWriter {
             phase: Vec::with_capacity(rows),
             rows,
             samples: 0,
+            failed: None,
         })
     }
 
@@ -326,12 +332,39 @@ impl TrajectoryWriter {
     /// Writes the last samples and `metadata` (known at the end of the run: the
     /// outcome, the events) and puts the file in place; returns the number of samples.
     pub fn finish(mut self, metadata: &Metadata) -> Result<u64> {
+        if let Some(e) = self.failed.take() {
+            return Err(e);
+        }
         if !self.phase.is_empty() || self.samples == 0 {
             self.flush()?;
         }
         self.file.append_metadata(metadata);
         self.file.finish()?;
         Ok(self.samples)
+    }
+}
+
+/// The writer as the sink of a run ([`Simulator::run_sampled`]): each sample goes to the
+/// file as it is made. A failure to write stops the writing and is returned by
+/// [`TrajectoryWriter::finish`].
+///
+/// [`Simulator::run_sampled`]: drillsweep_model::simulate::Simulator::run_sampled
+impl SampleSink for TrajectoryWriter {
+    fn start(&mut self, dim: usize) {
+        if dim != self.dim && self.failed.is_none() {
+            self.failed = Some(Error::damaged(
+                &self.path,
+                format!("the run has dimension {dim}, the file {}", self.dim),
+            ));
+        }
+    }
+
+    fn push(&mut self, t: f64, state: &[f64], phase: Phase, chip: f64, bit_speed: f64) {
+        if self.failed.is_none() {
+            if let Err(e) = TrajectoryWriter::push(self, t, state, phase, chip, bit_speed) {
+                self.failed = Some(e);
+            }
+        }
     }
 }
 
@@ -353,6 +386,51 @@ mod tests {
     use super::*;
     use arrow_array::cast::AsArray;
     use arrow_array::types::Float64Type;
+
+    /// A run whose samples stream into the writer as it makes them gives the file, byte
+    /// for byte, that the same run collected in memory and written afterwards gives: the
+    /// same samples and row groups, with no sample held beyond one row group.
+    #[test]
+    fn a_streamed_run_writes_the_file_of_the_run_held_in_memory() {
+        use drillsweep_model::simulate::Simulator;
+        use drillsweep_model::Model;
+        let dir = std::env::temp_dir().join(format!("drillsweep-stream-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let modes = 8;
+        let params = Params {
+            w0: 30e3,
+            omega0: 4.0,
+            ..Params::default()
+        };
+        let model = Model::with_modes(params, modes).unwrap();
+        let pert = Perturbation::speeds(0.01, 0.0);
+        // The run ends at its stick (1.15 s): more than a row group of samples in the
+        // first second alone.
+        let samples = rows_per_group(modes) * 3 / 2;
+        let opts = SimOptions {
+            horizon: 3.0,
+            sample_dt: Some(1.0 / samples as f64),
+            ..SimOptions::default()
+        };
+        let mut sim = Simulator::new(modes);
+        let (held, streamed) = (dir.join("held.parquet"), dir.join("streamed.parquet"));
+        let mut tr = Trajectory::default();
+        let r1 = sim.run(&model, &pert, &opts, Some(&mut tr)).unwrap();
+        let mut w = TrajectoryWriter::create(&held, modes).unwrap();
+        w.push_all(&tr).unwrap();
+        let meta = Metadata::new();
+        w.finish(&meta).unwrap();
+        let mut w = TrajectoryWriter::create(&streamed, modes).unwrap();
+        let r2 = sim.run_sampled(&model, &pert, &opts, &mut w).unwrap();
+        assert_eq!(w.finish(&meta).unwrap(), tr.len() as u64);
+        assert_eq!(r1, r2);
+        assert!(tr.len() >= samples, "{}", tr.len());
+        assert_eq!(
+            std::fs::read(&held).unwrap(),
+            std::fs::read(&streamed).unwrap()
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn samples_stream_in_bounded_row_groups_and_read_back() {

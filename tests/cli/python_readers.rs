@@ -4,8 +4,7 @@
 //! unless `DRILLSWEEP_REQUIRE_PYARROW=1` (set by `.ci/run`, which installs them), so
 //! CI can never pass it without really reading the file.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::process::Command;
 
 #[test]

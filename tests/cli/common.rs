@@ -1,5 +1,5 @@
 //! Helpers shared by the end-to-end tests: the built binary and scratch directories.
-#![allow(dead_code)]
+
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -1,7 +1,6 @@
 //! End-to-end tests of `drillsweep stability`.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn stability_json_has_the_contract_fields() {

@@ -1,9 +1,8 @@
 //! End-to-end tests of `drillsweep run`: the embedded default, thread-count
 //! independence, invalid points as rows, spec errors, and kill + resume.
 
-mod common;
 use arrow_array::Array;
-use common::*;
+use crate::common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::Path;
 

@@ -2,8 +2,7 @@
 //! and a message that names the field, the value and the rule (and no Rust type
 //! names, Debug text or 300-digit numbers); files carry what their metadata says.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 /// Writes `spec` as `name` in `d` and runs `args` there.

@@ -3,8 +3,7 @@
 //! shards), `--resume` of one killed shard, the directory as one dataset (pyarrow,
 //! DuckDB), and the scripts of `drillsweep slurm`.
 
-mod common;
-use common::*;
+use crate::common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::Path;
 use std::process::Command;

@@ -3,8 +3,7 @@
 //! and PNG; the files are checked for what a reader sees (title, axis labels, legend,
 //! colours, size), and bad flags exit 2 with one line and no file.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 const STABILITY: &str = r#"

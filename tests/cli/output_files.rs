@@ -3,8 +3,7 @@
 //! its checkpoints, a comment does not stop a resume, an interrupted run says how to
 //! resume, and a trajectory file streams to its place with its events and units.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::Path;
 use std::process::{Command, Stdio};
 

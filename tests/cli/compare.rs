@@ -2,8 +2,7 @@
 //! verdict or a number beyond tolerance fails the gate (exit 1) with a table, and files
 //! that cannot be compared are bad input (exit 2).
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 const SPEC: &str = r#"

@@ -1,8 +1,7 @@
 //! End-to-end tests of `drillsweep params` (the parameter table) and `drillsweep check`
 //! (a spec's validation and plan, with nothing computed or written).
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn params_lists_every_parameter_with_default_unit_and_rule() {

@@ -403,7 +403,7 @@ impl SimulateArgs {
 /// `drillsweep plot`.
 #[derive(Debug, Clone, Args)]
 pub struct PlotArgs {
-    /// A Parquet file written by `drillsweep run` or `drillsweep lobes`.
+    /// A Parquet file written by `drillsweep run`, `lobes`, `frontier` or `simulate --trajectory`.
     #[arg(value_name = "FILE")]
     pub input: PathBuf,
     /// The chart to write: .svg or .png (default: FILE with .svg).
@@ -422,10 +422,10 @@ pub struct PlotArgs {
     /// The N to map when the file holds several (default: the largest).
     #[arg(long, value_name = "N")]
     pub modes: Option<u32>,
-    /// Chart width (px).
+    /// Chart width (px, 300 to 8000).
     #[arg(long, default_value_t = DEFAULT_WIDTH, value_name = "PX")]
     pub width: u32,
-    /// Chart height (px).
+    /// Chart height (px, 300 to 8000).
     #[arg(long, default_value_t = DEFAULT_HEIGHT, value_name = "PX")]
     pub height: u32,
     /// Colour scale of the stability map.
@@ -433,10 +433,10 @@ pub struct PlotArgs {
         value_parser = PossibleValuesParser::new(ColourScale::ALL.map(ColourScale::as_str))
             .try_map(|s| s.parse::<ColourScale>()))]
     pub scale: ColourScale,
-    /// The parameter on the x axis of a map (default omega0).
+    /// The parameter on the x axis of a map (default omega0, or w0 when --where fixes omega0).
     #[arg(long, value_name = "NAME")]
     pub x: Option<String>,
-    /// The parameter on the y axis of a map (default w0).
+    /// The parameter on the y axis of a map (default w0 unless --where fixes it: then a line chart along --x).
     #[arg(long, value_name = "NAME")]
     pub y: Option<String>,
     /// Fix another swept axis at one of its values (repeatable), e.g. `--where

@@ -88,6 +88,7 @@ fn sweep_is_bad_input(e: &drillsweep_sweep::Error) -> bool {
         | E::Target { .. }
         | E::Locked { .. }
         | E::Compare { .. }
+        | E::Input { .. }
         | E::Damaged { .. } => true,
         E::Io { .. } | E::Parquet { .. } | E::Arrow { .. } => false,
     }
@@ -143,6 +144,11 @@ impl fmt::Display for CliError {
             CliError::Sweep(e) | CliError::Plot(drillsweep_plot::Error::Sweep(e)) => {
                 sweep_message(e, f)
             }
+            CliError::Plot(drillsweep_plot::Error::Option {
+                option,
+                value,
+                rule,
+            }) if value.is_empty() => write!(f, "{}: {rule}", plot_flag(*option)),
             CliError::Plot(drillsweep_plot::Error::Option {
                 option,
                 value,

@@ -1,8 +1,8 @@
 //! `drillsweep lobes` and `drillsweep frontier` end-to-end.
 
+use crate::common::*;
 use arrow_array::cast::AsArray;
 use arrow_array::types::Float64Type;
-use crate::common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 fn read(path: &std::path::Path) -> Vec<arrow_array::RecordBatch> {

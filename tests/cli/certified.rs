@@ -3,10 +3,10 @@
 //! `n_unstable_exact` and `certified` columns of `run`, exact-mode runs identical for
 //! any thread count and sharding, and the lobe file's new columns.
 
+use crate::common::*;
 use arrow_array::cast::AsArray;
 use arrow_array::types::{Float64Type, UInt32Type};
 use arrow_array::Array;
-use crate::common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 fn json(args: &[&str]) -> serde_json::Value {

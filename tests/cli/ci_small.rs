@@ -1,9 +1,9 @@
 //! `sweeps/ci-small.toml` end-to-end through the binary: stability and
 //! simulation columns, invalid points as rows, metadata.
 
+use crate::common::*;
 use arrow_array::cast::AsArray;
 use arrow_array::Array;
-use crate::common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 #[test]

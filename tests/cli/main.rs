@@ -15,6 +15,7 @@ mod input_checks;
 mod output_files;
 mod params_check;
 mod plot;
+mod plot_planes;
 mod python_readers;
 mod shards;
 mod simulate;

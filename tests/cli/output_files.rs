@@ -408,3 +408,53 @@ fn ctrl_c_keeps_the_finished_chunks_and_says_how_to_resume() {
     );
     assert_eq!(ids(&d.join("r.parquet")), (0..2000).collect::<Vec<u64>>());
 }
+
+/// Sends `sig` (by name, e.g. `INT`) to `child` with the system's `kill`.
+fn signal(child: &std::process::Child, sig: &str) {
+    let s = Command::new("kill")
+        .args([&format!("-{sig}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(s.success(), "kill -{sig}");
+}
+
+#[test]
+fn ctrl_c_keeps_finished_chunks_says_how_to_resume_and_exits_130() {
+    let d = scratch("ctrl_c");
+    std::fs::write(d.join("s.toml"), LONG).unwrap();
+    let reference = run_in(&d, &["run", "s.toml", "-q", "-o", "reference.parquet"]);
+    assert!(reference.status.success(), "{}", stderr(&reference));
+    for (sig, code) in [("INT", 130), ("TERM", 143)] {
+        let mut child = bin()
+            .args(["run", "s.toml", "-q", "--threads", "1"])
+            .current_dir(&d)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let parts = d.join(".r.parquet.parts");
+        let t0 = std::time::Instant::now();
+        while checkpoint_chunks(&parts) < 2 {
+            assert!(t0.elapsed().as_secs() < 60, "no progress");
+            assert!(child.try_wait().unwrap().is_none(), "finished too early");
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        signal(&child, sig);
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(code), "SIG{sig}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("finished chunk(s) kept") && e.contains("drillsweep run s.toml --resume"),
+            "SIG{sig}: {e}"
+        );
+        // No half-written output, the chunks kept for the resume.
+        assert!(!d.join("r.parquet").exists() && !d.join(".r.parquet.tmp").exists());
+        assert!(checkpoint_chunks(&parts) >= 2);
+        let o = run_in(&d, &["run", "s.toml", "-q", "--resume"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            std::fs::read(d.join("r.parquet")).unwrap(),
+            std::fs::read(d.join("reference.parquet")).unwrap()
+        );
+        std::fs::remove_file(d.join("r.parquet")).unwrap();
+    }
+}

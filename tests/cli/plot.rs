@@ -60,7 +60,7 @@ tolerance = 1e-9
 path = "conv.parquet"
 "#;
 
-fn make(d: &Path, file: &str, spec: &str, args: &[&str]) {
+pub(crate) fn make(d: &Path, file: &str, spec: &str, args: &[&str]) {
     std::fs::write(d.join(file), spec).unwrap();
     let mut a = args.to_vec();
     a.extend([file, "-q"]);
@@ -68,14 +68,14 @@ fn make(d: &Path, file: &str, spec: &str, args: &[&str]) {
     assert!(o.status.success(), "{a:?}: {}", stderr(&o));
 }
 
-fn ok(d: &Path, args: &[&str]) -> String {
+pub(crate) fn ok(d: &Path, args: &[&str]) -> String {
     let o = run_in(d, args);
     assert!(o.status.success(), "{args:?}: {}", stderr(&o));
     assert!(stderr(&o).is_empty(), "{args:?}: {}", stderr(&o));
     stdout(&o)
 }
 
-fn svg(path: &Path) -> String {
+pub(crate) fn svg(path: &Path) -> String {
     let s = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     assert!(
         s.starts_with("<svg"),
@@ -92,7 +92,7 @@ fn svg(path: &Path) -> String {
 }
 
 /// Width and height from the IHDR chunk, after checking the signature.
-fn png_size(path: &Path) -> (u32, u32) {
+pub(crate) fn png_size(path: &Path) -> (u32, u32) {
     let b = std::fs::read(path).unwrap();
     assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
     assert_eq!(&b[12..16], b"IHDR");
@@ -122,7 +122,7 @@ fn fills(s: &str) -> Vec<(u8, u8, u8)> {
         .collect()
 }
 
-fn no_tmp_files(d: &Path) {
+pub(crate) fn no_tmp_files(d: &Path) {
     for e in std::fs::read_dir(d).unwrap() {
         let n = e.unwrap().file_name().to_string_lossy().into_owned();
         assert!(!n.ends_with(".tmp"), "left a temporary file {n}");
@@ -465,9 +465,9 @@ fn plot_bad_input_is_one_line_exit_2_and_no_file() {
     assert!(!d.join("chart.pdf").exists() && !d.join("chart").exists());
     // The input is untouched by the attempt to overwrite it.
     ok(&d, &["plot", "stab.parquet", "-o", "fine.svg"]);
-    // A missing input is a failure (exit 1) naming the file.
+    // A missing input is bad input (exit 2) naming the file.
     let o = run_in(&d, &["plot", "nope.parquet"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("nope.parquet"), "{}", stderr(&o));
     // Not a Parquet file at all.
     std::fs::write(d.join("junk.parquet"), "not parquet").unwrap();

@@ -1,8 +1,8 @@
 //! End-to-end tests of `drillsweep run`: the embedded default, thread-count
 //! independence, invalid points as rows, spec errors, and kill + resume.
 
-use arrow_array::Array;
 use crate::common::*;
+use arrow_array::Array;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::Path;
 
@@ -190,7 +190,7 @@ fn bad_specs_exit_2_and_write_nothing() {
         assert!(!d.join("x.parquet").exists());
     }
     let o = run_in(&d, &["run", "missing.toml"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("missing.toml"));
     let o = run_in(&d, &["run", "--threads", "0"]);
     assert_eq!(o.status.code(), Some(2));

@@ -110,6 +110,8 @@ where
         size -= 1;
     }
     let body = root.titled(title, font(size))?;
+    // A narrow chart keeps at least half its width for the plot.
+    let side_w = side_w.min(w / 2);
     let (main, side) = body.split_horizontally(w.saturating_sub(side_w));
     Ok((main, side))
 }
@@ -155,13 +157,16 @@ where
     } else {
         (xa.label.clone(), ya.label.clone())
     };
+    // On a narrow map the plotting area, not the panel, bounds the labels that fit
+    // (about 35 px per label); the default size is unaffected.
+    let (pw, ph) = chart.plotting_area().dim_in_pixel();
     chart
         .configure_mesh()
         .disable_mesh()
         .x_desc(xd)
         .y_desc(yd)
-        .x_labels(tick_count(w))
-        .y_labels(tick_count(h))
+        .x_labels(tick_count(w).min(pw as usize / 35).max(2))
+        .y_labels(tick_count(h).min(ph as usize / 35).max(2))
         .x_label_formatter(&kn_label)
         .y_label_formatter(&kn_label)
         .label_style(font(13))

@@ -139,15 +139,70 @@ pub(super) fn pick_plane(t: &Table, a: &PlotOptions, rows: Vec<usize>) -> Result
             ));
         }
     }
-    let x = a.x.clone().unwrap_or_else(|| "omega0".into());
-    let y = a.y.clone().unwrap_or_else(|| "w0".into());
-    if x == y {
+    // A default axis is never one that --where fixes: `--x kappa --where w0=40000`
+    // is a line along kappa.
+    let fixed_name = |n: &str| a.fixed.iter().any(|(f, _)| f == n);
+    let x = a.x.clone().unwrap_or_else(|| {
+        let free = |n: &&str| !fixed_name(n) && a.y.as_deref() != Some(*n);
+        ["omega0", "w0"]
+            .into_iter()
+            .chain(params.iter().copied())
+            .find(free)
+            .unwrap_or("omega0")
+            .into()
+    });
+    let y = match &a.y {
+        Some(y) => Some(y.clone()),
+        None => Some("w0".to_string()).filter(|y| !fixed_name(y) && *y != x),
+    };
+    if y.as_deref() == Some(x.as_str()) {
         return Err(option_err(
             PlotOption::Y,
-            &y,
+            &x,
             "is the x axis too: pick another",
         ));
     }
+    let (rows, fixed) = fix_where(a, &cols, &params, (&x, y.as_deref()), rows)?;
+    one_value_off_axes(a, &cols, &params, (&x, y.as_deref()), &rows)?;
+    let varies = |n: &str| {
+        cols.get(n)
+            .is_some_and(|c| distinct(rows.iter().map(|&i| c[i])).len() > 1)
+    };
+    let (x, y) = match (y, varies(&x)) {
+        (None, _) => (x, None),
+        (Some(y), vx) => match (vx, varies(&y)) {
+            // A 1-D sweep: the line along the axis that varies (x unless only y does
+            // and no --x asked for the other).
+            (false, true) if a.x.is_none() => (y, None),
+            (true, false) | (false, true) => (x, None),
+            _ => (x, Some(y)),
+        },
+    };
+    for n in std::iter::once(&x).chain(y.as_ref()) {
+        if !cols.contains_key(n.as_str()) {
+            return Err(option_err(
+                PlotOption::Input,
+                t.path.display(),
+                format!("has no column `{n}`"),
+            ));
+        }
+    }
+    Ok(Plane {
+        x: AxisInfo::of(&x),
+        y: y.as_deref().map(AxisInfo::of),
+        rows,
+        fixed,
+    })
+}
+
+/// The rows on the plane that `--where` fixes, and a label per fixed value.
+fn fix_where(
+    a: &PlotOptions,
+    cols: &BTreeMap<&str, Vec<f64>>,
+    params: &[&str],
+    (x, y): (&str, Option<&str>),
+    rows: Vec<usize>,
+) -> Result<(Vec<usize>, Vec<String>)> {
     let mut rows = rows;
     let mut fixed = Vec::new();
     for (name, value) in &a.fixed {
@@ -161,7 +216,7 @@ pub(super) fn pick_plane(t: &Table, a: &PlotOptions, rows: Vec<usize>) -> Result
                 ),
             ));
         };
-        if *name == x || *name == y {
+        if *name == *x || y == Some(name.as_str()) {
             return Err(option_err(
                 PlotOption::Where,
                 format!("{name}={value}"),
@@ -180,9 +235,21 @@ pub(super) fn pick_plane(t: &Table, a: &PlotOptions, rows: Vec<usize>) -> Result
         rows.retain(|&i| c[i] == hit);
         fixed.push(format!("{name} = {}", short(hit)));
     }
+    Ok((rows, fixed))
+}
+
+/// Refuses a plane on which an axis other than the chart's and the fixed ones still
+/// takes more than one value.
+fn one_value_off_axes(
+    a: &PlotOptions,
+    cols: &BTreeMap<&str, Vec<f64>>,
+    params: &[&str],
+    (x, y): (&str, Option<&str>),
+    rows: &[usize],
+) -> Result<()> {
     // Every other axis must have one value on the plane.
-    for p in &params {
-        if **p == x || **p == y || a.fixed.iter().any(|(n, _)| n == p) {
+    for p in params {
+        if *p == x || Some(*p) == y || a.fixed.iter().any(|(n, _)| n == p) {
             continue;
         }
         let values = distinct(rows.iter().map(|&i| cols[p][i]));
@@ -191,38 +258,14 @@ pub(super) fn pick_plane(t: &Table, a: &PlotOptions, rows: Vec<usize>) -> Result
                 PlotOption::Where,
                 "",
                 format!(
-                    "the file sweeps `{p}` besides the chart's axes ({x}, {y}): fix it with --where {p}=VALUE (values: {})",
+                    "the file sweeps `{p}` besides the chart's axes ({}): fix it with --where {p}=VALUE (values: {})",
+                    std::iter::once(x).chain(y).collect::<Vec<_>>().join(", "),
                     list(&values)
                 ),
             ));
         }
     }
-    let varies = |n: &str| {
-        cols.get(n)
-            .is_some_and(|c| distinct(rows.iter().map(|&i| c[i])).len() > 1)
-    };
-    let (x, y) = match (varies(&x), varies(&y)) {
-        // A 1-D sweep: the line along the axis that varies (x unless only y does and
-        // no --x asked for the other).
-        (false, true) if a.x.is_none() => (y, None),
-        (true, false) | (false, true) => (x, None),
-        _ => (x, Some(y)),
-    };
-    for n in std::iter::once(&x).chain(y.as_ref()) {
-        if !cols.contains_key(n.as_str()) {
-            return Err(option_err(
-                PlotOption::Input,
-                t.path.display(),
-                format!("has no column `{n}`"),
-            ));
-        }
-    }
-    Ok(Plane {
-        x: AxisInfo::of(&x),
-        y: y.as_deref().map(AxisInfo::of),
-        rows,
-        fixed,
-    })
+    Ok(())
 }
 
 #[cfg(test)]

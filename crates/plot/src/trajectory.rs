@@ -149,6 +149,8 @@ pub(super) fn trajectory_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData,
         title.push_str(&format!(", N = {n}"));
     }
     if let Some(o) = t.meta("drillsweep.outcome") {
+        // The outcome's names are the Parquet column's; `none` reads better in words.
+        let o = if o == "none" { "no event" } else { o };
         title.push_str(&format!(", {o}"));
     }
     Ok((ChartData::Trajectory(chart), title))

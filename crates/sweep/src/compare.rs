@@ -301,6 +301,37 @@ pub fn compare(pa: &Path, pb: &Path, tol: Tolerance, ignore: &[String]) -> Resul
     let tol = crate::settings::compare_tolerance(tol.rtol, tol.atol)?;
     let (a, b) = (read(pa)?, read(pb)?);
     let (sa, sb) = (a.schema(), b.schema());
+    check_schemas(pa, pb, &sa, &sb, ignore)?;
+    let m = matching(pa, pb, &a, &b)?;
+    let mut changes = Vec::new();
+    let mut columns = 0;
+    for (k, f) in sa.fields().iter().enumerate() {
+        if ignore.contains(f.name()) || f.name() == "point_id" {
+            continue;
+        }
+        columns += 1;
+        // check_schemas found every column of A in B.
+        if let Some(cb) = b.column_by_name(f.name()) {
+            changes.extend(column(f.name(), a.column(k), cb, &m, tol));
+        }
+    }
+    Ok(Comparison {
+        rows: a.num_rows(),
+        matched_by: m.by,
+        columns,
+        changes,
+    })
+}
+
+/// Refuses two files whose columns or column types differ, a column type `compare` does
+/// not read, or an `ignore` name that is no column.
+fn check_schemas(
+    pa: &Path,
+    pb: &Path,
+    sa: &arrow_schema::Schema,
+    sb: &arrow_schema::Schema,
+    ignore: &[String],
+) -> Result<()> {
     let names = |s: &arrow_schema::Schema| -> Vec<String> {
         s.fields().iter().map(|f| f.name().clone()).collect()
     };
@@ -310,7 +341,7 @@ pub fn compare(pa: &Path, pb: &Path, tol: Tolerance, ignore: &[String]) -> Resul
             .filter(|n| y.field_with_name(n).is_err())
             .collect()
     };
-    let (only_a, only_b) = (only(&sa, &sb), only(&sb, &sa));
+    let (only_a, only_b) = (only(sa, sb), only(sb, sa));
     if !only_a.is_empty() || !only_b.is_empty() {
         return Err(refuse(
             pa,
@@ -357,27 +388,11 @@ pub fn compare(pa: &Path, pb: &Path, tol: Tolerance, ignore: &[String]) -> Resul
             pb,
             format!(
                 "--ignore {bad:?}: no such column (columns: {})",
-                names(&sa).join(", ")
+                names(sa).join(", ")
             ),
         ));
     }
-    let m = matching(pa, pb, &a, &b)?;
-    let mut changes = Vec::new();
-    let mut columns = 0;
-    for (k, f) in sa.fields().iter().enumerate() {
-        if ignore.contains(f.name()) || f.name() == "point_id" {
-            continue;
-        }
-        columns += 1;
-        let cb = b.column_by_name(f.name()).expect("checked above");
-        changes.extend(column(f.name(), a.column(k), cb, &m, tol));
-    }
-    Ok(Comparison {
-        rows: a.num_rows(),
-        matched_by: m.by,
-        columns,
-        changes,
-    })
+    Ok(())
 }
 
 #[cfg(test)]

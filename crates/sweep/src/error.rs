@@ -42,6 +42,15 @@ pub enum Error {
         /// What is wrong with its files, in words.
         problem: String,
     },
+    /// An input file named by the user cannot be opened (missing, a directory, not
+    /// readable): the input's fault, unlike a failure while reading or writing.
+    #[error("{}: {source}", path.display())]
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
     /// Reading or writing a file failed.
     #[error("{}: {source}", path.display())]
     Io {
@@ -130,6 +139,14 @@ impl Error {
     /// Wraps an I/O error with its path.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// An input file that cannot be opened, with its path.
+    pub fn input(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Input {
             path: path.into(),
             source,
         }

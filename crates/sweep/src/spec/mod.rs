@@ -120,7 +120,7 @@ pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
 /// The text of the spec file `path`: UTF-8, or a spec error placed at the first byte
 /// that is not (line, column and byte offset).
 pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::input(path, e))?;
     String::from_utf8(bytes).map_err(|e| Error::spec(path.display(), not_utf8(&e)))
 }
 

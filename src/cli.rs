@@ -9,7 +9,7 @@ use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 use drillsweep_model::integrate::Method;
 use drillsweep_model::params::fmt_num;
-use drillsweep_model::simulate::SimOptions;
+use drillsweep_model::simulate::{SimOptions, Until};
 use drillsweep_model::stability::{StabilityMethod, StabilityOptions};
 use drillsweep_model::Params;
 use drillsweep_plot::{ColourScale, Kind, PlotOption, PlotOptions, DEFAULT_HEIGHT, DEFAULT_WIDTH};
@@ -347,6 +347,15 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = SimOptions::default().max_steps as i64, value_name = "STEPS",
           allow_hyphen_values = true)]
     pub max_steps: i64,
+    /// Where the run stops: horizon (on through stick and slip; the long-run statistics
+    /// of the analysis window) or first_stick (the first-event study).
+    #[arg(long, default_value = SimOptions::default().until.as_str(), value_name = "UNTIL")]
+    pub until: Until,
+    /// The analysis window of the long-run statistics: the last WINDOW x horizon
+    /// seconds (a fraction in (0, 1]).
+    #[arg(long, default_value_t = SimOptions::default().window, value_name = "FRACTION",
+          allow_hyphen_values = true)]
+    pub window: f64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -386,6 +395,8 @@ impl SimulateArgs {
                 .as_ref()
                 .map(|_| self.sample_dt.unwrap_or(DEFAULT_SAMPLE_DT)),
             max_steps: Some(self.max_steps),
+            until: Some(self.until),
+            window: Some(self.window),
         })
     }
 
@@ -486,6 +497,8 @@ pub fn flag_of(setting: Setting) -> &'static str {
         Shard => "--shard",
         Resume => "--resume",
         MaxSteps => "--max-steps",
+        Until => "--until",
+        Window => "--window",
         CompareRtol => "--rtol",
         CompareAtol => "--atol",
         other => other.name(),

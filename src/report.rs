@@ -298,7 +298,7 @@ impl StabilityReport {
 /// One event, as reported.
 #[derive(Debug, Clone, Serialize)]
 pub struct EventEntry {
-    /// `bounce`, `recontact` or `stick`.
+    /// `bounce`, `recontact`, `stick`, `slip` or `lift_off`.
     pub kind: &'static str,
     /// Event time (s).
     pub t: f64,
@@ -331,14 +331,41 @@ pub struct SimulateReport {
     pub first_stick: Option<f64>,
     /// Every event in order.
     pub events: Vec<EventEntry>,
-    /// `reached_horizon`, `stick`, `step_too_small`, `non_finite` or `max_steps`.
+    /// `reached_horizon`, `stick`, `reverse_rotation`, `step_too_small`, `non_finite`
+    /// or `max_steps`.
     pub termination: &'static str,
     /// Time the run ended (s).
     pub t_end: f64,
     /// For `step_too_small`, the rejected step (s); else null.
     pub step_h: Option<f64>,
-    /// Phase at the end: `cutting` or `interrupted`.
+    /// Phase at the end: `cutting`, `interrupted` or `stick`.
     pub final_phase: &'static str,
+    /// Where the run was to stop: `horizon` or `first_stick`.
+    pub until: &'static str,
+    /// The analysis window, a fraction of the horizon (-).
+    pub window: f64,
+    /// Start and end of the analysis window (s); null without long-run statistics
+    /// (`until = first_stick`, or a run that ended before its window).
+    pub window_start: Option<f64>,
+    /// End of the analysis window (s).
+    pub window_end: Option<f64>,
+    /// Bit-bounces in the window (contact lost while cutting or stuck).
+    pub n_bounce: Option<u32>,
+    /// Sticks in the window.
+    pub n_stick: Option<u32>,
+    /// Slips in the window.
+    pub n_slip: Option<u32>,
+    /// Fraction of the window spent stuck (-).
+    pub stick_fraction: Option<f64>,
+    /// Fraction of the window spent off the rock (-).
+    pub air_fraction: Option<f64>,
+    /// `(max - min of Omega0 + w) / (2 Omega0)` over the window (-).
+    pub severity: Option<f64>,
+    /// `max(Omega0 + w) / Omega0` over the window (-).
+    pub peak_speed_ratio: Option<f64>,
+    /// `steady`, `oscillating`, `stick_slip`, `bit_bounce` or `stick_slip_and_bounce`;
+    /// null for a run that did not reach its horizon.
+    pub regime: Option<&'static str>,
     /// Work counters: accepted, rejected, rhs_calls, events.
     pub stats: SimStats,
     /// Accepted steps (`stats.accepted`), under the name of its Parquet column.
@@ -391,6 +418,18 @@ impl SimulateReport {
                 _ => None,
             },
             final_phase: r.final_phase.as_str(),
+            until: opts.until.as_str(),
+            window: opts.window,
+            window_start: r.long_run.map(|l| l.window_start),
+            window_end: r.long_run.map(|l| l.window_end),
+            n_bounce: r.long_run.map(|l| l.n_bounce),
+            n_stick: r.long_run.map(|l| l.n_stick),
+            n_slip: r.long_run.map(|l| l.n_slip),
+            stick_fraction: r.long_run.map(|l| l.stick_fraction),
+            air_fraction: r.long_run.map(|l| l.air_fraction),
+            severity: r.long_run.map(|l| l.severity),
+            peak_speed_ratio: r.long_run.map(|l| l.peak_speed_ratio),
+            regime: r.long_run.and_then(|l| l.regime).map(|g| g.as_str()),
             stats: r.stats,
             steps: r.stats.accepted,
             rejected_steps: r.stats.rejected,
@@ -448,9 +487,35 @@ impl SimulateReport {
             "work: {} accepted, {} rejected steps, {} rhs calls",
             s.accepted, s.rejected, s.rhs_calls
         );
+        if let (Some(a), Some(b)) = (self.window_start, self.window_end) {
+            let f = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.4}"));
+            let n = |x: Option<u32>| x.unwrap_or(0);
+            let _ = writeln!(
+                o,
+                "window {} to {} s: regime {}; {} bounces, {} sticks, stick fraction {}, air fraction {}, severity {}, peak speed {} x Omega0",
+                Num(a),
+                Num(b),
+                self.regime.unwrap_or("- (the run ended early)"),
+                n(self.n_bounce),
+                n(self.n_stick),
+                f(self.stick_fraction),
+                f(self.air_fraction),
+                f(self.severity),
+                f(self.peak_speed_ratio)
+            );
+        }
         let _ = writeln!(o, "{} events:", self.events.len());
-        for e in &self.events {
+        // A long run has hundreds: the first ones here, all of them in --json.
+        const SHOWN: usize = 30;
+        for e in self.events.iter().take(SHOWN) {
             let _ = writeln!(o, "  {:<10} {:.9} s", e.kind, e.t);
+        }
+        if self.events.len() > SHOWN {
+            let _ = writeln!(
+                o,
+                "  ... {} more (--json lists them all)",
+                self.events.len() - SHOWN
+            );
         }
         if let Some(path) = &self.trajectory {
             let _ = writeln!(o, "trajectory: {} samples -> {path}", self.samples);

@@ -33,7 +33,10 @@ fn sim_flag_error(e: SimError, a: &SimulateArgs) -> CliError {
         SimError::NoLeadingEigenvector { .. } => {
             ("--eigenvector", a.eigenvector.unwrap_or(0.0).to_string())
         }
-        SimError::ModesMismatch { .. } => ("--modes", a.point.modes.to_string()),
+        // `simulate` starts from the steady state, so neither can happen from its flags.
+        SimError::ModesMismatch { .. } | SimError::PhaseMismatch { .. } => {
+            ("--modes", a.point.modes.to_string())
+        }
     };
     CliError::flag(flag, value, e.to_string())
 }

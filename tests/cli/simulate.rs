@@ -20,8 +20,19 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-const REFERENCE: [&str; 9] = [
-    "simulate", "--w0", "30000", "--omega0", "4", "--modes", "16", "--dv", "0.01",
+/// The first-event study of the reference point: the run ends at its first stick.
+const REFERENCE: [&str; 11] = [
+    "simulate",
+    "--w0",
+    "30000",
+    "--omega0",
+    "4",
+    "--modes",
+    "16",
+    "--dv",
+    "0.01",
+    "--until",
+    "first_stick",
 ];
 
 #[test]
@@ -279,9 +290,9 @@ fn negative_numbers_in_scientific_notation_are_values() {
     assert!(err.contains("'--json'") && err.contains("--dv"), "{err}");
 }
 
-/// `drillsweep simulate` as JSON for `args`.
+/// `simulate ARGS --json` as a first-event run (`--until first_stick`).
 fn simulate_json(args: &[&str]) -> serde_json::Value {
-    let mut all = vec!["simulate"];
+    let mut all = vec!["simulate", "--until", "first_stick"];
     all.extend_from_slice(args);
     all.push("--json");
     let o = drillsweep(&all);

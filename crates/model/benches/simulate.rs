@@ -5,7 +5,7 @@
 //! Run with `cargo bench -p drillsweep-model --bench simulate`.
 
 use drillsweep_model::integrate::Method;
-use drillsweep_model::simulate::{Perturbation, SimOptions, Simulator};
+use drillsweep_model::simulate::{Perturbation, SimOptions, Simulator, Until};
 use drillsweep_model::{Model, Params, Phase};
 use faer::Mat;
 use std::time::Instant;
@@ -48,6 +48,7 @@ fn case(w0: f64, omega0: f64, n: usize, reps: usize, method: Method) {
         horizon: 100.0,
         rtol: 1e-8,
         method,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let p = Perturbation::speeds(0.01, 0.0);

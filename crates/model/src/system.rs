@@ -1,5 +1,5 @@
-//! The switched vector field of docs/model.md section 3: one right-hand side and its
-//! analytic Jacobian, for both phases. Integration, the steady state, the Jacobian
+//! The switched vector field of docs/model.md sections 3 and 7: one right-hand side and
+//! its analytic Jacobian, for the three phases. Integration, the steady state, the Jacobian
 //! and the eigenvalues all go through this module.
 
 use crate::galerkin::Galerkin;
@@ -35,6 +35,10 @@ pub enum Phase {
     Cutting,
     /// Bit-bounce: no contact, no bit forces, `a0 = a1`.
     Interrupted,
+    /// Stick (docs/model.md section 7): in contact, rotation locked by static friction,
+    /// `w = -Omega0` and `w' = 0`; the axial and surface equations of the cutting phase
+    /// with the bit speed 0 (no transport).
+    Stick,
 }
 
 impl Phase {
@@ -43,6 +47,7 @@ impl Phase {
         match self {
             Phase::Cutting => "cutting",
             Phase::Interrupted => "interrupted",
+            Phase::Stick => "stick",
         }
     }
 }
@@ -179,13 +184,18 @@ impl Model {
         let &[x, v, th, w, a1, ref b @ ..] = u else {
             unreachable!("the state has N + 4 >= 5 entries")
         };
-        let omega = d.blades_per_rad * (p.omega0 + w);
+        // While stuck the bit does not turn: no transport, whatever `w` holds.
+        let omega = match phase {
+            Phase::Stick => 0.0,
+            _ => d.blades_per_rad * (p.omega0 + w),
+        };
 
         // The cutting field is the smooth one for every state: the chip is `a1 + x`,
         // unclipped (a negative chip lies beyond the bounce that ends the phase, and a
-        // step that contains the bounce must see no kink).
+        // step that contains the bounce must see no kink). The stick phase has the same
+        // axial forces; its torque is whatever holds the bit, so `w' = 0`.
         let (f_bit, t_bit) = match phase {
-            Phase::Cutting => {
+            Phase::Cutting | Phase::Stick => {
                 let chip = a1 + x;
                 (d.k_cut * chip + d.f_f, d.k_torque * chip + d.t_f)
             }
@@ -197,11 +207,14 @@ impl Model {
         *dx = v;
         *dv = (p.w0 - d.c_a * (v + d.v0) - p.ka * x - f_bit) * d.inv_mass;
         *dth = w;
-        *dw = (-d.c_t * (w + p.omega0) - p.kt * th - t_bit) * d.inv_inertia;
+        *dw = match phase {
+            Phase::Stick => 0.0,
+            _ => (-d.c_t * (w + p.omega0) - p.kt * th - t_bit) * d.inv_inertia,
+        };
 
         g.transport_into(omega, b, dq);
         match phase {
-            Phase::Cutting => {
+            Phase::Cutting | Phase::Stick => {
                 // r_c = v P + (V0 - omega (a1 + x)) Q - omega T b.
                 let cq = d.v0 - omega * (a1 + x);
                 for ((r, &pj), &qj) in dq.iter_mut().zip(&g.load_a0).zip(&g.load_one) {
@@ -229,7 +242,7 @@ impl Model {
             start: A1,
             len: g.modes(),
             weights: match phase {
-                Phase::Cutting => &g.cut_chain,
+                Phase::Cutting | Phase::Stick => &g.cut_chain,
                 Phase::Interrupted => &g.int_chain,
             },
         }
@@ -250,19 +263,27 @@ impl Model {
         // The same field as `rhs`, grouped for a short dependency chain (this runs three
         // times in sequence on every step): constants first, then as few dependent
         // operations on the observables as the terms allow.
-        let omega = dv.blades_per_rad * (p.omega0 + w);
+        let omega = match phase {
+            Phase::Stick => 0.0,
+            _ => dv.blades_per_rad * (p.omega0 + w),
+        };
         let chip = a1 + x;
         let (f_bit, t_bit) = match phase {
-            Phase::Cutting => (dv.k_cut * chip + dv.f_f, dv.k_torque * chip + dv.t_f),
+            Phase::Cutting | Phase::Stick => {
+                (dv.k_cut * chip + dv.f_f, dv.k_torque * chip + dv.t_f)
+            }
             Phase::Interrupted => (0.0, 0.0),
         };
         let (c_v, c_w) = (p.w0 - dv.c_a * dv.v0, -dv.c_t * p.omega0);
         d[0] = v;
         d[1] = (((c_v - dv.c_a * v) - p.ka * x) - f_bit) * dv.inv_mass;
         d[2] = w;
-        d[3] = (((c_w - dv.c_t * w) - p.kt * th) - t_bit) * dv.inv_inertia;
+        d[3] = match phase {
+            Phase::Stick => 0.0,
+            _ => (((c_w - dv.c_t * w) - p.kt * th) - t_bit) * dv.inv_inertia,
+        };
         match phase {
-            Phase::Cutting => {
+            Phase::Cutting | Phase::Stick => {
                 // l' = v (z.cp) + (V0 - omega chip)(z.cq) - omega l_next
                 //    = (v (z.cp) + V0 (z.cq)) - omega (chip (z.cq) + l_next).
                 let (cp, cq) = (g.cut_p[0], g.cut_q[0]);
@@ -297,9 +318,14 @@ impl Model {
         }
         let (x, w, a1) = (u[X], u[W], u[A1]);
         let b = &u[B..B + nb];
-        let omega = d.blades_per_rad * (p.omega0 + w);
-        let domega = d.blades_per_rad;
-        let cutting = phase == Phase::Cutting;
+        let stuck = phase == Phase::Stick;
+        // While stuck omega is 0 whatever w holds, and w' = 0.
+        let (omega, domega) = if stuck {
+            (0.0, 0.0)
+        } else {
+            (d.blades_per_rad * (p.omega0 + w), d.blades_per_rad)
+        };
+        let cutting = phase != Phase::Interrupted;
         let (kc, kq) = if cutting {
             (d.k_cut, d.k_torque)
         } else {
@@ -311,10 +337,12 @@ impl Model {
         set(V, V, -d.c_a / p.mass);
         set(V, A1, -kc / p.mass);
         set(THETA, W, 1.0);
-        set(W, X, -kq / p.inertia);
-        set(W, THETA, -p.kt / p.inertia);
-        set(W, W, -d.c_t / p.inertia);
-        set(W, A1, -kq / p.inertia);
+        if !stuck {
+            set(W, X, -kq / p.inertia);
+            set(W, THETA, -p.kt / p.inertia);
+            set(W, W, -d.c_t / p.inertia);
+            set(W, A1, -kq / p.inertia);
+        }
 
         for j in 0..n {
             let r = A1 + j;
@@ -414,19 +442,25 @@ mod tests {
             }
             let (x, v, w, a1) = (u[X], u[V], u[W], u[A1]);
             let b = &u[B..];
-            let omega = p.blades * (p.omega0 + w) / (2.0 * std::f64::consts::PI);
-            for phase in [Phase::Cutting, Phase::Interrupted] {
+            let turning = p.blades * (p.omega0 + w) / (2.0 * std::f64::consts::PI);
+            for phase in [Phase::Cutting, Phase::Interrupted, Phase::Stick] {
+                // The stick phase is the cutting one with the bit at rest (omega = 0).
+                let omega = if phase == Phase::Stick { 0.0 } else { turning };
                 let mut du = vec![f64::NAN; dim];
                 m.rhs(phase, &u, &mut du);
+                if phase == Phase::Stick {
+                    assert_eq!(du[W], 0.0, "locked rotation");
+                    assert_eq!(du[THETA], u[W], "the string winds at w = -Omega0");
+                }
                 let dq = &du[A1..];
                 let (mass, tinv, qinv) = match phase {
-                    Phase::Cutting => (&g.mass_cut, &g.cut_t, &g.cut_q),
+                    Phase::Cutting | Phase::Stick => (&g.mass_cut, &g.cut_t, &g.cut_q),
                     Phase::Interrupted => (&g.mass_int, &g.int_t, &g.int_q),
                 };
                 for j in 0..n {
                     let tb: f64 = (0..nb).map(|k| g.transport[j * nb + k] * b[k]).sum();
                     let r = match phase {
-                        Phase::Cutting => {
+                        Phase::Cutting | Phase::Stick => {
                             v * g.load_a0[j] - omega * ((a1 + x) * g.load_one[j] + tb)
                                 + d.v0 * g.load_one[j]
                         }
@@ -440,7 +474,7 @@ mod tests {
                     );
                     // The dense inverse products (used by the Jacobian) give the same q'.
                     let dense = match phase {
-                        Phase::Cutting => {
+                        Phase::Cutting | Phase::Stick => {
                             v * g.cut_p[j] + (d.v0 - omega * (a1 + x)) * qinv[j]
                                 - omega * (0..nb).map(|k| tinv[j * nb + k] * b[k]).sum::<f64>()
                         }

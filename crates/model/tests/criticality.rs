@@ -4,9 +4,9 @@
 
 use drillsweep_model::boundary::{hopf_points, BoundaryOptions, Direction, PointKind};
 use drillsweep_model::criticality::{hopf_normal_form, CriticalityOptions, HopfNormalForm};
-use drillsweep_model::simulate::{SimOptions, Simulator, Trajectory};
+use drillsweep_model::simulate::{SimOptions, Simulator, Trajectory, Until};
 use drillsweep_model::stability::{RootKind, StabilityOptions, Workspace};
-use drillsweep_model::system::W;
+use drillsweep_model::system::{Phase, W};
 use drillsweep_model::{Galerkin, Model, Params};
 use std::sync::Arc;
 
@@ -36,10 +36,13 @@ fn amplitude(sim: &mut Simulator, m: &Model, u: &[f64], window: f64) -> (f64, Ve
         horizon: window,
         rtol: 1e-10,
         sample_dt: Some(0.005),
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let mut tr = Trajectory::default();
-    let r = sim.run_from(m, u, &opts, Some(&mut tr)).unwrap();
+    let r = sim
+        .run_from(m, u, Phase::Cutting, &opts, Some(&mut tr))
+        .unwrap();
     assert!(!r.termination.is_failure(), "{r:?}");
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for k in 0..tr.len() {
@@ -54,9 +57,10 @@ fn advance(sim: &mut Simulator, m: &Model, u: &[f64], t: f64) -> Vec<f64> {
     let opts = SimOptions {
         horizon: t,
         rtol: 1e-10,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
-    let r = sim.run_from(m, u, &opts, None).unwrap();
+    let r = sim.run_from(m, u, Phase::Cutting, &opts, None).unwrap();
     assert!(!r.termination.is_failure(), "{r:?}");
     sim.state().to_vec()
 }

@@ -141,6 +141,7 @@ fn contact_graze(w0: f64, omega0: f64, past: f64, before: bool, rtol: f64) -> (S
     let o = SimOptions {
         horizon: 2.0,
         rtol,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let dv_edge = edge(&m, EventKind::Bounce, (0.0, 0.08), 0.0, &o);
@@ -215,7 +216,11 @@ proptest::proptest! {
         let m = model(w0, omega0, 16);
         // The stick appears as the bit-speed kick dw grows more negative.
         let mut sim = Simulator::new(16);
-        let o = SimOptions { horizon: 3.0, ..SimOptions::default() };
+        let o = SimOptions {
+            horizon: 3.0,
+            until: Until::FirstStick,
+            ..SimOptions::default()
+        };
         let stuck = |sim: &mut Simulator, dw: f64| {
             sim.run(&m, &Perturbation::speeds(0.0, -dw), &o, None).unwrap();
             sim.events().iter().any(|e| e.kind == EventKind::Stick)
@@ -273,6 +278,7 @@ fn event_times_of_many_bounce_runs_converge_with_rtol() {
             let o = SimOptions {
                 horizon: 60.0,
                 rtol,
+                until: Until::FirstStick,
                 ..SimOptions::default()
             };
             sim.run(&m, &Perturbation::speeds(dv, dw), &o, None)

@@ -127,6 +127,7 @@ fn reference_run_with(
         rtol,
         horizon: 5.0,
         method,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let r = sim
@@ -251,6 +252,7 @@ fn dde_gap(w0: f64, omega0: f64, n: usize, t_end: f64) -> (f64, f64, f64) {
         rtol: 1e-12,
         horizon: t_end,
         sample_dt: Some(h * stride as f64),
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let mut sim = Simulator::new(n);
@@ -359,6 +361,7 @@ fn grazing_contact(method: Method) {
     let o = SimOptions {
         horizon: 2.0,
         method,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let run = |sim: &mut Simulator, dv: f64| {
@@ -415,6 +418,7 @@ fn grazing_contact(method: Method) {
         horizon: 0.5,
         sample_dt: Some(1e-6),
         method,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let mut tr = Trajectory::default();
@@ -442,7 +446,10 @@ fn non_finite_state_is_a_value() {
         .run(
             &m,
             &Perturbation::speeds(1e306, 0.0),
-            &SimOptions::default(),
+            &SimOptions {
+                until: Until::FirstStick,
+                ..SimOptions::default()
+            },
             None,
         )
         .unwrap();
@@ -453,6 +460,7 @@ fn non_finite_state_is_a_value() {
     // A step budget that runs out is a failure too, with the time reached.
     let o = SimOptions {
         max_steps: 10,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let r = sim
@@ -471,7 +479,10 @@ fn non_finite_state_is_a_value() {
         .run(
             &m,
             &Perturbation::speeds(0.0, 1e20),
-            &SimOptions::default(),
+            &SimOptions {
+                until: Until::FirstStick,
+                ..SimOptions::default()
+            },
             None,
         )
         .unwrap();
@@ -485,7 +496,10 @@ fn non_finite_state_is_a_value() {
         .run(
             &m,
             &Perturbation::speeds(f64::INFINITY, 0.0),
-            &SimOptions::default(),
+            &SimOptions {
+                until: Until::FirstStick,
+                ..SimOptions::default()
+            },
             None,
         )
         .unwrap_err();
@@ -494,7 +508,10 @@ fn non_finite_state_is_a_value() {
         .run(
             &m,
             &Perturbation::speeds(0.0, -10.0),
-            &SimOptions::default(),
+            &SimOptions {
+                until: Until::FirstStick,
+                ..SimOptions::default()
+            },
             None,
         )
         .unwrap_err();
@@ -503,7 +520,10 @@ fn non_finite_state_is_a_value() {
         .run(
             &m,
             &Perturbation::speeds(0.0, 0.0),
-            &SimOptions::default(),
+            &SimOptions {
+                until: Until::FirstStick,
+                ..SimOptions::default()
+            },
             None,
         )
         .unwrap_err();
@@ -593,6 +613,7 @@ fn eigenvector_perturbation_has_the_requested_scale_and_direction() {
         rtol: 1e-13,
         horizon: 0.5,
         sample_dt: Some(0.01),
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let mut tr = Trajectory::default();
@@ -630,6 +651,7 @@ fn trajectory_samples_carry_phase_chip_and_bit_speed() {
         rtol: 1e-10,
         horizon: 5.0,
         sample_dt: Some(dt),
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let mut tr = Trajectory::default();
@@ -654,7 +676,7 @@ fn trajectory_samples_carry_phase_chip_and_bit_speed() {
         assert_eq!(tr.bit_speed[k], m.params.omega0 + u[W]);
         // Contact function sign agrees with the phase (round-off at the events aside).
         match expect {
-            Phase::Cutting => assert!(gc > -1e-12, "t = {}: {gc}", tr.t[k]),
+            Phase::Cutting | Phase::Stick => assert!(gc > -1e-12, "t = {}: {gc}", tr.t[k]),
             Phase::Interrupted => assert!(gc < 1e-12, "t = {}: {gc}", tr.t[k]),
         }
         assert!(u[A1].is_finite());
@@ -757,6 +779,7 @@ fn reduced_dense_output_gives_the_events_of_the_full_extension() {
                 horizon: 20.0,
                 rtol,
                 lazy_dense,
+                until: Until::FirstStick,
                 ..SimOptions::default()
             };
             let r = sim
@@ -815,6 +838,7 @@ proptest::proptest! {
                 rtol,
                 lazy_dense,
                 event_tol,
+                until: Until::FirstStick,
                 ..SimOptions::default()
             };
             let r = sim.run(&m, &Perturbation::speeds(dv, 0.0), &o, None).unwrap();

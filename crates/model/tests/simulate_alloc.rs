@@ -1,6 +1,6 @@
 //! The simulation hot path allocates nothing once the workspace is warm.
 
-use drillsweep_model::simulate::{Perturbation, SimOptions, Simulator};
+use drillsweep_model::simulate::{Perturbation, SimOptions, Simulator, Until};
 use drillsweep_model::{Model, Params};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -42,6 +42,7 @@ fn runs_without_trajectory_do_not_allocate() {
     let mut sim = Simulator::new(16);
     let o = SimOptions {
         horizon: 5.0,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let perts = [

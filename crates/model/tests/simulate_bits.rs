@@ -46,6 +46,7 @@ fn fingerprint(
         horizon,
         rtol,
         method,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let r = sim

@@ -29,6 +29,8 @@ pub(super) struct TrajectoryChart {
     pub(super) panels: [(String, Vec<f64>); 3],
     /// (start, end) times (s) of the interrupted phases.
     pub(super) interrupted: Vec<(f64, f64)>,
+    /// (start, end) times (s) of the stick phases.
+    pub(super) stuck: Vec<(f64, f64)>,
     pub(super) events: Vec<Marker>,
     /// Where the events come from, for the legend.
     pub(super) events_from: &'static str,
@@ -62,7 +64,9 @@ pub fn phase_changes(t: &[f64], phase: &[Option<String>]) -> Vec<Marker> {
     for i in 1..t.len() {
         if phase[i] != phase[i - 1] {
             let kind = match phase[i].as_deref() {
+                Some("interrupted") if phase[i - 1].as_deref() == Some("stick") => "lift_off",
                 Some("interrupted") => "bounce",
+                Some("cutting") if phase[i - 1].as_deref() == Some("stick") => "slip",
                 Some("cutting") => "recontact",
                 Some(other) => other,
                 None => "phase change",
@@ -120,8 +124,13 @@ pub(super) fn trajectory_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData,
         .iter()
         .map(|p| p.as_deref() == Some("interrupted"))
         .collect();
+    let stuck: Vec<bool> = phase
+        .iter()
+        .map(|p| p.as_deref() == Some("stick"))
+        .collect();
     let chart = TrajectoryChart {
         interrupted: phase_intervals(&time, &interrupted),
+        stuck: phase_intervals(&time, &stuck),
         panels: [
             ("bit speed Omega0 + w (rad/s)".into(), bit),
             (
@@ -162,6 +171,8 @@ fn event_colour(kind: &str) -> RGBColor {
         "bounce" => RGBColor(230, 159, 0),
         "recontact" => RGBColor(0, 158, 115),
         "stick" => RGBColor(0, 114, 178),
+        "slip" => RGBColor(204, 121, 167),
+        "lift_off" => RGBColor(213, 94, 0),
         _ => RGBColor(120, 120, 120),
     }
 }
@@ -183,6 +194,7 @@ where
     );
     let tr = if tr1 > tr0 { tr0..tr1 } else { tr };
     let shade = RGBColor(225, 225, 225);
+    let stick_shade = RGBColor(205, 225, 245);
     let mut top = None;
     for (k, (area, (label, ys))) in panels.iter().zip(&c.panels).enumerate() {
         let yr = padded(ys.iter().copied());
@@ -214,6 +226,11 @@ where
                 .iter()
                 .map(|&(a, b)| Rectangle::new([(a, yr.start), (b, yr.end)], shade.filled())),
         )?;
+        chart.draw_series(
+            c.stuck
+                .iter()
+                .map(|&(a, b)| Rectangle::new([(a, yr.start), (b, yr.end)], stick_shade.filled())),
+        )?;
         chart.draw_series(LineSeries::new(
             c.t.iter().copied().zip(ys.iter().copied()),
             LINES[0].stroke_width(1),
@@ -235,6 +252,9 @@ where
         *kinds.entry(e.kind.as_str()).or_insert(0) += 1;
     }
     let mut legend = vec![Legend::Swatch(shade, "interrupted (bounce)".into())];
+    if !c.stuck.is_empty() {
+        legend.push(Legend::Swatch(stick_shade, "stick".into()));
+    }
     for (k, n) in kinds {
         legend.push(Legend::Dashed(event_colour(k), format!("{k} ({n})")));
     }

@@ -155,6 +155,7 @@ fn simulation(model: &Model, sim: &SimulationPlan, simulator: &mut Simulator, ro
                 rejected_steps: r.stats.rejected,
                 rhs_calls: r.stats.rhs_calls,
                 t_end: r.termination.t(),
+                long_run: r.long_run,
             });
             if r.outcome == Outcome::Failed || r.termination.is_failure() {
                 if row.status == Status::Ok {

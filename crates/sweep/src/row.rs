@@ -6,7 +6,9 @@
 //! `rightmost_im`, `rightmost_kind`, `rightmost_error`, `stability_status`,
 //! `n_verified`, `n_spurious`, `n_unstable_exact`, `certified`; with simulation
 //! `outcome`, `first_bounce`, `first_stick`, `n_events`, `n_bounces`, `termination`,
-//! `steps`, `rejected_steps`, `rhs_calls`, `t_end`. Each group of columns is one list
+//! `steps`, `rejected_steps`, `rhs_calls`, `t_end`, and the long-run statistics of the
+//! analysis window `n_bounce`, `n_stick`, `stick_fraction`, `air_fraction`,
+//! `severity`, `peak_speed_ratio`, `regime` (null for `until = "first_stick"`). Each group of columns is one list
 //! ([`Column`]: the field and how to fill it from rows), so a column is added in one
 //! place.
 
@@ -93,6 +95,8 @@ pub struct SimulationCols {
     pub rhs_calls: u64,
     /// Time reached (s).
     pub t_end: f64,
+    /// The long-run statistics of the analysis window, for runs to the horizon.
+    pub long_run: Option<drillsweep_model::simulate::LongRun>,
 }
 
 /// One row: a grid point's results. The axis values are not stored: they follow from
@@ -206,6 +210,9 @@ fn simulation_columns() -> Vec<Column> {
     fn sim(r: &Row) -> Option<SimulationCols> {
         r.simulation
     }
+    fn lr(r: &Row) -> Option<drillsweep_model::simulate::LongRun> {
+        r.simulation?.long_run
+    }
     vec![
         column("outcome", Utf8, |r| strs(r, |r| Some(sim(r)?.outcome))),
         column("first_bounce", Float64, |r| {
@@ -227,6 +234,21 @@ fn simulation_columns() -> Vec<Column> {
             u64s(r, |r| Some(sim(r)?.rhs_calls))
         }),
         column("t_end", Float64, |r| f64s(r, |r| Some(sim(r)?.t_end))),
+        column("n_bounce", UInt32, |r| u32s(r, |r| Some(lr(r)?.n_bounce))),
+        column("n_stick", UInt32, |r| u32s(r, |r| Some(lr(r)?.n_stick))),
+        column("stick_fraction", Float64, |r| {
+            f64s(r, |r| Some(lr(r)?.stick_fraction))
+        }),
+        column("air_fraction", Float64, |r| {
+            f64s(r, |r| Some(lr(r)?.air_fraction))
+        }),
+        column("severity", Float64, |r| f64s(r, |r| Some(lr(r)?.severity))),
+        column("peak_speed_ratio", Float64, |r| {
+            f64s(r, |r| Some(lr(r)?.peak_speed_ratio))
+        }),
+        column("regime", Utf8, |r| {
+            strs(r, |r| Some(lr(r)?.regime?.as_str()))
+        }),
     ]
 }
 

@@ -106,6 +106,11 @@ pub enum Setting {
     GridSize,
     /// `[simulation] max_steps`, `simulate --max-steps`: the step budget of a run.
     MaxSteps,
+    /// `[simulation] until`, `simulate --until`: where a run stops.
+    Until,
+    /// `[simulation] window`, `simulate --window`: the analysis window, a fraction of
+    /// the horizon.
+    Window,
     /// The relative tolerance of `drillsweep compare` (`compare --rtol`, -).
     CompareRtol,
     /// The absolute tolerance of `drillsweep compare` (`compare --atol`).
@@ -144,6 +149,8 @@ impl Setting {
             Dw => "simulation.perturbation.dw",
             Eigenvector => "simulation.perturbation.eigenvector",
             MaxSteps => "simulation.max_steps",
+            Until => "simulation.until",
+            Window => "simulation.window",
             Modes => "axes.modes",
             LobesOmega0 => "lobes.omega0",
             LobesW0 => "lobes.w0",
@@ -178,7 +185,9 @@ impl Setting {
     /// How its value is written in a message.
     pub fn value_kind(self) -> ValueKind {
         match self {
-            Setting::StabilityMethod | Setting::SimulationMethod => ValueKind::Text,
+            Setting::StabilityMethod | Setting::SimulationMethod | Setting::Until => {
+                ValueKind::Text
+            }
             Setting::Modes | Setting::LobesOmega0 => ValueKind::Item,
             Setting::Name | Setting::OutputPath | Setting::Perturbation | Setting::GridSize => {
                 ValueKind::Hidden
@@ -200,6 +209,7 @@ impl Setting {
             "eigenvector" => Setting::Eigenvector,
             "method" => Setting::SimulationMethod,
             "max_steps" => Setting::MaxSteps,
+            "window" => Setting::Window,
             _ => Setting::Modes,
         }
     }
@@ -347,6 +357,10 @@ pub struct SimulationInput {
     /// The step budget (attempted steps, >= 1); a run that uses it up ends with the
     /// termination `max_steps`.
     pub max_steps: Option<i64>,
+    /// Where the run stops (default: the horizon).
+    pub until: Option<drillsweep_model::simulate::Until>,
+    /// The analysis window, a fraction of the horizon (default 0.5).
+    pub window: Option<f64>,
 }
 
 impl SimulationInput {
@@ -370,6 +384,8 @@ impl SimulationInput {
             method: self.method.unwrap_or(d.method),
             sample_dt: self.sample_dt,
             max_steps,
+            until: self.until.unwrap_or(d.until),
+            window: self.window.unwrap_or(d.window),
             ..d
         };
         o.validate()

@@ -39,12 +39,14 @@
 //! state, the Jacobian and the eigenvalues use; its cost is what makes it fast (see
 //! there).
 
+mod longrun;
 mod options;
 mod result;
 mod switched;
 
+pub use longrun::{LongRun, Regime, SPEED_PROBES};
 pub use options::{
-    default_h_max_tau0, state_scales, Perturbation, SimError, SimOptions, MAX_SAMPLES,
+    default_h_max_tau0, state_scales, Perturbation, SimError, SimOptions, Until, MAX_SAMPLES,
 };
 pub use result::{
     state_names, EventKind, Outcome, SampleSink, SimEvent, SimResult, SimStats, SimTermination,
@@ -65,17 +67,17 @@ use switched::Switched;
 /// The tests' reference run: W0 = 30 kN, Omega0 = 4 rad/s (an unstable steady state),
 /// N = 16, the steady state with the axial speed raised by 0.01 m/s. The bit bounces
 /// first, at 0.858143 s (to the digits of the reference), then re-contacts, and the
-/// run ends on the stick.
+/// first-event run ends on the stick.
 /// ```
 /// use drillsweep_model::simulate::{
-///     EventKind, Outcome, Perturbation, SimOptions, SimTermination, Simulator,
+///     EventKind, Outcome, Perturbation, SimOptions, SimTermination, Simulator, Until,
 /// };
 /// use drillsweep_model::{Model, Params};
 ///
 /// let params = Params { w0: 30e3, omega0: 4.0, ..Params::default() };
 /// let model = Model::with_modes(params, 16)?;
 /// let mut sim = Simulator::new(16);
-/// let opts = SimOptions { horizon: 5.0, ..SimOptions::default() };
+/// let opts = SimOptions { horizon: 5.0, until: Until::FirstStick, ..SimOptions::default() };
 /// let r = sim.run(&model, &Perturbation::speeds(0.01, 0.0), &opts, None)?;
 /// assert_eq!(r.outcome, Outcome::BounceFirst);
 /// let bounce = r.first_bounce.unwrap();
@@ -96,6 +98,7 @@ pub struct Simulator {
     ev_re: Vec<f64>,
     ev_im: Vec<f64>,
     phase: Phase,
+    scratch: Vec<f64>,
 }
 
 impl std::fmt::Debug for Simulator {
@@ -118,7 +121,8 @@ impl Simulator {
         let dim = modes + 4;
         Simulator {
             modes,
-            integrator: Integrator::new(dim, 2),
+            integrator: Integrator::new(dim, switched::N_EVENTS),
+            scratch: vec![0.0; dim],
             y: vec![0.0; dim],
             scale: vec![1.0; dim],
             raw_events: Vec::with_capacity(64),
@@ -288,13 +292,16 @@ impl Simulator {
         Ok(self.integrate(model, opts, None, Some(on_step)))
     }
 
-    /// Runs from the given initial state `u0` (length N + 4, SI units) instead of a
-    /// perturbation of the steady state; the phase starts as cutting if `a1 + x > 0`,
-    /// else interrupted. Used for checks against independent solutions.
+    /// Runs from the given initial state `u0` (length N + 4, SI units) in `phase`
+    /// instead of a perturbation of the steady state (to continue a run from a stored
+    /// state, and for checks against independent solutions). The phase must hold at
+    /// `u0`: cutting and stick need `a1 + x > 0`, interrupted `a1 + x <= 0`; stick needs
+    /// the bit at rest (`w = -Omega0` exactly), the others a positive bit speed.
     pub fn run_from(
         &mut self,
         model: &Model,
         u0: &[f64],
+        phase: Phase,
         opts: &SimOptions,
         trajectory: Option<&mut Trajectory>,
     ) -> Result<SimResult, SimError> {
@@ -314,12 +321,22 @@ impl Simulator {
             });
         }
         let bit_speed = model.bit_speed(u0);
-        if !(bit_speed > 0.0) && bit_speed.is_finite() {
-            return Err(SimError::NoInitialRotation { bit_speed });
+        let contact = Model::contact(u0) > 0.0;
+        let holds = match phase {
+            Phase::Cutting => contact && bit_speed > 0.0,
+            Phase::Interrupted => !contact && bit_speed > 0.0,
+            Phase::Stick => contact && bit_speed == 0.0,
+        };
+        if !holds {
+            return Err(SimError::PhaseMismatch {
+                phase: phase.as_str(),
+                contact: Model::contact(u0),
+                bit_speed,
+            });
         }
         self.y.copy_from_slice(u0);
         let sink = trajectory.map(|t| t as &mut dyn SampleSink);
-        Ok(self.integrate(model, opts, sink, None))
+        Ok(self.run_in(model, opts, sink, None, phase))
     }
 
     fn integrate(
@@ -329,15 +346,29 @@ impl Simulator {
         trajectory: Option<&mut dyn SampleSink>,
         on_step: Option<StepObserver<'_>>,
     ) -> SimResult {
-        state_scales(model, &mut self.scale);
-        self.integrator.set_atol_scale(Some(&self.scale));
-        self.events.clear();
-        let phase = Cell::new(if Model::contact(&self.y) > 0.0 {
+        let phase = if Model::contact(&self.y) > 0.0 {
             Phase::Cutting
         } else {
             Phase::Interrupted
-        });
+        };
+        self.run_in(model, opts, trajectory, on_step, phase)
+    }
+
+    fn run_in(
+        &mut self,
+        model: &Model,
+        opts: &SimOptions,
+        trajectory: Option<&mut dyn SampleSink>,
+        on_step: Option<StepObserver<'_>>,
+        start: Phase,
+    ) -> SimResult {
+        state_scales(model, &mut self.scale);
+        self.integrator.set_atol_scale(Some(&self.scale));
+        self.events.clear();
+        let phase = Cell::new(start);
         let io = opts.integrator_options(model);
+        let window = (opts.until == Until::Horizon)
+            .then(|| longrun::Window::new(opts.window_start(), opts.horizon, model.params.omega0));
         let mut sys = Switched {
             model,
             omega0: model.params.omega0,
@@ -345,6 +376,11 @@ impl Simulator {
             events: &mut self.events,
             on_step,
             wide: crate::integrate::Wide::now(),
+            until: opts.until,
+            window,
+            scratch: &mut self.scratch,
+            reversed: false,
+            batch: (f64::NAN, phase.get()),
         };
         let omega0 = model.params.omega0;
         let outcome = match trajectory {
@@ -378,8 +414,20 @@ impl Simulator {
             }
         };
         self.phase = phase.get();
-        let termination = SimTermination::from_integrator(outcome.termination, outcome.t);
-        SimResult::from_events(&self.events, termination, outcome.stats, self.phase)
+        let termination =
+            SimTermination::from_integrator(outcome.termination, outcome.t, sys.reversed);
+        let reached = matches!(termination, SimTermination::ReachedHorizon { .. });
+        let long_run = sys
+            .window
+            .take()
+            .and_then(|w| w.finish(outcome.t, self.phase, reached));
+        SimResult::from_events(
+            &self.events,
+            termination,
+            outcome.stats,
+            self.phase,
+            long_run,
+        )
     }
 }
 

@@ -76,6 +76,42 @@ impl Perturbation {
 }
 
 /// Settings of one simulation.
+/// Where a run stops (docs/model.md section 7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Until {
+    /// At the first stick, as the paper's model must: the first-event study (outcome,
+    /// first bounce, first stick), bit for bit as before the stick phase existed.
+    FirstStick,
+    /// On through stick and slip to the horizon (or to a reverse rotation), with the
+    /// long-run statistics of the analysis window.
+    #[default]
+    Horizon,
+}
+
+impl std::str::FromStr for Until {
+    type Err = String;
+
+    /// Parses `first_stick` or `horizon`; the error states the rule.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "first_stick" => Ok(Until::FirstStick),
+            "horizon" => Ok(Until::Horizon),
+            _ => Err("use \"horizon\" (on through stick-slip, the default) or \"first_stick\" (stop at the first stick)".to_string()),
+        }
+    }
+}
+
+impl Until {
+    /// The name in specs, flags and files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Until::FirstStick => "first_stick",
+            Until::Horizon => "horizon",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
@@ -107,6 +143,11 @@ pub struct SimOptions {
     /// every step and takes the switching inputs from it. The two are the same
     /// polynomial up to rounding (for checks).
     pub lazy_dense: bool,
+    /// Where the run stops: at the first stick, or at the horizon (the default).
+    pub until: Until,
+    /// The analysis window of the long-run statistics, as a fraction of the horizon
+    /// (-, in (0, 1]): the window is the last `window * horizon` seconds.
+    pub window: f64,
 }
 
 impl Default for SimOptions {
@@ -121,6 +162,8 @@ impl Default for SimOptions {
             h_max_tau0: None,
             method: Method::default(),
             lazy_dense: true,
+            until: Until::Horizon,
+            window: 0.5,
         }
     }
 }
@@ -187,7 +230,19 @@ impl SimOptions {
                 return bad("h_max_tau0", f, "must be in (0, 1]");
             }
         }
+        if !(self.window.is_finite() && self.window > 0.0 && self.window <= 1.0) {
+            return bad(
+                "window",
+                self.window,
+                "must be in (0, 1] (a fraction of the horizon)",
+            );
+        }
         Ok(())
+    }
+
+    /// The start of the analysis window (s): `(1 - window) * horizon`.
+    pub fn window_start(&self) -> f64 {
+        (1.0 - self.window) * self.horizon
     }
 
     /// The absolute tolerance actually used (-).
@@ -240,6 +295,16 @@ pub enum SimError {
     NoLeadingEigenvector {
         /// The stability status (`eigen_no_convergence` or `no_verified_root`).
         status: &'static str,
+    },
+    /// A run from a given state in a phase that does not hold there.
+    #[error("the state does not belong to the {phase} phase (contact a1 + x = {contact} m, bit speed {bit_speed} rad/s)")]
+    PhaseMismatch {
+        /// The phase asked for.
+        phase: &'static str,
+        /// `a1 + x` of the state (m).
+        contact: f64,
+        /// `Omega0 + w` of the state (rad/s).
+        bit_speed: f64,
     },
     /// The model's N differs from the simulator's.
     #[error("simulator built for N = {simulator} modes, model has N = {model}")]

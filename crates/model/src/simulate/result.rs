@@ -16,8 +16,15 @@ pub enum EventKind {
     Bounce,
     /// Contact regained: `g_c` rose through 0 while interrupted.
     Recontact,
-    /// Stick-slip onset: the bit speed `Omega0 + w` fell through 0. Ends the run.
+    /// Stick onset: the bit speed `Omega0 + w` fell through 0 while cutting. Ends a run
+    /// with [`super::Until::FirstStick`]; otherwise the stick phase begins.
     Stick,
+    /// The end of a stick: the string torque `-K_t theta` rose through the bit's torque
+    /// capacity `T_c(c) + T_f`; cutting resumes from zero bit speed.
+    Slip,
+    /// Contact lost while stuck: `g_c` fell through 0 in the stick phase; the bit,
+    /// free of the rock, is interrupted.
+    LiftOff,
 }
 
 impl EventKind {
@@ -27,6 +34,8 @@ impl EventKind {
             EventKind::Bounce => "bounce",
             EventKind::Recontact => "recontact",
             EventKind::Stick => "stick",
+            EventKind::Slip => "slip",
+            EventKind::LiftOff => "lift_off",
         }
     }
 }
@@ -80,6 +89,12 @@ pub enum SimTermination {
         /// Stick time (s).
         t: f64,
     },
+    /// The bit speed fell through 0 while the bit was off the rock (possible only with
+    /// `theta > 0`): drag bits do not cut backwards, so the run ends at `t` (s).
+    ReverseRotation {
+        /// Time of the reverse rotation (s).
+        t: f64,
+    },
     /// The step `h` (s) needed at time `t` (s) fell below the integrator's minimum.
     StepTooSmall {
         /// Time of the last accepted state (s).
@@ -101,11 +116,17 @@ pub enum SimTermination {
 
 impl SimTermination {
     /// How the simulation ended, from the integrator's termination of a run that ended
-    /// at `t` (s): the end of the integration is the horizon, a stop is the stick.
-    pub(super) fn from_integrator(termination: integrate::Termination, t: f64) -> Self {
+    /// at `t` (s): the end of the integration is the horizon, a stop is the stick or
+    /// (`reversed`) a reverse rotation.
+    pub(super) fn from_integrator(
+        termination: integrate::Termination,
+        t: f64,
+        reversed: bool,
+    ) -> Self {
         use integrate::Termination as T;
         match termination {
             T::ReachedEnd => SimTermination::ReachedHorizon { t },
+            T::Stopped if reversed => SimTermination::ReverseRotation { t },
             T::Stopped => SimTermination::Stick { t },
             T::StepTooSmall { t, h } => SimTermination::StepTooSmall { t, h },
             T::NonFinite { t } => SimTermination::NonFinite { t },
@@ -118,6 +139,7 @@ impl SimTermination {
         match self {
             SimTermination::ReachedHorizon { .. } => "reached_horizon",
             SimTermination::Stick { .. } => "stick",
+            SimTermination::ReverseRotation { .. } => "reverse_rotation",
             SimTermination::StepTooSmall { .. } => "step_too_small",
             SimTermination::NonFinite { .. } => "non_finite",
             SimTermination::MaxSteps { .. } => "max_steps",
@@ -129,6 +151,7 @@ impl SimTermination {
         match *self {
             SimTermination::ReachedHorizon { t }
             | SimTermination::Stick { t }
+            | SimTermination::ReverseRotation { t }
             | SimTermination::StepTooSmall { t, .. }
             | SimTermination::NonFinite { t }
             | SimTermination::MaxSteps { t } => t,
@@ -139,7 +162,9 @@ impl SimTermination {
     pub fn is_failure(&self) -> bool {
         !matches!(
             self,
-            SimTermination::ReachedHorizon { .. } | SimTermination::Stick { .. }
+            SimTermination::ReachedHorizon { .. }
+                | SimTermination::Stick { .. }
+                | SimTermination::ReverseRotation { .. }
         )
     }
 }
@@ -164,6 +189,9 @@ pub struct SimResult {
     pub stats: SimStats,
     /// Phase at the end of the run.
     pub final_phase: Phase,
+    /// The long-run statistics of the analysis window (runs with
+    /// [`super::Until::Horizon`] that reach into the window; `None` otherwise).
+    pub long_run: Option<super::LongRun>,
 }
 
 impl SimResult {
@@ -174,6 +202,7 @@ impl SimResult {
         termination: SimTermination,
         stats: SimStats,
         final_phase: Phase,
+        long_run: Option<super::LongRun>,
     ) -> Self {
         let first = |k: EventKind| events.iter().find(|e| e.kind == k).map(|e| e.t);
         let first_bounce = first(EventKind::Bounce);
@@ -192,6 +221,7 @@ impl SimResult {
             termination,
             stats,
             final_phase,
+            long_run,
         }
     }
 }

@@ -1,18 +1,24 @@
 //! The switched drill-string model as the integrator sees it: the phase's vector field,
-//! the contact and bit-speed switching functions, and the phase change at events.
+//! the contact, bit-speed and slip switching functions, and the phase change at events
+//! (docs/model.md sections 5 and 7).
 
+use super::longrun::Window;
 #[cfg(doc)]
 use super::Simulator;
-use super::{EventKind, SimEvent};
+use super::{EventKind, SimEvent, Until};
 use crate::events::Affine;
 use crate::integrate::{EventAction, Observables, StepView, System};
-use crate::system::{Model, Phase, A1, W, X};
+use crate::system::{Model, Phase, A1, THETA, W, X};
 use std::cell::Cell;
 
 /// Index of the contact switching function.
 const EV_CONTACT: usize = 0;
 /// Index of the bit-speed switching function.
 const EV_STICK: usize = 1;
+/// Index of the slip switching function.
+const EV_SLIP: usize = 2;
+/// Number of switching functions.
+pub(super) const N_EVENTS: usize = 3;
 
 /// The switched system as the integrator sees it.
 pub(super) struct Switched<'a, 'b> {
@@ -26,6 +32,17 @@ pub(super) struct Switched<'a, 'b> {
     pub(super) on_step: Option<&'a mut (dyn FnMut(&StepView<'_>) + 'b)>,
     /// Whether the AVX2 copy of the right-hand side runs, decided once per run.
     pub(super) wide: crate::integrate::Wide,
+    /// Where the run stops.
+    pub(super) until: Until,
+    /// The long-run tally (runs to the horizon only).
+    pub(super) window: Option<Window>,
+    /// A state-sized scratch vector for reading the dense output.
+    pub(super) scratch: &'a mut [f64],
+    /// Whether the run stopped at a reverse rotation.
+    pub(super) reversed: bool,
+    /// The time and the phase before the events of the latest event time (simultaneous
+    /// events are classified by the phase they interrupted).
+    pub(super) batch: (f64, Phase),
 }
 
 /// A callback that sees every accepted step of a run ([`Simulator::run_observed`]).
@@ -42,22 +59,38 @@ impl System for Switched<'_, '_> {
     }
 
     fn n_events(&self) -> usize {
-        2
+        N_EVENTS
     }
 
-    /// `g_c = a1 + x` while cutting, `-g_c` while interrupted (phase-oriented: the event
-    /// is always a fall through zero, and after a switch the new form is provably
-    /// positive at the restart state); `g_s = Omega0 + w`. Evaluated as `(0 + a1) + x`,
-    /// bit for bit [`Model::contact`].
+    /// Phase-oriented forms, so that every event is a fall through zero and after a
+    /// switch the new form is provably positive at the restart state:
+    /// - contact `g_c = a1 + x` while cutting or stuck, `-g_c` while interrupted
+    ///   (evaluated as `(0 + a1) + x`, bit for bit [`Model::contact`]);
+    /// - bit speed `g_s = Omega0 + w` while cutting or interrupted (inactive while
+    ///   stuck, where it is 0 by construction);
+    /// - slip, while stuck only: `-g_slip = K_t theta + T_c(a1 + x) + T_f`, the bit's
+    ///   torque capacity minus the string torque `-K_t theta`.
     fn switching(&self, i: usize) -> Affine {
-        if i == EV_CONTACT {
-            let gc = Affine::new(0.0, &[(A1, 1.0), (X, 1.0)]);
-            match self.phase.get() {
-                Phase::Cutting => gc,
-                Phase::Interrupted => gc.negated(),
+        let phase = self.phase.get();
+        match i {
+            EV_CONTACT => {
+                let gc = Affine::new(0.0, &[(A1, 1.0), (X, 1.0)]);
+                match phase {
+                    Phase::Cutting | Phase::Stick => gc,
+                    Phase::Interrupted => gc.negated(),
+                }
             }
-        } else {
-            Affine::new(self.omega0, &[(W, 1.0)])
+            EV_STICK => match phase {
+                Phase::Stick => Affine::inactive(),
+                _ => Affine::new(self.omega0, &[(W, 1.0)]),
+            },
+            _ => match phase {
+                Phase::Stick => {
+                    let (p, d) = (&self.model.params, &self.model.derived);
+                    Affine::new(d.t_f, &[(THETA, p.kt), (A1, d.k_torque), (X, d.k_torque)])
+                }
+                _ => Affine::inactive(),
+            },
         }
     }
 
@@ -75,24 +108,58 @@ impl System for Switched<'_, '_> {
     }
 
     fn on_step(&mut self, step: &StepView<'_>) {
+        if let Some(w) = self.window.as_mut() {
+            w.on_step(step, self.phase.get(), self.scratch);
+        }
         if let Some(f) = self.on_step.as_mut() {
             f(step);
         }
     }
 
-    fn on_event(&mut self, i: usize, _dir: i8, t: f64, _y: &mut [f64]) -> EventAction {
-        if i == EV_STICK {
-            self.events.push(SimEvent {
-                kind: EventKind::Stick,
-                t,
-            });
-            return EventAction::Stop;
+    fn on_event(&mut self, i: usize, _dir: i8, t: f64, y: &mut [f64]) -> EventAction {
+        let phase = self.phase.get();
+        if t != self.batch.0 {
+            self.batch = (t, phase);
         }
-        let (kind, next) = match self.phase.get() {
-            Phase::Cutting => (EventKind::Bounce, Phase::Interrupted),
-            Phase::Interrupted => (EventKind::Recontact, Phase::Cutting),
+        let interrupted = self.batch.1;
+        let (kind, next) = match (i, phase) {
+            (EV_CONTACT, Phase::Cutting) => (EventKind::Bounce, Phase::Interrupted),
+            (EV_CONTACT, Phase::Interrupted) => (EventKind::Recontact, Phase::Cutting),
+            (EV_CONTACT, Phase::Stick) => (EventKind::LiftOff, Phase::Interrupted),
+            (EV_STICK, Phase::Cutting) => (EventKind::Stick, Phase::Stick),
+            // The bit speed reached 0 together with a bounce: a stick of the cutting
+            // phase for a first-event run, as always; a run that goes on watches the
+            // bit speed from there (zero counts as the positive side).
+            (EV_STICK, Phase::Interrupted) if interrupted == Phase::Cutting => {
+                if self.until == Until::FirstStick {
+                    self.events.push(SimEvent {
+                        kind: EventKind::Stick,
+                        t,
+                    });
+                    return EventAction::Stop;
+                }
+                return EventAction::Continue;
+            }
+            (EV_STICK, Phase::Interrupted) => {
+                self.reversed = true;
+                return EventAction::Stop;
+            }
+            (EV_SLIP, Phase::Stick) => (EventKind::Slip, Phase::Cutting),
+            // A function made inactive by an event of the same instant.
+            _ => return EventAction::Continue,
         };
         self.events.push(SimEvent { kind, t });
+        if kind == EventKind::Stick && self.until == Until::FirstStick {
+            return EventAction::Stop;
+        }
+        if let Some(w) = self.window.as_mut() {
+            w.on_event(kind, t, phase);
+        }
+        if kind == EventKind::Stick {
+            // Locked from here: the bit speed is 0 exactly (the located state has it
+            // within the event tolerance of 0).
+            y[W] = -self.omega0;
+        }
         self.phase.set(next);
         EventAction::Continue
     }

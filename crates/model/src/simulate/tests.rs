@@ -6,12 +6,14 @@ use super::*;
 fn options_validation_names_field_value_rule() {
     let bad = SimOptions {
         rtol: 0.0,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     let e = bad.validate().unwrap_err();
     assert!(e.to_string().contains("`rtol` = 0"), "{e}");
     let bad = SimOptions {
         horizon: f64::INFINITY,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     assert!(matches!(
@@ -23,6 +25,7 @@ fn options_validation_names_field_value_rule() {
     ));
     let bad = SimOptions {
         sample_dt: Some(1e-9),
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     assert!(matches!(
@@ -34,6 +37,7 @@ fn options_validation_names_field_value_rule() {
     ));
     let bad = SimOptions {
         max_steps: 0,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     assert!(matches!(
@@ -61,6 +65,7 @@ fn options_validation_names_field_value_rule() {
         .is_ok());
     let loose = SimOptions {
         rtol: 0.05,
+        until: Until::FirstStick,
         ..SimOptions::default()
     };
     assert!(matches!(

@@ -283,6 +283,11 @@ impl Spec {
                     "`drillsweep frontier` needs a `w0` axis with at least 2 values in [axes]",
                 )
             })?;
+        // The frontier separates the first events: every run stops at its first stick,
+        // whatever `until` says (the outcome is the same either way, at a fraction of
+        // the cost).
+        let mut simulation = simulation;
+        simulation.options.until = drillsweep_model::simulate::Until::FirstStick;
         Ok(FrontierPlan {
             study: self.study,
             simulation,

@@ -79,6 +79,10 @@ pub struct RawSimulation {
     pub method: Option<Spanned<String>>,
     /// The step budget of each run (attempted steps, >= 1; default 10^7).
     pub max_steps: Option<Spanned<i64>>,
+    /// Where a run stops: `"horizon"` (default) or `"first_stick"`.
+    pub until: Option<Spanned<String>>,
+    /// The analysis window of the long-run statistics, a fraction of the horizon.
+    pub window: Option<Spanned<f64>>,
     /// Initial perturbation: `{ dv = .. }`, `{ dx, dv, dw }` or `{ eigenvector = .. }`.
     pub perturbation: Option<Spanned<RawPerturbation>>,
 }

@@ -61,6 +61,8 @@ pub(super) fn simulation(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, 
             Rtol => span(&s.rtol),
             SimulationMethod => span(&s.method),
             MaxSteps => span(&s.max_steps),
+            Until => span(&s.until),
+            Window => span(&s.window),
             _ => pert_span.clone(),
         };
         cx.err(where_, e.spec_message())
@@ -71,6 +73,8 @@ pub(super) fn simulation(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, 
         method: text(&s.method, SimulationMethod).map_err(at)?,
         sample_dt: None,
         max_steps: s.max_steps.as_ref().map(|m| *m.get_ref()),
+        until: text(&s.until, Until).map_err(at)?,
+        window: s.window.as_ref().map(|w| *w.get_ref()),
     };
     let options = input.options().map_err(at)?;
     let perturbation = match &s.perturbation {

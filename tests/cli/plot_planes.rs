@@ -239,14 +239,19 @@ fn trajectory_file_is_charted_with_its_phases_and_events() {
         "chip per blade (mm)",
         "t (s)",
         "interrupted (bounce)",
-        "bounce (1)",
-        "recontact (1)",
-        "stick (1)",
+        "stick",
+        "3001 samples",
     ] {
         assert!(t.iter().any(|x| x == want), "t.svg lacks {want:?}: {t:?}");
     }
-    // The run ends at its first stick: the samples up to it.
-    assert!(t.iter().any(|x| x.ends_with(" samples")), "{t:?}");
+    // The run goes on through stick-slip to its horizon: every kind of event is marked
+    // with its count.
+    for kind in ["bounce (", "recontact (", "stick (", "slip ("] {
+        assert!(
+            t.iter().any(|x| x.starts_with(kind)),
+            "t.svg lacks {kind:?}: {t:?}"
+        );
+    }
     // A trajectory has no map: the map options are refused, naming the option.
     fails(
         &d,

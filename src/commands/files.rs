@@ -81,15 +81,26 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     write_out(out, &msg)
 }
 
-/// `drillsweep lobes`: the stability boundary to Parquet.
-pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
+/// The checked threads, the plan, the output (`--output` or the spec's) and its lock
+/// of a `lobes` or `frontier` run: everything before the work.
+fn claim_spec<P>(
+    a: &SpecArgs,
+    plan_of: impl FnOnce(Spec) -> std::result::Result<P, drillsweep_sweep::spec::SpecError>,
+    study: impl Fn(&P) -> &drillsweep_sweep::plan::Study,
+) -> Result<(P, std::path::PathBuf, drillsweep_sweep::io::OutputLock)> {
     settings::threads(a.threads)?;
-    let plan = load(Some(&a.spec), Spec::lobes)?;
+    let plan = load(Some(&a.spec), plan_of)?;
     let output = a
         .output
         .clone()
-        .unwrap_or_else(|| plan.study.output.clone());
-    let _lock = claim(&output, None)?;
+        .unwrap_or_else(|| study(&plan).output.clone());
+    let lock = claim(&output, None)?;
+    Ok((plan, output, lock))
+}
+
+/// `drillsweep lobes`: the stability boundary to Parquet.
+pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
+    let (plan, output, _lock) = claim_spec(a, Spec::lobes, |p| &p.study)?;
     let progress = Progress::new(!a.quiet);
     let exec = Executor::new(a.threads, &progress)?;
     let s = lobes::run(&plan, &exec, &mut ParquetSink::new(&output))?;
@@ -111,13 +122,7 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
 
 /// `drillsweep frontier`: the first-event frontier to Parquet.
 pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
-    settings::threads(a.threads)?;
-    let plan = load(Some(&a.spec), Spec::frontier)?;
-    let output = a
-        .output
-        .clone()
-        .unwrap_or_else(|| plan.study.output.clone());
-    let _lock = claim(&output, None)?;
+    let (plan, output, _lock) = claim_spec(a, Spec::frontier, |p| &p.study)?;
     let progress = Progress::new(!a.quiet);
     let exec = Executor::new(a.threads, &progress)?;
     let s = frontier::run(&plan, &exec, &mut ParquetSink::new(&output))?;

@@ -268,6 +268,38 @@ pub(super) type MapChart<'a, DB> = ChartContext<
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
 >;
 
+/// The axes and the values of a map on `main`: one cell per grid point, or one marker
+/// per point of a scattered set. `missing` colours a cell without a value (`None`:
+/// not drawn); a marker without one is grey. Returns the chart and the cell edges
+/// (shown units).
+pub(super) fn draw_grid_map<'a, DB: DrawingBackend, T: Clone>(
+    main: &'a DrawingArea<DB, Shift>,
+    g: &GridMap<T>,
+    axes: &(AxisInfo, AxisInfo),
+    missing: Option<RGBColor>,
+    colour: impl Fn(&T) -> RGBColor,
+) -> DrawResult<(MapChart<'a, DB>, Vec<f64>, Vec<f64>)>
+where
+    DB::ErrorType: 'static,
+{
+    let scattered = g.is_scattered();
+    let (xe, ye) = if scattered {
+        scatter_edges(&g.xs, &g.ys, axes)
+    } else {
+        map_edges(&g.xs, &g.ys, axes)
+    };
+    let mut chart = map_axes(main, &xe, &ye, axes)?;
+    if scattered {
+        let grey = RGBColor(170, 170, 170);
+        draw_markers(&mut chart, g, axes, |v| v.map_or(grey, &colour))?;
+    } else {
+        draw_cells(&mut chart, &xe, &ye, |ix, iy| {
+            g.at(ix, iy).map(&colour).or(missing)
+        })?;
+    }
+    Ok((chart, xe, ye))
+}
+
 pub(super) fn draw_stability<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -277,24 +309,9 @@ where
     DB::ErrorType: 'static,
 {
     let (main, side) = layout(root, title, 190)?;
-    let g = &c.grid;
     let grey = RGBColor(170, 170, 170);
-    let scattered = g.is_scattered();
-    let (xe, ye) = if scattered {
-        scatter_edges(&g.xs, &g.ys, &c.axes)
-    } else {
-        map_edges(&g.xs, &g.ys, &c.axes)
-    };
-    let mut chart = map_axes(&main, &xe, &ye, &c.axes)?;
-    if scattered {
-        draw_markers(&mut chart, g, &c.axes, |v| {
-            v.map_or(grey, |&v| c.scale.colour(v))
-        })?;
-    } else {
-        draw_cells(&mut chart, &xe, &ye, |ix, iy| {
-            Some(g.at(ix, iy).map_or(grey, |&v| c.scale.colour(v)))
-        })?;
-    }
+    let (mut chart, xe, ye) =
+        draw_grid_map(&main, &c.grid, &c.axes, Some(grey), |&v| c.scale.colour(v))?;
     let (xr, yr) = (xe[0]..=xe[xe.len() - 1], ye[0]..=ye[ye.len() - 1]);
     let inside = |p: &(f64, f64)| xr.contains(&p.0) && yr.contains(&p.1);
     let mut legend = match &c.boundary {
@@ -445,23 +462,7 @@ where
     DB::ErrorType: 'static,
 {
     let (main, side) = layout(root, title, 190)?;
-    let g = &c.grid;
-    let scattered = g.is_scattered();
-    let (xe, ye) = if scattered {
-        scatter_edges(&g.xs, &g.ys, &c.axes)
-    } else {
-        map_edges(&g.xs, &g.ys, &c.axes)
-    };
-    let mut chart = map_axes(&main, &xe, &ye, &c.axes)?;
-    if scattered {
-        draw_markers(&mut chart, g, &c.axes, |e| {
-            e.map_or(RGBColor(170, 170, 170), |e| e.colour())
-        })?;
-    } else {
-        draw_cells(&mut chart, &xe, &ye, |ix, iy| {
-            g.at(ix, iy).map(|e| e.colour())
-        })?;
-    }
+    let (mut chart, xe, ye) = draw_grid_map(&main, &c.grid, &c.axes, None, |e| e.colour())?;
     let (xr, yr) = (xe[0]..=xe[xe.len() - 1], ye[0]..=ye[ye.len() - 1]);
     let inside = |p: &(f64, f64)| xr.contains(&p.0) && yr.contains(&p.1);
     for (_, pts) in &c.frontier {
@@ -497,7 +498,7 @@ where
     }
     legend.push(Legend::Note(format!(
         "{} grid points",
-        g.values.iter().flatten().count()
+        c.grid.values.iter().flatten().count()
     )));
     side.draw_text(
         "first event",

@@ -27,6 +27,8 @@ struct SimulationReport {
     rtol: f64,
     method: &'static str,
     max_steps: u64,
+    until: &'static str,
+    window: f64,
     perturbation: String,
 }
 
@@ -85,6 +87,8 @@ fn simulation(s: &SimulationPlan) -> SimulationReport {
         rtol: s.options.rtol,
         method: s.options.method.as_str(),
         max_steps: s.options.max_steps,
+        until: s.options.until.as_str(),
+        window: s.options.window,
         perturbation: perturbation(&s.perturbation),
     }
 }
@@ -187,8 +191,8 @@ fn table(r: &CheckReport) -> String {
     }
     if let Some(s) = &r.simulation {
         t.push_str(&format!(
-            "  simulation horizon {} s, rtol {:e}, method {}, max_steps {}, perturbation {}\n",
-            s.horizon, s.rtol, s.method, s.max_steps, s.perturbation
+            "  simulation horizon {} s, rtol {:e}, method {}, max_steps {}, until {}, window {}, perturbation {}\n",
+            s.horizon, s.rtol, s.method, s.max_steps, s.until, s.window, s.perturbation
         ));
     }
     if let (Some(k), Some((a, b))) = (r.lobes_omega0, r.lobes_w0) {

@@ -296,3 +296,75 @@ fn a_decaying_perturbation_is_steady_and_a_small_one_is_not_an_event() {
     assert!(lr.severity < 0.05, "{lr:?}");
     assert_eq!(lr.window_start, 30.0);
 }
+
+#[test]
+fn the_work_of_the_weight_and_the_top_drive_equals_dissipation_plus_stored_energy() {
+    // In absolute speeds X' = V0 + v (axial) and Phi' = Omega0 + w (bit), each phase's
+    // equations times the speeds give
+    //   W0 X' - K_a x V0 - K_t theta Omega0                     (weight, hook, top drive)
+    //     = d/dt [m X'^2 / 2 + K_a x^2 / 2 + I Phi'^2 / 2 + K_t theta^2 / 2]   (stored)
+    //       + C_a X'^2 + C_t Phi'^2 + F_bit X' + T_bit Phi'               (dissipated)
+    // with the bit forces of the phase (none off the rock; while stuck Phi' = 0, so the
+    // static torque does no work). Integrated by Simpson's rule over every pair of
+    // sample intervals inside one phase, over a run through stick-slip and bounce, at
+    // rtol 1e-11: measured 4.8e-11 of the work and loss.
+    let p = Params {
+        w0: 60e3,
+        omega0: 5.0,
+        ..Params::default()
+    };
+    let m = Model::with_modes(p, 16).unwrap();
+    let d = &m.derived;
+    let dt = 2e-5;
+    let o = SimOptions {
+        sample_dt: Some(dt),
+        ..long_run(3.0, 1e-11)
+    };
+    let mut sim = Simulator::new(16);
+    let mut tr = Trajectory::default();
+    sim.run(&m, &Perturbation::speeds(0.01, 0.0), &o, Some(&mut tr))
+        .unwrap();
+    let kinds: Vec<EventKind> = sim.events().iter().map(|e| e.kind).collect();
+    assert!(kinds.contains(&EventKind::Slip) && kinds.contains(&EventKind::Bounce));
+    let stored = |u: &[f64]| {
+        let (xs, ws) = (d.v0 + u[V], p.omega0 + u[W]);
+        0.5 * (p.mass * xs * xs + p.ka * u[X] * u[X] + p.inertia * ws * ws)
+            + 0.5 * p.kt * u[THETA] * u[THETA]
+    };
+    let balance = |u: &[f64], phase: Phase| {
+        let (xs, ws) = (d.v0 + u[V], p.omega0 + u[W]);
+        let chip = u[A1] + u[X];
+        let (f_bit, t_bit) = match phase {
+            Phase::Interrupted => (0.0, 0.0),
+            _ => (d.k_cut * chip + d.f_f, d.k_torque * chip + d.t_f),
+        };
+        let t_bit = if phase == Phase::Stick { 0.0 } else { t_bit };
+        let supplied = p.w0 * xs - p.ka * u[X] * d.v0 - p.kt * u[THETA] * p.omega0;
+        let dissipated = d.c_a * xs * xs + d.c_t * ws * ws + f_bit * xs + t_bit * ws;
+        (supplied, dissipated)
+    };
+    let (mut residual, mut scale, mut covered) = (0.0f64, 0.0f64, 0.0);
+    let mut k = 0;
+    while k + 2 < tr.len() {
+        let ph = tr.phase[k];
+        if tr.phase[k + 1] != ph || tr.phase[k + 2] != ph {
+            k += 1;
+            continue;
+        }
+        let (s0, d0) = balance(tr.sample(k), ph);
+        let (s1, d1) = balance(tr.sample(k + 1), ph);
+        let (s2, d2) = balance(tr.sample(k + 2), ph);
+        let simpson = |a: f64, b: f64, c: f64| dt / 3.0 * (a + 4.0 * b + c);
+        let (work, loss) = (simpson(s0, s1, s2), simpson(d0, d1, d2));
+        let de = stored(tr.sample(k + 2)) - stored(tr.sample(k));
+        residual += (work - loss - de).abs();
+        scale += work.abs() + loss.abs();
+        covered += 2.0 * dt;
+        k += 2;
+    }
+    assert!(covered > 2.9, "the pairs cover {covered} s of 3");
+    assert!(
+        residual <= 1e-9 * scale,
+        "energy residual {residual:e} J against {scale:e} J of work and loss"
+    );
+}

@@ -252,6 +252,8 @@ pub(super) enum ChartData {
     Line(LineChart),
     /// A trajectory file's time series.
     Trajectory(TrajectoryChart),
+    /// A categorical map (regimes, severity bands).
+    Categories(super::categories::CategoryChart),
 }
 
 /// The N to map: `--modes` (which must be in the file) or the largest.
@@ -320,7 +322,11 @@ pub(super) fn grid_err(t: &Table) -> impl Fn(String) -> Error + '_ {
 }
 
 /// The plane of the N mapped, and the title's N label with the plane's fixed values.
-fn plane_of(t: &Table, a: &PlotOptions, notes: &mut Vec<String>) -> Result<(Plane, String)> {
+pub(super) fn plane_of(
+    t: &Table,
+    a: &PlotOptions,
+    notes: &mut Vec<String>,
+) -> Result<(Plane, String)> {
     let (n, nlabel) = pick_modes(t, a.modes, notes)?;
     let modes = t.modes()?;
     let rows = (0..modes.len()).filter(|&i| modes[i] == n).collect();
@@ -393,28 +399,10 @@ pub(super) fn stability_chart(
         .get(plane.rows.first().copied().unwrap_or(0))
         .copied()
         .unwrap_or(0);
-    let (boundary, contour) = match &a.boundary {
-        Some(p) => {
-            let bt = Table::read(p)?;
-            let b = read_boundary(&bt, PlotOption::Boundary)?;
-            let diff = param_differences(&t.params(), &b.params);
-            if !diff.is_empty() {
-                notes.push(format!(
-                    "--boundary {} has other base parameters than the map: {}",
-                    p.display(),
-                    diff.join(", ")
-                ));
-            }
-            if !b.modes.is_empty() && !b.modes.contains(&n) {
-                notes.push(format!(
-                    "--boundary {} is for N = {:?}, the map for N = {n}",
-                    p.display(),
-                    b.modes
-                ));
-            }
-            (Some(b), vec![])
-        }
-        None => (None, zero_contour(&grid)),
+    let boundary = boundary_overlay(t, a, n, notes)?;
+    let contour = match boundary {
+        Some(_) => vec![],
+        None => zero_contour(&grid),
     };
     let title = titled("Stability map", &t.parameter_set(), &nlabel);
     Ok((
@@ -428,6 +416,37 @@ pub(super) fn stability_chart(
         }),
         title,
     ))
+}
+
+/// The `--boundary` lobes file drawn over a map of N = `n`, with a note for other base
+/// parameters or another N than the map's; `None` without the option.
+pub(super) fn boundary_overlay(
+    t: &Table,
+    a: &PlotOptions,
+    n: u32,
+    notes: &mut Vec<String>,
+) -> Result<Option<Boundary>> {
+    let Some(p) = &a.boundary else {
+        return Ok(None);
+    };
+    let bt = Table::read(p)?;
+    let b = read_boundary(&bt, PlotOption::Boundary)?;
+    let diff = param_differences(&t.params(), &b.params);
+    if !diff.is_empty() {
+        notes.push(format!(
+            "--boundary {} has other base parameters than the map: {}",
+            p.display(),
+            diff.join(", ")
+        ));
+    }
+    if !b.modes.is_empty() && !b.modes.contains(&n) {
+        notes.push(format!(
+            "--boundary {} is for N = {:?}, the map for N = {n}",
+            p.display(),
+            b.modes
+        ));
+    }
+    Ok(Some(b))
 }
 
 /// The frontier file `p` drawn over a first-event map of N = `n`: its points (the middle

@@ -20,8 +20,15 @@ pub(super) enum Legend {
     Note(String),
 }
 
+/// The chart font at `size` px (DejaVu Sans, black).
+///
+/// The size is rounded down to an even number of pixels: plotters' glyph rasteriser
+/// places each glyph at `size / 2 + top` truncated to whole pixels, so at odd sizes the
+/// tall glyphs and the short ones (the decimal point) are truncated in opposite
+/// directions and a PNG shows "1.5" with its point raised a pixel, like a middle dot.
+/// At even sizes every offset is whole and every glyph sits on one baseline.
 pub(super) fn font(size: u32) -> TextStyle<'static> {
-    TextStyle::from((FAMILY, size as f64).into_font()).color(&BLACK)
+    TextStyle::from((FAMILY, (size - size % 2) as f64).into_font()).color(&BLACK)
 }
 
 pub(super) fn register_font_once() -> DrawResult {
@@ -335,7 +342,7 @@ where
 
 /// Draws a lobes file's boundary on a stability map (curves, lobes, double Hopf points)
 /// and returns its legend entries.
-fn draw_boundary<DB: DrawingBackend>(
+pub(super) fn draw_boundary<DB: DrawingBackend>(
     chart: &mut MapChart<'_, DB>,
     b: &Boundary,
     inside: &dyn Fn(&(f64, f64)) -> bool,
@@ -647,7 +654,56 @@ where
         ChartData::Lobes(b) => draw_lobes(root, title, b),
         ChartData::Line(c) => draw_line(root, title, c),
         ChartData::Trajectory(c) => draw_trajectory(root, title, c),
+        ChartData::Categories(c) => draw_categories(root, title, c),
     }?;
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lowest dark pixel row of each run of dark columns (a glyph) in an RGB
+    /// buffer `w` wide: (first column, lowest row).
+    fn glyph_bottoms(buf: &[u8], w: usize, h: usize) -> Vec<(usize, usize)> {
+        let dark = |x: usize, y: usize| buf[3 * (y * w + x)] < 128;
+        let bottom = |x: usize| (0..h).rev().find(|&y| dark(x, y));
+        let mut out: Vec<(usize, usize)> = Vec::new();
+        let mut in_glyph = false;
+        for x in 0..w {
+            match bottom(x) {
+                Some(b) if in_glyph => {
+                    let last = out.last_mut().expect("a glyph is open");
+                    last.1 = last.1.max(b);
+                }
+                Some(b) => {
+                    out.push((x, b));
+                    in_glyph = true;
+                }
+                None => in_glyph = false,
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn decimal_points_sit_on_the_baseline_in_png_at_every_size() {
+        register_font_once().unwrap();
+        for size in 10..=20 {
+            let (w, h) = (120usize, 40usize);
+            let mut buf = vec![0u8; w * h * 3];
+            {
+                let root =
+                    BitMapBackend::with_buffer(&mut buf, (w as u32, h as u32)).into_drawing_area();
+                root.fill(&WHITE).unwrap();
+                root.draw_text("1.1", &font(size), (10, 5)).unwrap();
+                root.present().unwrap();
+            }
+            let g = glyph_bottoms(&buf, w, h);
+            assert_eq!(g.len(), 3, "size {size}: three glyphs, {g:?}");
+            assert_eq!(g[1].1, g[0].1, "size {size}: the point's bottom {g:?}");
+            assert_eq!(g[2].1, g[0].1, "size {size}: {g:?}");
+        }
+    }
 }

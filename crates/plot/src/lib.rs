@@ -34,6 +34,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod categories;
 pub mod colour;
 pub mod data;
 mod draw;
@@ -45,6 +46,7 @@ pub mod plane;
 pub mod table;
 pub mod trajectory;
 
+use categories::*;
 pub use colour::*;
 pub use data::*;
 use draw::*;
@@ -89,16 +91,23 @@ pub enum Kind {
     Lobes,
     /// A `drillsweep simulate --trajectory` file: time series with phases and events.
     Trajectory,
+    /// The long-run regime of a run through stick-slip over (Omega0, W0), with the
+    /// stability boundary.
+    Regimes,
+    /// The stick-slip severity over (Omega0, W0), in bands, with the stability boundary.
+    Severity,
 }
 
 impl Kind {
     /// Every kind.
-    pub const ALL: [Kind; 5] = [
+    pub const ALL: [Kind; 7] = [
         Kind::Stability,
         Kind::Events,
         Kind::Convergence,
         Kind::Lobes,
         Kind::Trajectory,
+        Kind::Regimes,
+        Kind::Severity,
     ];
 
     /// Its name (`--kind`).
@@ -109,6 +118,8 @@ impl Kind {
             Kind::Convergence => "convergence",
             Kind::Lobes => "lobes",
             Kind::Trajectory => "trajectory",
+            Kind::Regimes => "regimes",
+            Kind::Severity => "severity",
         }
     }
 
@@ -120,6 +131,8 @@ impl Kind {
             Kind::Convergence => "convergence plot",
             Kind::Lobes => "stability boundary chart",
             Kind::Trajectory => "trajectory chart",
+            Kind::Regimes => "regime map",
+            Kind::Severity => "severity map",
         }
     }
 }
@@ -132,7 +145,8 @@ impl std::str::FromStr for Kind {
             .into_iter()
             .find(|k| k.as_str() == s)
             .ok_or_else(|| {
-                "must be stability, events, convergence, lobes or trajectory".to_string()
+                "must be stability, events, convergence, lobes, trajectory, regimes or severity"
+                    .to_string()
             })
     }
 }
@@ -307,6 +321,8 @@ fn required(kind: Kind) -> &'static [&'static str] {
         Kind::Convergence => &["omega0", "w0", "modes", "rightmost_re", "rightmost_error"],
         Kind::Lobes => &["omega0", "w0", "kind", "direction"],
         Kind::Trajectory => &["t", "v", "phase", "chip", "bit_speed"],
+        Kind::Regimes => &["omega0", "w0", "modes", "status", "regime"],
+        Kind::Severity => &["omega0", "w0", "modes", "status", "severity"],
     }
 }
 
@@ -413,11 +429,22 @@ fn choose_kind(t: &Table, a: &PlotOptions) -> Result<Kind> {
 
 /// Refuses an overlay file given for another kind of chart.
 fn check_overlays(a: &PlotOptions, kind: Kind) -> Result<()> {
-    for (option, value, for_kind) in [
-        (PlotOption::Boundary, &a.boundary, Kind::Stability),
-        (PlotOption::Frontier, &a.frontier, Kind::Events),
+    let maps = [Kind::Stability, Kind::Regimes, Kind::Severity];
+    for (option, value, for_kind, kinds) in [
+        (
+            PlotOption::Boundary,
+            &a.boundary,
+            Kind::Stability,
+            &maps[..],
+        ),
+        (
+            PlotOption::Frontier,
+            &a.frontier,
+            Kind::Events,
+            &[Kind::Events][..],
+        ),
     ] {
-        if let Some(v) = value.as_ref().filter(|_| kind != for_kind) {
+        if let Some(v) = value.as_ref().filter(|_| !kinds.contains(&kind)) {
             return Err(bad(
                 option,
                 v.display(),
@@ -475,6 +502,8 @@ pub fn plot(a: &PlotOptions) -> Result<PlotSummary> {
         Kind::Convergence => convergence_chart(&t, a)?,
         Kind::Lobes => lobes_chart(&t, a)?,
         Kind::Trajectory => trajectory_chart(&t, a)?,
+        Kind::Regimes => category_chart(&t, a, LongRunMap::Regimes, &mut notes)?,
+        Kind::Severity => category_chart(&t, a, LongRunMap::Severity, &mut notes)?,
     };
     let bytes = render(&data, &title, format, (a.width, a.height)).map_err(|e| Error::Draw {
         path: output.clone(),

@@ -440,6 +440,25 @@ impl SimulateReport {
         }
     }
 
+    /// The line of the long-run statistics, when the run has them.
+    fn long_run_line(&self) -> Option<String> {
+        let (a, b) = (self.window_start?, self.window_end?);
+        let f = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.4}"));
+        let n = |x: Option<u32>| x.unwrap_or(0);
+        Some(format!(
+                "window {} to {} s: regime {}; {} bounces, {} sticks, stick fraction {}, air fraction {}, severity {}, peak speed {} x Omega0",
+                Num(a),
+                Num(b),
+                self.regime.unwrap_or("- (the run ended early)"),
+                n(self.n_bounce),
+                n(self.n_stick),
+                f(self.stick_fraction),
+                f(self.air_fraction),
+                f(self.severity),
+                f(self.peak_speed_ratio)
+            ))
+    }
+
     /// The readable table of `drillsweep simulate`.
     pub fn table(&self) -> String {
         let mut o = String::new();
@@ -487,22 +506,8 @@ impl SimulateReport {
             "work: {} accepted, {} rejected steps, {} rhs calls",
             s.accepted, s.rejected, s.rhs_calls
         );
-        if let (Some(a), Some(b)) = (self.window_start, self.window_end) {
-            let f = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.4}"));
-            let n = |x: Option<u32>| x.unwrap_or(0);
-            let _ = writeln!(
-                o,
-                "window {} to {} s: regime {}; {} bounces, {} sticks, stick fraction {}, air fraction {}, severity {}, peak speed {} x Omega0",
-                Num(a),
-                Num(b),
-                self.regime.unwrap_or("- (the run ended early)"),
-                n(self.n_bounce),
-                n(self.n_stick),
-                f(self.stick_fraction),
-                f(self.air_fraction),
-                f(self.severity),
-                f(self.peak_speed_ratio)
-            );
+        if let Some(line) = self.long_run_line() {
+            let _ = writeln!(o, "{line}");
         }
         let _ = writeln!(o, "{} events:", self.events.len());
         // A long run has hundreds: the first ones here, all of them in --json.

@@ -277,3 +277,69 @@ fn an_input_file_that_is_not_there_is_bad_input() {
     fails(&d, &["run", "nope.toml"], &["nope.toml", "No such file"]);
     fails(&d, &["run", "."], &["Is a directory"]);
 }
+
+const LONG_RUNS: &str = r#"
+name = "long"
+[axes]
+w0 = { from = 10e3, to = 100e3, steps = 5 }
+omega0 = [2.0, 6.0, 15.0, 30.0]
+modes = [8]
+[stability]
+tolerance = 1e-9
+[simulation]
+horizon = 10.0
+perturbation = { dv = 0.01 }
+[output]
+path = "long.parquet"
+"#;
+
+#[test]
+fn regime_and_severity_maps_of_runs_through_stick_slip() {
+    let d = scratch("plot_regimes");
+    make(&d, "long.toml", LONG_RUNS, &["run"]);
+    let out = ok(
+        &d,
+        &["plot", "long.parquet", "--kind", "regimes", "-o", "r.svg"],
+    );
+    assert!(
+        out.contains("regime map") && out.contains("Regime: long"),
+        "{out}"
+    );
+    let t = texts(&svg(&d.join("r.svg")));
+    assert!(t.iter().any(|x| x == "regime"), "{t:?}");
+    assert!(t.iter().any(|x| x == "20 grid points"), "{t:?}");
+    // Stick-slip with bounce at 2 rad/s, the stability boundary of the file on top.
+    assert!(
+        t.iter().any(|x| x.starts_with("stick_slip_and_bounce (")),
+        "{t:?}"
+    );
+    assert!(t.iter().any(|x| x == "stability boundary (grid)"), "{t:?}");
+    let out = ok(
+        &d,
+        &["plot", "long.parquet", "--kind", "severity", "-o", "s.png"],
+    );
+    assert!(out.contains("severity map"), "{out}");
+    assert_eq!(png_size(&d.join("s.png")), (900, 600));
+    ok(
+        &d,
+        &["plot", "long.parquet", "--kind", "severity", "-o", "s.svg"],
+    );
+    let t = texts(&svg(&d.join("s.svg")));
+    assert!(t.iter().any(|x| x == "stick-slip severity"), "{t:?}");
+    assert!(t.iter().any(|x| x.starts_with("0 to 0.01 (")), "{t:?}");
+    // A first-event file has no regimes; a file without the columns is refused.
+    let first = LONG_RUNS
+        .replace(
+            "perturbation = { dv = 0.01 }",
+            "perturbation = { dv = 0.01 }\nuntil = \"first_stick\"",
+        )
+        .replace("long.parquet", "first.parquet");
+    make(&d, "first.toml", &first, &["run"]);
+    fails(
+        &d,
+        &["plot", "first.parquet", "--kind", "regimes", "-o", "x.svg"],
+        &["--kind", "regimes", "until = \"horizon\""],
+    );
+    assert!(!d.join("x.svg").exists());
+    no_tmp_files(&d);
+}

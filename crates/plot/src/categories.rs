@@ -24,9 +24,9 @@ const ENDED: usize = 0;
 const FAILED: usize = 1;
 const INVALID: usize = 2;
 
-fn trailing() -> [Category; 3] {
+fn trailing(ended: &str) -> [Category; 3] {
     [
-        cat("ended early (no regime)", (204, 121, 167)),
+        cat(ended, (204, 121, 167)),
         cat("failed", (0, 0, 0)),
         cat("invalid_params", (170, 170, 170)),
     ]
@@ -41,7 +41,7 @@ pub(super) fn regime_categories() -> Vec<Category> {
         cat("bit_bounce", (230, 159, 0)),
         cat("stick_slip_and_bounce", (213, 94, 0)),
     ];
-    v.extend(trailing());
+    v.extend(trailing("ended early (no regime)"));
     v
 }
 
@@ -69,7 +69,7 @@ pub(super) fn severity_categories() -> Vec<Category> {
             None => cat(&format!("{} and more", short(lo)), c),
         })
         .collect();
-    v.extend(trailing());
+    v.extend(trailing("ended before its window"));
     v
 }
 
@@ -100,17 +100,19 @@ pub(super) enum LongRunMap {
     Severity,
 }
 
-/// The regime or severity map of a sweep file run with `until = "horizon"`.
-pub(super) fn category_chart(
+/// The categories of `which`, its legend heading and title, and the category of each
+/// row of `t` that has a value.
+#[allow(clippy::type_complexity)]
+fn long_run_values(
     t: &Table,
-    a: &PlotOptions,
     which: LongRunMap,
-    notes: &mut Vec<String>,
-) -> Result<(ChartData, String)> {
-    let (plane, nlabel) = plane_of(t, a, notes)?;
-    let status = t.strs("status")?;
-    let xv = t.f64s_required(&plane.x.column)?;
-    let (categories, heading, title, values): (_, _, _, Vec<Option<usize>>) = match which {
+) -> Result<(
+    Vec<Category>,
+    &'static str,
+    &'static str,
+    Vec<Option<usize>>,
+)> {
+    Ok(match which {
         LongRunMap::Regimes => {
             let cats = regime_categories();
             let regime = t.strs("regime")?;
@@ -136,7 +138,40 @@ pub(super) fn category_chart(
                 idx,
             )
         }
-    };
+    })
+}
+
+/// The zero contour of the file's own spectral abscissa on the plane's rows (x and y
+/// values of every row), or none when the file has no stability columns.
+fn own_boundary(
+    t: &Table,
+    rows: &[usize],
+    (xv, yv): (&[f64], &[f64]),
+) -> Result<Vec<[(f64, f64); 2]>> {
+    if !t.has("spectral_abscissa") {
+        return Ok(vec![]);
+    }
+    let sa = t.f64s("spectral_abscissa")?;
+    let pts: Vec<(f64, f64, Option<f64>)> = rows
+        .iter()
+        .map(|&i| (xv[i], yv[i], sa[i].filter(|v| v.is_finite())))
+        .collect();
+    Ok(zero_contour(
+        &GridMap::from_points(&pts).map_err(grid_err(t))?,
+    ))
+}
+
+/// The regime or severity map of a sweep file run with `until = "horizon"`.
+pub(super) fn category_chart(
+    t: &Table,
+    a: &PlotOptions,
+    which: LongRunMap,
+    notes: &mut Vec<String>,
+) -> Result<(ChartData, String)> {
+    let (plane, nlabel) = plane_of(t, a, notes)?;
+    let status = t.strs("status")?;
+    let xv = t.f64s_required(&plane.x.column)?;
+    let (categories, heading, title, values) = long_run_values(t, which)?;
     let base = categories.len() - 3;
     let category = |i: usize| match (status[i].as_deref(), values[i]) {
         (Some("invalid_params"), _) => base + INVALID,
@@ -171,17 +206,9 @@ pub(super) fn category_chart(
         .copied()
         .unwrap_or(0);
     let boundary = boundary_overlay(t, a, n, notes)?;
-    let contour = match (&boundary, t.has("spectral_abscissa")) {
-        (None, true) => {
-            let sa = t.f64s("spectral_abscissa")?;
-            let spts: Vec<(f64, f64, Option<f64>)> = plane
-                .rows
-                .iter()
-                .map(|&i| (xv[i], yv[i], sa[i].filter(|v| v.is_finite())))
-                .collect();
-            zero_contour(&GridMap::from_points(&spts).map_err(grid_err(t))?)
-        }
-        _ => vec![],
+    let contour = match boundary {
+        None => own_boundary(t, &plane.rows, (&xv, &yv))?,
+        Some(_) => vec![],
     };
     let title = titled(title, &t.parameter_set(), &nlabel);
     Ok((

@@ -80,8 +80,8 @@ pub fn phase_changes(t: &[f64], phase: &[Option<String>]) -> Vec<Marker> {
     out
 }
 
-/// The trajectory chart of a file, and its title.
-pub(super) fn trajectory_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, String)> {
+/// Refuses the options of a sweep's maps for a trajectory file, naming the option.
+fn refuse_map_options(t: &Table, a: &PlotOptions) -> Result<()> {
     for (option, given) in [
         (PlotOption::Boundary, a.boundary.is_some()),
         (PlotOption::Frontier, a.frontier.is_some()),
@@ -98,6 +98,12 @@ pub(super) fn trajectory_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData,
             });
         }
     }
+    Ok(())
+}
+
+/// The trajectory chart of a file, and its title.
+pub(super) fn trajectory_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, String)> {
+    refuse_map_options(t, a)?;
     let time = t.f64s_required("t")?;
     let v = t.f64s_required("v")?;
     let chip = t.f64s_required("chip")?;
@@ -120,17 +126,13 @@ pub(super) fn trajectory_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData,
         ),
         None => (phase_changes(&time, &phase), "phase changes (sampled)"),
     };
-    let interrupted: Vec<bool> = phase
-        .iter()
-        .map(|p| p.as_deref() == Some("interrupted"))
-        .collect();
-    let stuck: Vec<bool> = phase
-        .iter()
-        .map(|p| p.as_deref() == Some("stick"))
-        .collect();
+    let intervals = |name: &str| {
+        let inside: Vec<bool> = phase.iter().map(|p| p.as_deref() == Some(name)).collect();
+        phase_intervals(&time, &inside)
+    };
     let chart = TrajectoryChart {
-        interrupted: phase_intervals(&time, &interrupted),
-        stuck: phase_intervals(&time, &stuck),
+        interrupted: intervals("interrupted"),
+        stuck: intervals("stick"),
         panels: [
             ("bit speed Omega0 + w (rad/s)".into(), bit),
             (
@@ -247,6 +249,14 @@ where
             top = Some(plot_rows(chart.plotting_area(), &side).0);
         }
     }
+    let legend = trajectory_legend(c, shade, stick_shade);
+    draw_legend(&side, 8, top.unwrap_or(30) + 8, &legend)?;
+    Ok(())
+}
+
+/// The legend of a trajectory chart: the phase shades, each event kind with its count,
+/// where the events come from, and the number of samples.
+fn trajectory_legend(c: &TrajectoryChart, shade: RGBColor, stick_shade: RGBColor) -> Vec<Legend> {
     let mut kinds: BTreeMap<&str, usize> = BTreeMap::new();
     for e in &c.events {
         *kinds.entry(e.kind.as_str()).or_insert(0) += 1;
@@ -260,8 +270,7 @@ where
     }
     legend.push(Legend::Note(c.events_from.into()));
     legend.push(Legend::Note(format!("{} samples", c.t.len())));
-    draw_legend(&side, 8, top.unwrap_or(30) + 8, &legend)?;
-    Ok(())
+    legend
 }
 
 #[cfg(test)]

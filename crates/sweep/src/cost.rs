@@ -8,8 +8,9 @@
 //! - an exact-method stability point costs [`EXACT_US`], independent of N;
 //! - a simulation costs [`SIM_US_PER_SECOND`] per simulated second at N = 16 with
 //!   dop853 (the mean over the bounce-vs-stick map, where many runs end at their first
-//!   event), scaled by `(N + 4) / 20` (the state dimension) and by
-//!   [`DOPRI5_FACTOR`] for dopri5;
+//!   event), or [`SIM_US_PER_SECOND_HORIZON`] for runs that go on through stick-slip
+//!   (`until = "horizon"`, the mean over the regime map), scaled by `(N + 4) / 20` (the
+//!   state dimension) and by [`DOPRI5_FACTOR`] for dopri5;
 //! - a frontier simulates its grid, then bisects one bracket per W0 line down to its
 //!   tolerance;
 //! - a lobe diagram costs [`LOBES_US_PER_OMEGA0`] per Omega0 value.
@@ -20,6 +21,7 @@
 
 use crate::plan::{Analyses, FrontierPlan, LobesPlan, SimulationPlan, SweepPlan};
 use drillsweep_model::integrate::Method;
+use drillsweep_model::simulate::Until;
 use drillsweep_model::stability::{StabilityMethod, StabilityOptions};
 
 /// Measured Galerkin stability points (N, microseconds on one core).
@@ -28,6 +30,9 @@ pub const GALERKIN_US: [(f64, f64); 4] = [(4.0, 20.8), (16.0, 98.9), (32.0, 311.
 pub const EXACT_US: f64 = 7.0;
 /// A simulation at N = 16 with dop853, per simulated second (us on one core).
 pub const SIM_US_PER_SECOND: f64 = 82.0;
+/// A run to the horizon at N = 16 with dop853, per simulated second (us on one core):
+/// `sweeps/regimes.toml`, 10^4 runs of 120 s in 108 s on 2 cores.
+pub const SIM_US_PER_SECOND_HORIZON: f64 = 180.0;
 /// How much slower dopri5 is than dop853 (-).
 pub const DOPRI5_FACTOR: f64 = 2.2;
 /// A lobe diagram, per Omega0 value (us on one core).
@@ -64,7 +69,11 @@ pub fn simulation_seconds(s: &SimulationPlan, n: usize) -> f64 {
         Method::Dop853 => 1.0,
         Method::Dopri5 => DOPRI5_FACTOR,
     };
-    SIM_US_PER_SECOND * 1e-6 * s.options.horizon * (n as f64 + 4.0) / 20.0 * method
+    let per_second = match s.options.until {
+        Until::FirstStick => SIM_US_PER_SECOND,
+        Until::Horizon => SIM_US_PER_SECOND_HORIZON,
+    };
+    per_second * 1e-6 * s.options.horizon * (n as f64 + 4.0) / 20.0 * method
 }
 
 /// The estimated cost of a plan.
@@ -165,7 +174,12 @@ mod tests {
         assert_eq!(c.units, 12);
         let want = 6.0 * (98.9 + 311.8) * 1e-6;
         assert!((c.core_seconds - want).abs() < 1e-12, "{c:?}");
+        // Runs that go on through stick-slip (the default) and first-event runs.
         let c = sweep(&spec("[simulation]\nhorizon = 10.0\n").sweep().unwrap());
+        let want = 6.0 * 180e-6 * 10.0 * (20.0 + 36.0) / 20.0;
+        assert!((c.core_seconds - want).abs() < 1e-12, "{c:?}");
+        let first = "[simulation]\nhorizon = 10.0\nuntil = \"first_stick\"\n";
+        let c = sweep(&spec(first).sweep().unwrap());
         let want = 6.0 * 82e-6 * 10.0 * (20.0 + 36.0) / 20.0;
         assert!((c.core_seconds - want).abs() < 1e-12, "{c:?}");
         let f = spec("[simulation]\nhorizon = 10.0\n[frontier]\ntolerance = 1250.0\n")

@@ -267,3 +267,42 @@ fn json_outputs_carry_the_parquet_names_beside_their_own() {
         v["events"].as_array().unwrap().len()
     );
 }
+
+#[test]
+fn where_a_run_stops_and_its_window_are_checked_in_flags_and_specs() {
+    let d = scratch("until_window");
+    let sim = ["simulate", "--w0", "30000", "--omega0", "4"];
+    let flags: &[(&[&str], &[&str])] = &[
+        (
+            &["--until", "forever"],
+            &["--until", "forever", "first_stick"],
+        ),
+        (&["--window", "0"], &["--window", "\"0\"", "(0, 1]"]),
+        (&["--window", "1.5"], &["--window", "\"1.5\"", "(0, 1]"]),
+    ];
+    for (extra, needles) in flags {
+        let mut args = sim.to_vec();
+        args.extend_from_slice(extra);
+        refused(&run_in(&d, &args), needles);
+    }
+    let spec = |line: &str| {
+        format!("name = \"u\"\n[axes]\nw0 = [3e4]\nomega0 = [4.0]\n[simulation]\nhorizon = 1.0\n{line}\n[output]\npath = \"u.parquet\"\n")
+    };
+    let o = with_spec(&d, "u.toml", &spec("until = \"never\""), &["run", "u.toml"]);
+    refused(
+        &o,
+        &[
+            "u.toml",
+            "line 7",
+            "simulation.until",
+            "\"never\"",
+            "horizon",
+        ],
+    );
+    let o = with_spec(&d, "w.toml", &spec("window = -1"), &["run", "w.toml"]);
+    refused(
+        &o,
+        &["w.toml", "line 7", "simulation.window", "-1", "(0, 1]"],
+    );
+    assert!(!d.join("u.parquet").exists());
+}

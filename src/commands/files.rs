@@ -104,14 +104,22 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
     let progress = Progress::new(!a.quiet);
     let exec = Executor::new(a.threads, &progress)?;
     let s = lobes::run(&plan, &exec, &mut ParquetSink::new(&output))?;
+    let [sub, sup, degenerate] = s.boundary_criticality;
+    let failed = match s.criticality_failed {
+        0 => String::new(),
+        k => {
+            format!("; criticality not converged at {k} Hopf points (N too small for their lobes)")
+        }
+    };
     write_out(
         out,
         &format!(
-            "{}: {} Hopf points on {} lobes ({} on the stability boundary) and {} double Hopf points, Omega0 {}-{} rad/s, in {:.2} s\n",
+            "{}: {} Hopf points on {} lobes ({} on the stability boundary: {sub} subcritical, {sup} supercritical, {degenerate} degenerate at N = {}) and {} double Hopf points, Omega0 {}-{} rad/s, in {:.2} s{failed}\n",
             output.display(),
             s.hopf,
             s.lobes,
             s.on_boundary,
+            plan.lobes.modes,
             s.double_hopf,
             s.omega0_range.0,
             s.omega0_range.1,

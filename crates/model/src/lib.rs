@@ -13,6 +13,8 @@
 //! - [`stability`]: Galerkin eigenvalues, their verification and the stability verdict;
 //! - [`criticality`]: the first Lyapunov coefficient at a Hopf point of the Galerkin ODE,
 //!   the verdict (super-, subcritical, degenerate) and the amplitude law of the cycle;
+//! - [`orbit`]: periodic orbits by shooting, their Floquet multipliers, and the branch
+//!   of cycles continued from a Hopf point with its special points;
 //! - [`integrate`] and [`events`]: adaptive Dormand-Prince 8(5,3) and 5(4) integrators
 //!   with dense output and events found exactly on it ([`bernstein`]: the certified root
 //!   isolation).
@@ -28,6 +30,7 @@ pub mod integrate;
 pub mod lobes;
 pub mod locate;
 pub mod modeshape;
+pub mod orbit;
 pub mod params;
 pub mod simulate;
 pub mod stability;

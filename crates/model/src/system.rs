@@ -302,6 +302,67 @@ impl Model {
         }
     }
 
+    /// The transport term of the state's surface at unit bit speed, `-T b` (m per
+    /// blade sector; N values into `out`): the input of [`Model::tangent`] that depends
+    /// on `u` only, computed once for many directions.
+    pub fn transport_rate(&self, u: &[f64], out: &mut [f64]) {
+        let n = self.galerkin.modes();
+        self.galerkin
+            .transport_into(1.0, &u[B..n + 4], &mut out[..n]);
+    }
+
+    /// The Jacobian applied to a direction: `out = (df_phase/du)(u) dir`, the tangent
+    /// map of the variational equation (units of `dir` per second), with `rate` the
+    /// [`Model::transport_rate`] of `u`. It follows the structure of [`Model::rhs`]
+    /// (transport product, arrowhead solve), so it costs about one right-hand side, not
+    /// the `(N + 4)^2` of the dense [`Model::jacobian`]. Allocation-free.
+    pub fn tangent(&self, phase: Phase, u: &[f64], rate: &[f64], dir: &[f64], out: &mut [f64]) {
+        let p = &self.params;
+        let d = &self.derived;
+        let g = &*self.galerkin;
+        let n = g.modes();
+        let (x, w, a1) = (u[X], u[W], u[A1]);
+        let &[ex, ev, eth, ew, ea1, ref eb @ ..] = &dir[..n + 4] else {
+            unreachable!("the state has N + 4 >= 5 entries")
+        };
+        let stuck = phase == Phase::Stick;
+        let (omega, domega) = if stuck {
+            (0.0, 0.0)
+        } else {
+            (d.blades_per_rad * (p.omega0 + w), d.blades_per_rad * ew)
+        };
+        let cutting = phase != Phase::Interrupted;
+        let (kc, kq) = if cutting {
+            (d.k_cut, d.k_torque)
+        } else {
+            (0.0, 0.0)
+        };
+        let echip = ea1 + ex;
+        let (mech, dq) = out[..n + 4].split_at_mut(4);
+        mech[X] = ev;
+        mech[V] = (-d.c_a * ev - p.ka * ex - kc * echip) * d.inv_mass;
+        mech[THETA] = ew;
+        mech[W] = if stuck {
+            0.0
+        } else {
+            (-d.c_t * ew - p.kt * eth - kq * echip) * d.inv_inertia
+        };
+        // d(-omega T b) = -omega T db - domega T b: the transport is linear in omega.
+        g.transport_into(omega, eb, dq);
+        for (r, t) in dq.iter_mut().zip(&rate[..n]) {
+            *r += domega * t;
+        }
+        if cutting {
+            let cq = -omega * echip - domega * (a1 + x);
+            for ((r, &pj), &qj) in dq.iter_mut().zip(&g.load_a0).zip(&g.load_one) {
+                *r += ev * pj + cq * qj;
+            }
+            g.arrow_cut.solve_in_place(dq);
+        } else {
+            g.arrow_int.solve_in_place(dq);
+        }
+    }
+
     /// The analytic Jacobian `df_phase/du` at `u`, written through `set(row, col, value)`
     /// for every entry (zeros included), so that it can fill any dense matrix type.
     pub fn jacobian(&self, phase: Phase, u: &[f64], mut set: impl FnMut(usize, usize, f64)) {
@@ -562,6 +623,39 @@ mod tests {
                         ((fd - an) * scale[j]).abs() <= 1e-7 * row_scale + 1e-300,
                         "J[{}][{}]: analytic {} vs FD {}", i, j, an, fd
                     );
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn tangent_is_the_jacobian_times_the_direction(
+            p in params_strategy(),
+            n in 1usize..12,
+            seed in 0u64..1000,
+        ) {
+            let m = Model::with_modes(p, n).unwrap();
+            let dim = m.dim();
+            let mut r = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            let mut next = || {
+                r = r.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            let u: Vec<f64> = (0..dim).map(|_| next()).collect();
+            let dir: Vec<f64> = (0..dim).map(|_| next()).collect();
+            for phase in [Phase::Cutting, Phase::Interrupted, Phase::Stick] {
+                let mut jac = vec![0.0; dim * dim];
+                m.jacobian(phase, &u, |i, j, v| jac[i * dim + j] = v);
+                let mut rate = vec![0.0; n];
+                m.transport_rate(&u, &mut rate);
+                let mut out = vec![0.0; dim];
+                m.tangent(phase, &u, &rate, &dir, &mut out);
+                for i in 0..dim {
+                    let want: f64 = (0..dim).map(|j| jac[i * dim + j] * dir[j]).sum();
+                    let size: f64 = (0..dim).map(|j| (jac[i * dim + j] * dir[j]).abs()).sum();
+                    prop_assert!((out[i] - want).abs() <= 1e-12 * size.max(1e-300),
+                        "{phase:?} row {i}: {} vs {want}", out[i]);
                 }
             }
         }

@@ -15,9 +15,13 @@ use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
 use drillsweep_model::boundary::{BoundaryPoint, Direction, PointKind};
 use drillsweep_model::charmat::{CharMatrix, C64};
 use drillsweep_model::count::{count_right_of, CountStats};
+use drillsweep_model::criticality::{
+    hopf_criticality, Criticality, CriticalityOptions, CriticalityStatus, HopfCriticality,
+};
 use drillsweep_model::lobes::{
     crossings, hopf_facts, LobeCrossing, LobeModel, LobeSample, LobeWindow,
 };
+use drillsweep_model::Galerkin;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -34,6 +38,12 @@ pub struct LobesSummary {
     pub on_boundary: usize,
     /// Double Hopf points.
     pub double_hopf: usize,
+    /// Hopf points on the boundary whose criticality converged, by verdict:
+    /// subcritical, supercritical, degenerate.
+    pub boundary_criticality: [usize; 3],
+    /// Hopf points whose criticality did not converge (a status other than
+    /// `converged`, or refused parameters).
+    pub criticality_failed: usize,
     /// Evaluations of `det Delta` by the exact counts.
     pub evaluations: u64,
     /// Wall time (s).
@@ -47,6 +57,30 @@ fn omega0_range(plan: &LobesPlan) -> (f64, f64) {
         om.iter().copied().fold(f64::INFINITY, f64::min),
         om.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     )
+}
+
+/// One row of a lobes file: the point, and at a Hopf point its criticality for the
+/// Galerkin ODE of the plan's N (`None` at a double Hopf point, or when the point's
+/// parameters are refused).
+pub type LobeRow = (BoundaryPoint, Option<HopfCriticality>);
+
+/// Criticality of the Hopf point `p` for the Galerkin ODE of `galerkin` (module
+/// [`drillsweep_model::criticality`]); `None` if its parameters are refused.
+fn criticality_of(
+    model: &LobeModel,
+    galerkin: &Arc<Galerkin>,
+    p: &BoundaryPoint,
+) -> Option<HopfCriticality> {
+    let base = model.params(p.omega0, p.w0);
+    hopf_criticality(
+        &base,
+        galerkin,
+        p.omega0,
+        p.w0,
+        p.omega,
+        &CriticalityOptions::default(),
+    )
+    .ok()
 }
 
 /// The Hopf point of lobe `id` at sample `s`: kind, direction and `on_boundary`.
@@ -98,9 +132,9 @@ fn double_hopf_point(model: &LobeModel, tolerance: f64, c: &LobeCrossing) -> (Bo
     (p, st.evaluations)
 }
 
-/// The diagram of `plan`: its points in Omega0 order (then W0, then omega), and the
+/// The diagram of `plan`: its rows in Omega0 order (then W0, then omega), and the
 /// evaluations of `det Delta` the counts took.
-pub fn diagram(plan: &LobesPlan, exec: &Executor) -> (Vec<BoundaryPoint>, u64) {
+pub fn diagram(plan: &LobesPlan, exec: &Executor) -> (Vec<LobeRow>, u64) {
     let l = &plan.lobes;
     let (lo, hi) = omega0_range(plan);
     let win = LobeWindow {
@@ -122,17 +156,20 @@ pub fn diagram(plan: &LobesPlan, exec: &Executor) -> (Vec<BoundaryPoint>, u64) {
     exec.observer()
         .begin("points", (samples.len() + cross.len()) as u64);
     let scratch = exec.scratch::<()>();
+    let galerkin = Arc::new(Galerkin::new(l.modes));
     let mut out = exec.map(&scratch, 0..samples.len() as u64, |_, i| {
         let (id, s) = samples[i as usize];
-        hopf_point(&model, l.tolerance, id, s)
+        let (p, evaluations) = hopf_point(&model, l.tolerance, id, s);
+        ((p, criticality_of(&model, &galerkin, &p)), evaluations)
     });
     out.extend(exec.map(&scratch, 0..cross.len() as u64, |_, i| {
-        double_hopf_point(&model, l.tolerance, &cross[i as usize])
+        let (p, evaluations) = double_hopf_point(&model, l.tolerance, &cross[i as usize]);
+        ((p, None), evaluations)
     }));
     exec.observer().end();
     let evaluations = out.iter().map(|p| p.1).sum();
-    let mut points: Vec<BoundaryPoint> = out.into_iter().map(|p| p.0).collect();
-    points.sort_by(|a, b| {
+    let mut points: Vec<LobeRow> = out.into_iter().map(|p| p.0).collect();
+    points.sort_by(|(a, _), (b, _)| {
         a.omega0
             .total_cmp(&b.omega0)
             .then(a.w0.total_cmp(&b.w0))
@@ -142,7 +179,11 @@ pub fn diagram(plan: &LobesPlan, exec: &Executor) -> (Vec<BoundaryPoint>, u64) {
 }
 
 /// The schema of a lobes file: `omega0`, `w0`, `omega`, `omega2`, `kind`, `direction`,
-/// `residual`, `iterations`, `modes`, `lobe`, `lobe2`, `piece`, `on_boundary`.
+/// `residual`, `iterations`, `modes`, `lobe`, `lobe2`, `piece`, `on_boundary`, and the
+/// criticality of each Hopf point for the Galerkin ODE of `modes` (null at double Hopf
+/// points; the numbers null unless `criticality_status` is `converged`):
+/// `criticality_status`, `w0_galerkin` (N), `l1` (`s^-1 [z]^-2`), `l1_w` (s^2),
+/// `criticality`, `k_w` (rad^2 s^-2 N^-1).
 pub fn schema(meta: &Metadata) -> SchemaRef {
     let f = |n: &str, t: DataType, null: bool| Field::new(n, t, null);
     Arc::new(Schema::new_with_metadata(
@@ -160,17 +201,36 @@ pub fn schema(meta: &Metadata) -> SchemaRef {
             f("lobe2", DataType::UInt32, true),
             f("piece", DataType::UInt32, true),
             f("on_boundary", DataType::Boolean, true),
+            f("criticality_status", DataType::Utf8, true),
+            f("w0_galerkin", DataType::Float64, true),
+            f("l1", DataType::Float64, true),
+            f("l1_w", DataType::Float64, true),
+            f("criticality", DataType::Utf8, true),
+            f("k_w", DataType::Float64, true),
         ],
         meta.to_map(),
     ))
 }
 
-/// The Arrow batch of boundary points (`modes` for its column) in `schema`.
+/// The Arrow batch of lobe rows (`modes` for its column) in `schema`.
 pub fn batch(
-    points: &[BoundaryPoint],
+    rows: &[LobeRow],
     modes: usize,
     schema: SchemaRef,
 ) -> std::result::Result<RecordBatch, ArrowError> {
+    let points: Vec<BoundaryPoint> = rows.iter().map(|r| r.0).collect();
+    let points = &points[..];
+    let crit: Vec<Option<&HopfCriticality>> = rows.iter().map(|r| r.1.as_ref()).collect();
+    fn converged<'a>(c: &Option<&'a HopfCriticality>) -> Option<&'a HopfCriticality> {
+        c.filter(|c| c.status == CriticalityStatus::Converged)
+    }
+    let crit_f64s = |g: fn(&HopfCriticality) -> f64| -> ArrayRef {
+        Arc::new(
+            crit.iter()
+                .map(|c| converged(c).map(g))
+                .collect::<Float64Array>(),
+        )
+    };
     let f64s = |g: fn(&BoundaryPoint) -> f64| -> ArrayRef {
         Arc::new(Float64Array::from_iter_values(points.iter().map(g)))
     };
@@ -208,6 +268,20 @@ pub fn batch(
                 .map(|p| p.on_boundary)
                 .collect::<BooleanArray>(),
         ),
+        Arc::new(
+            crit.iter()
+                .map(|c| c.map(|c| c.status.as_str()))
+                .collect::<StringArray>(),
+        ),
+        crit_f64s(|c| c.w0),
+        crit_f64s(|c| c.l1),
+        crit_f64s(|c| c.l1_w),
+        Arc::new(
+            crit.iter()
+                .map(|c| converged(c).and_then(|c| c.criticality).map(|v| v.as_str()))
+                .collect::<StringArray>(),
+        ),
+        crit_f64s(|c| c.k_w),
     ];
     RecordBatch::try_new(schema, cols)
 }
@@ -229,11 +303,30 @@ pub fn run(plan: &LobesPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<Lob
     let meta = metadata(plan);
     let schema = schema(&meta);
     sink.open(&schema, &meta)?;
-    let (pts, evaluations) = diagram(plan, exec);
+    let (rows, evaluations) = diagram(plan, exec);
     let b =
-        batch(&pts, plan.lobes.modes, schema).map_err(|e| Error::arrow(&plan.study.output, e))?;
+        batch(&rows, plan.lobes.modes, schema).map_err(|e| Error::arrow(&plan.study.output, e))?;
     sink.write(0, &b, false)?;
     sink.finish()?;
+    let mut boundary_criticality = [0; 3];
+    let mut criticality_failed = 0;
+    for (p, c) in &rows {
+        if p.kind == PointKind::DoubleHopf {
+            continue;
+        }
+        match c.as_ref().and_then(|c| c.criticality) {
+            None => criticality_failed += 1,
+            Some(v) if p.on_boundary == Some(true) => {
+                boundary_criticality[match v {
+                    Criticality::Subcritical => 0,
+                    Criticality::Supercritical => 1,
+                    Criticality::Degenerate => 2,
+                }] += 1
+            }
+            Some(_) => {}
+        }
+    }
+    let pts: Vec<BoundaryPoint> = rows.iter().map(|r| r.0).collect();
     let double_hopf = pts
         .iter()
         .filter(|p| p.kind == PointKind::DoubleHopf)
@@ -250,6 +343,8 @@ pub fn run(plan: &LobesPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<Lob
             .filter(|p| p.kind != PointKind::DoubleHopf && p.on_boundary == Some(true))
             .count(),
         double_hopf,
+        boundary_criticality,
+        criticality_failed,
         evaluations,
         seconds: t.elapsed().as_secs_f64(),
     })

@@ -1,0 +1,485 @@
+//! The branch of cycles born at a Hopf point, continued in W0 by pseudo-arclength.
+//!
+//! # Unknowns and equations
+//! The unknowns are `z = (u0 / sigma_u, T / sigma_T, W0 / sigma_p)`, scaled by the
+//! *orbit scales*: for each state component its amplitude in the Hopf eigenvector `q`
+//! when the bit-speed amplitude is `Omega0` (`sigma_i = Omega0 |q_i| / |q_w|`, floored
+//! at its tolerance scale in `simulate`, below which a component is integration
+//! noise), `2 pi / omega` for `T` and
+//! `W0* / 100` for W0 (`omega` the Hopf frequency). So one unit of arclength is about
+//! the way from the Hopf point to stick touch, or 1 % of W0. The equations are
+//! `(u(T; u0, W0) - u0) / sigma_u = 0`, the phase condition `(z_u - z_u^k) . g_k = 0`
+//! (`g_k` the unit field at the previous orbit, scaled: the section through it
+//! orthogonal to the flow) and the arclength condition `(z - z_pred) . t_k = 0`.
+//!
+//! # Corrector
+//! A chord iteration: the Jacobian is the one of the previous orbit (its monodromy
+//! matrix, `f(u(T))` and `du(T)/dW0` from the variational equations), bordered by the
+//! tangent and factored once per step; each iteration costs one plain flow. A
+//! variational flow is run once per accepted orbit: it gives the multipliers, the new
+//! tangent and the next step's Jacobian.
+//!
+//! # Special points
+//! Along the branch the test functions are watched from orbit to orbit: the W0
+//! component of the tangent (fold), `|mu| - 1` of the largest real negative and complex
+//! multipliers (period doubling, torus), `min_chip` (grazing) and `min_speed` (stick
+//! touch). A sign change is located by the Illinois method on the arclength from the
+//! previous orbit, each evaluation one corrector solve, and written as its own row.
+//! The smooth branch ends at the first grazing or stick touch: past it the orbit of the
+//! cutting field is no longer one of the drill string.
+
+use super::floquet::Multipliers;
+use super::shoot::{flow, variational, Linearised, DERIVATIVE_SCALE};
+use super::{Orbit, OrbitStats};
+use crate::criticality::{
+    hopf_normal_form, CriticalityError, CriticalityOptions, CriticalityStatus, HopfCriticality,
+    HopfNormalForm,
+};
+use crate::integrate::Options;
+use crate::params::Params;
+use crate::simulate::state_scales;
+use crate::system::{Model, Phase, W};
+use crate::Galerkin;
+use faer::linalg::solvers::Solve;
+use faer::{Col, Mat};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+/// Settings of a branch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BranchOptions {
+    /// The W0 window the branch may visit (N): it ends when it leaves it.
+    pub w0_range: (f64, f64),
+    /// First arclength step (-, orbit-scaled units; see the module docs).
+    pub step: f64,
+    /// Smallest step: a corrector that fails below it ends the branch (-).
+    pub min_step: f64,
+    /// Largest step (-).
+    pub max_step: f64,
+    /// Orbits at most, the Hopf row and located special points included (>= 2).
+    pub max_points: usize,
+    /// Relative tolerance of every flow (the absolute one is `rtol` times the state
+    /// scales of `simulate`).
+    pub rtol: f64,
+    /// The corrector stops when the residual (see [`Orbit::residual`]) is below this.
+    pub newton_tol: f64,
+    /// Corrector iterations per step at most.
+    pub newton_max_iter: u32,
+    /// Bit-speed amplitude of the first orbit, a fraction of Omega0 (-).
+    pub start_amplitude: f64,
+    /// Samples per period for the amplitudes and minima (>= 64).
+    pub samples: usize,
+    /// The criticality analysis at the start.
+    pub criticality: CriticalityOptions,
+}
+
+impl Default for BranchOptions {
+    fn default() -> Self {
+        BranchOptions {
+            w0_range: (1.0, 1e9),
+            step: 0.01,
+            min_step: 1e-7,
+            max_step: 0.05,
+            max_points: 500,
+            rtol: 1e-11,
+            newton_tol: 1e-11,
+            newton_max_iter: 12,
+            start_amplitude: 0.01,
+            samples: 2048,
+            criticality: CriticalityOptions::default(),
+        }
+    }
+}
+
+/// Bad settings or a bad starting point.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OrbitError {
+    /// A setting breaks its rule.
+    #[error("orbit setting `{field}` = {value} {rule}")]
+    Setting {
+        /// The setting.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The rule.
+        rule: &'static str,
+    },
+    /// The criticality analysis refused its input.
+    #[error(transparent)]
+    Criticality(#[from] CriticalityError),
+}
+
+impl BranchOptions {
+    /// Checks every setting against its rule.
+    pub fn validate(&self) -> Result<(), OrbitError> {
+        let bad = |field, value, rule| Err(OrbitError::Setting { field, value, rule });
+        let (lo, hi) = self.w0_range;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi) {
+            return bad("w0", lo, "must be a range with 0 < from < to (N)");
+        }
+        for (field, v) in [
+            ("step", self.step),
+            ("min_step", self.min_step),
+            ("max_step", self.max_step),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(field, v, "must be finite and > 0");
+            }
+        }
+        if !(self.min_step <= self.step && self.step <= self.max_step) {
+            return bad("step", self.step, "must lie in [min_step, max_step]");
+        }
+        if self.max_points < 2 {
+            return bad("max_points", self.max_points as f64, "must be >= 2");
+        }
+        if !(self.rtol >= 1e-14 && self.rtol <= 1e-6) {
+            return bad("rtol", self.rtol, "must be in [1e-14, 1e-6]");
+        }
+        if !(self.newton_tol > 0.0 && self.newton_tol < 1e-3) {
+            return bad("newton_tol", self.newton_tol, "must be in (0, 1e-3)");
+        }
+        if self.newton_max_iter < 1 {
+            return bad("newton_max_iter", 0.0, "must be >= 1");
+        }
+        if !(self.start_amplitude > 0.0 && self.start_amplitude < 0.5) {
+            return bad(
+                "start_amplitude",
+                self.start_amplitude,
+                "must be in (0, 0.5)",
+            );
+        }
+        if self.samples < 64 {
+            return bad("samples", self.samples as f64, "must be >= 64");
+        }
+        self.criticality.validate().map_err(OrbitError::from)
+    }
+}
+
+/// Why a branch ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BranchEnd {
+    /// `max_points` rows were written.
+    MaxPoints,
+    /// The branch left the W0 window.
+    LeftRange,
+    /// The orbit grazed (its last row): bit-bounce comes first on this branch.
+    Grazing,
+    /// The orbit touched stick (its last row): stick-slip comes first on this branch.
+    StickTouch,
+    /// The corrector failed at the smallest step.
+    StepTooSmall,
+    /// The criticality analysis at the Hopf point failed (its status is in
+    /// [`Branch::criticality`]), or it has no amplitude law to start from.
+    NoStart,
+    /// An integration failed (step too small, non-finite state, step limit).
+    IntegrationFailed,
+    /// The bordered Jacobian or the multipliers could not be computed.
+    LinearAlgebraFailed,
+}
+
+impl BranchEnd {
+    /// The label in tables and files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BranchEnd::MaxPoints => "max_points",
+            BranchEnd::LeftRange => "left_range",
+            BranchEnd::Grazing => "grazing",
+            BranchEnd::StickTouch => "stick_touch",
+            BranchEnd::StepTooSmall => "step_too_small",
+            BranchEnd::NoStart => "no_start",
+            BranchEnd::IntegrationFailed => "integration_failed",
+            BranchEnd::LinearAlgebraFailed => "linear_algebra_failed",
+        }
+    }
+}
+
+/// A branch: the criticality at its Hopf point, its rows in arclength order (the Hopf
+/// row first), why it ended, and its work.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Branch {
+    /// The analysis at the Hopf point (the amplitude law the branch starts on).
+    pub criticality: HopfCriticality,
+    /// The rows.
+    pub rows: Vec<Orbit>,
+    /// Why it ended.
+    pub end: BranchEnd,
+    /// Work done.
+    pub stats: OrbitStats,
+}
+
+/// A failure inside the continuation: it ends the branch with this reason.
+pub(super) type Fail = BranchEnd;
+
+/// The fixed data of one continuation.
+pub(super) struct Problem<'a> {
+    pub(super) base: Params,
+    pub(super) galerkin: &'a Arc<Galerkin>,
+    pub(super) opts: &'a BranchOptions,
+    pub(super) flow_opts: Options,
+    /// Orbit scales: the state's, then T, then W0.
+    pub(super) sigma: Vec<f64>,
+    pub(super) d: usize,
+}
+
+/// The phase section through the previous orbit.
+pub(super) struct Section {
+    pub(super) z_ref: Vec<f64>,
+    pub(super) g: Vec<f64>,
+}
+
+/// An accepted orbit with what the next step needs.
+pub(super) struct Point {
+    pub(super) z: Vec<f64>,
+    /// `[dG/dz]` without the phase row: `(d) x (d + 2)`, from the variational flow.
+    pub(super) jac: Mat<f64>,
+    pub(super) mult: Multipliers,
+    pub(super) tangent: Vec<f64>,
+    pub(super) row: Orbit,
+    pub(super) iterations: u32,
+}
+
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+pub(super) fn normalise(v: &mut [f64]) {
+    let n = dot(v, v).sqrt();
+    v.iter_mut().for_each(|x| *x /= n);
+}
+
+impl Problem<'_> {
+    pub(super) fn model(&self, w0: f64) -> Result<Model, Fail> {
+        Model::new(Params { w0, ..self.base }, self.galerkin.clone())
+            .map_err(|_| BranchEnd::LeftRange)
+    }
+
+    pub(super) fn scale(&self, u: &[f64], period: f64, w0: f64) -> Vec<f64> {
+        let d = self.d;
+        let mut z: Vec<f64> = (0..d).map(|i| u[i] / self.sigma[i]).collect();
+        z.push(period / self.sigma[d]);
+        z.push(w0 / self.sigma[d + 1]);
+        z
+    }
+
+    pub(super) fn unscale(&self, z: &[f64]) -> (Vec<f64>, f64, f64) {
+        let d = self.d;
+        let u = (0..d).map(|i| z[i] * self.sigma[i]).collect();
+        (u, z[d] * self.sigma[d], z[d + 1] * self.sigma[d + 1])
+    }
+
+    /// The section through the orbit at `z`: its start and the scaled unit field there.
+    pub(super) fn section(&self, z: &[f64]) -> Result<Section, Fail> {
+        let (u, _, w0) = self.unscale(z);
+        let m = self.model(w0)?;
+        let mut f = vec![0.0; self.d];
+        m.rhs(Phase::Cutting, &u, &mut f);
+        let mut g: Vec<f64> = (0..self.d).map(|i| f[i] / self.sigma[i]).collect();
+        normalise(&mut g);
+        Ok(Section {
+            z_ref: z[..self.d].to_vec(),
+            g,
+        })
+    }
+
+    /// `G(z)`: the scaled periodicity defect (d values) and its max norm.
+    pub(super) fn defect(
+        &self,
+        z: &[f64],
+        stats: &mut OrbitStats,
+    ) -> Result<(Vec<f64>, f64), Fail> {
+        let (u0, period, w0) = self.unscale(z);
+        if !(period > 0.0) {
+            return Err(BranchEnd::StepTooSmall);
+        }
+        let m = self.model(w0)?;
+        let mut u = u0.clone();
+        flow(&m, &mut u, period, &self.flow_opts, None, stats)
+            .map_err(|_| BranchEnd::IntegrationFailed)?;
+        let g: Vec<f64> = (0..self.d)
+            .map(|i| (u[i] - u0[i]) / self.sigma[i])
+            .collect();
+        let r = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        Ok((g, r))
+    }
+
+    /// The variational flow at `z`: `dG/dz` (d x (d + 2)) and the flow's results.
+    pub(super) fn linearise(
+        &self,
+        z: &[f64],
+        stats: &mut OrbitStats,
+    ) -> Result<(Mat<f64>, Linearised), Fail> {
+        let d = self.d;
+        let (u0, period, w0) = self.unscale(z);
+        let m = self.model(w0)?;
+        let dp = 1e-4 * self.sigma[d + 1];
+        let (plus, minus) = (self.model(w0 + dp)?, self.model(w0 - dp)?);
+        let lin = variational(
+            &m,
+            (&plus, &minus, dp),
+            &u0,
+            period,
+            &self.flow_opts,
+            DERIVATIVE_SCALE,
+            stats,
+        )
+        .map_err(|_| BranchEnd::IntegrationFailed)?;
+        let s = &self.sigma;
+        let jac = Mat::from_fn(d, d + 2, |i, j| {
+            if j < d {
+                let mij = lin.monodromy[j * d + i] - if i == j { 1.0 } else { 0.0 };
+                mij * s[j] / s[i]
+            } else if j == d {
+                lin.field[i] * s[d] / s[i]
+            } else {
+                lin.psi[i] * s[d + 1] / s[i]
+            }
+        });
+        Ok((jac, lin))
+    }
+
+    /// The bordered matrix `[dG/dz; phase row; border]`, square of size d + 2.
+    pub(super) fn bordered(&self, jac: &Mat<f64>, sec: &Section, border: &[f64]) -> Mat<f64> {
+        let d = self.d;
+        Mat::from_fn(d + 2, d + 2, |i, j| {
+            if i < d {
+                jac[(i, j)]
+            } else if i == d {
+                if j < d {
+                    sec.g[j]
+                } else {
+                    0.0
+                }
+            } else {
+                border[j]
+            }
+        })
+    }
+
+    /// Chord iteration from `z_pred` on the hyperplane `(z - z_pred) . t = 0` with the
+    /// matrix of `jac`; returns the orbit, its residual and the iterations.
+    pub(super) fn correct(
+        &self,
+        z_pred: &[f64],
+        t: &[f64],
+        jac: &Mat<f64>,
+        sec: &Section,
+        stats: &mut OrbitStats,
+    ) -> Result<(Vec<f64>, f64, u32), Fail> {
+        let d = self.d;
+        let lu = self.bordered(jac, sec, t).partial_piv_lu();
+        let mut z = z_pred.to_vec();
+        let mut last_step = f64::INFINITY;
+        for it in 1..=self.opts.newton_max_iter {
+            stats.newton_iterations += 1;
+            let (g, r) = self.defect(&z, stats)?;
+            if r <= self.opts.newton_tol && last_step <= 1e-7 {
+                return Ok((z, r, it));
+            }
+            let diff: Vec<f64> = z.iter().zip(z_pred).map(|(a, b)| a - b).collect();
+            let phase = dot(&z[..d], &sec.g) - dot(&sec.z_ref, &sec.g);
+            let rhs = Col::from_fn(d + 2, |i| {
+                if i < d {
+                    g[i]
+                } else if i == d {
+                    phase
+                } else {
+                    dot(&diff, t)
+                }
+            });
+            let dz = lu.solve(rhs);
+            if !(0..d + 2).all(|i| dz[i].is_finite()) {
+                return Err(BranchEnd::LinearAlgebraFailed);
+            }
+            let step = (0..d + 2).fold(0.0f64, |a, i| a.max(dz[i].abs()));
+            // A growing chord step means the iteration diverges: refuse the step early.
+            if step > 4.0 * last_step && it > 2 {
+                return Err(BranchEnd::StepTooSmall);
+            }
+            last_step = step;
+            for i in 0..d + 2 {
+                z[i] -= dz[i];
+            }
+        }
+        Err(BranchEnd::StepTooSmall)
+    }
+}
+
+impl<'a> Problem<'a> {
+    /// The problem at the Hopf point of `nf` (Hopf frequency `omega`, rad/s).
+    fn new(
+        base: Params,
+        galerkin: &'a Arc<Galerkin>,
+        opts: &'a BranchOptions,
+        nf: &HopfNormalForm,
+        omega: f64,
+    ) -> Self {
+        let m = &nf.model;
+        let d = m.dim();
+        let q = &nf.lyapunov.pair.q;
+        let mut floor = vec![0.0; d];
+        state_scales(m, &mut floor);
+        let (om0, qw) = (base.omega0, q[W].norm());
+        let mut sigma: Vec<f64> = (0..d)
+            .map(|i| (om0 * q[i].norm() / qw).max(floor[i]))
+            .collect();
+        sigma.push(2.0 * PI / omega);
+        sigma.push(0.01 * m.params.w0);
+        let flow_opts = Options {
+            rtol: opts.rtol,
+            atol: opts.rtol,
+            ..Options::default()
+        };
+        Problem {
+            base,
+            galerkin,
+            opts,
+            flow_opts,
+            sigma,
+            d,
+        }
+    }
+}
+
+/// The branch of cycles born at the Hopf point `(W0*, omega*) = (w0_exact,
+/// omega_exact)` of `det Delta` at `omega0` (from [`crate::boundary`] or
+/// [`crate::lobes`]), for the Galerkin ODE of `galerkin`'s N, continued in W0 (module
+/// docs). Bad settings are an error; every numerical failure ends the branch with its
+/// reason in [`Branch::end`], keeping the rows found.
+pub fn continue_from_hopf(
+    base: &Params,
+    galerkin: &Arc<Galerkin>,
+    omega0: f64,
+    w0_exact: f64,
+    omega_exact: f64,
+    opts: &BranchOptions,
+) -> Result<Branch, OrbitError> {
+    opts.validate()?;
+    let (crit, nf) = hopf_normal_form(
+        base,
+        galerkin,
+        omega0,
+        w0_exact,
+        omega_exact,
+        &opts.criticality,
+    )?;
+    let mut branch = Branch {
+        criticality: crit,
+        rows: Vec::new(),
+        end: BranchEnd::NoStart,
+        stats: OrbitStats::default(),
+    };
+    let Some(nf) = nf else {
+        return Ok(branch);
+    };
+    if crit.status != CriticalityStatus::Converged || !(crit.k_w.is_finite() && crit.k_w != 0.0) {
+        return Ok(branch);
+    }
+    let problem = Problem::new(Params { omega0, ..*base }, galerkin, opts, &nf, crit.omega);
+    branch.end = match problem.walk(&crit, &nf, &mut branch.rows, &mut branch.stats) {
+        Ok(end) | Err(end) => end,
+    };
+    Ok(branch)
+}

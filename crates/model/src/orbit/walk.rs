@@ -1,0 +1,408 @@
+//! The walk along a branch (see [`super::branch`]): the Hopf row, the first orbit on
+//! the amplitude law, predictor-corrector steps, and the special points located between
+//! two orbits.
+
+use super::branch::{dot, normalise, Fail, Point, Problem, Section};
+use super::floquet::{eigenvalues, Multipliers};
+use super::shoot::flow;
+use super::{BranchEnd, Orbit, OrbitStats, Special};
+use crate::criticality::{HopfCriticality, HopfNormalForm};
+use crate::system::{Model, W, X};
+use faer::linalg::solvers::Solve;
+use faer::Col;
+use std::f64::consts::PI;
+
+/// Half of max - min and the min of a periodic sequence, each extremum refined by the
+/// parabola through it and its two neighbours.
+fn extremes(y: &[f64]) -> (f64, f64) {
+    let n = y.len();
+    let refine = |k: usize| {
+        let (a, b, c) = (y[(k + n - 1) % n], y[k], y[(k + 1) % n]);
+        let curv = a - 2.0 * b + c;
+        if curv == 0.0 {
+            b
+        } else {
+            b - (c - a) * (c - a) / (8.0 * curv)
+        }
+    };
+    let arg = |better: fn(f64, f64) -> bool| {
+        (0..n).fold(0, |k, j| if better(y[j], y[k]) { j } else { k })
+    };
+    let (hi, lo) = (refine(arg(|a, b| a > b)), refine(arg(|a, b| a < b)));
+    (0.5 * (hi - lo), lo)
+}
+
+/// A test function along the branch: its sign changes at a special point.
+type Test<'a> = &'a dyn Fn(&Point) -> f64;
+
+/// Which side of zero (for sign changes of test functions).
+fn side(x: f64) -> bool {
+    x > 0.0
+}
+
+impl Problem<'_> {
+    /// The row of the orbit at `z`: its amplitudes and minima from `samples` points of
+    /// one period, with the multipliers.
+    fn row(
+        &self,
+        z: &[f64],
+        residual: f64,
+        mult: &Multipliers,
+        special: Special,
+        stats: &mut OrbitStats,
+    ) -> Result<Orbit, Fail> {
+        let (u0, period, w0) = self.unscale(z);
+        let m = self.model(w0)?;
+        let n = self.opts.samples;
+        let (mut x, mut w, mut chip) = (
+            Vec::with_capacity(n + 1),
+            Vec::with_capacity(n + 1),
+            Vec::with_capacity(n + 1),
+        );
+        let mut obs = |_: f64, u: &[f64]| {
+            x.push(u[X]);
+            w.push(u[W]);
+            chip.push(Model::contact(u));
+        };
+        let mut u = u0.clone();
+        flow(
+            &m,
+            &mut u,
+            period,
+            &self.flow_opts,
+            Some((n, &mut obs)),
+            stats,
+        )
+        .map_err(|_| BranchEnd::IntegrationFailed)?;
+        // The sample at t = T repeats the one at 0.
+        for v in [&mut x, &mut w, &mut chip] {
+            v.truncate(n);
+        }
+        let (amp_x, _) = extremes(&x);
+        let (amp_w, min_w) = extremes(&w);
+        let (_, min_chip) = extremes(&chip);
+        let omega0 = self.base.omega0;
+        Ok(Orbit {
+            omega0,
+            w0,
+            period,
+            amp_x,
+            amp_w,
+            min_chip: min_chip / m.derived.c0,
+            min_speed: (omega0 + min_w) / omega0,
+            floquet_max: mult.max_modulus(),
+            stable: mult.n_unstable() == 0,
+            n_unstable: mult.n_unstable(),
+            special,
+            phases: "cutting".into(),
+            residual,
+            trivial_error: if special == Special::Fold {
+                mult.fold_trivial_error()
+            } else {
+                mult.trivial_error()
+            },
+            start: u0,
+        })
+    }
+
+    /// The orbit `z` (corrected on `sec`, with `border` the previous tangent) made a
+    /// point: its variational flow, multipliers, tangent and row.
+    fn accept(
+        &self,
+        z: Vec<f64>,
+        (residual, iterations): (f64, u32),
+        sec: &Section,
+        border: &[f64],
+        special: Special,
+        stats: &mut OrbitStats,
+    ) -> Result<Point, Fail> {
+        let d = self.d;
+        let (jac, lin) = self.linearise(&z, stats)?;
+        let mult = Multipliers::of(&lin.monodromy, d).ok_or(BranchEnd::LinearAlgebraFailed)?;
+        let e = Col::from_fn(d + 2, |i| if i == d + 1 { 1.0 } else { 0.0 });
+        let t = self.bordered(&jac, sec, border).partial_piv_lu().solve(e);
+        let mut tangent: Vec<f64> = (0..d + 2).map(|i| t[i]).collect();
+        if !tangent.iter().all(|x| x.is_finite()) {
+            return Err(BranchEnd::LinearAlgebraFailed);
+        }
+        normalise(&mut tangent);
+        let row = self.row(&z, residual, &mult, special, stats)?;
+        Ok(Point {
+            z,
+            jac,
+            mult,
+            tangent,
+            row,
+            iterations,
+        })
+    }
+
+    /// The corrected orbit at arclength `s` from `k` along its tangent.
+    fn step_to(
+        &self,
+        k: &Point,
+        s: f64,
+        sec: &Section,
+        special: Special,
+        stats: &mut OrbitStats,
+    ) -> Result<Point, Fail> {
+        let z_pred: Vec<f64> = k.z.iter().zip(&k.tangent).map(|(z, t)| z + s * t).collect();
+        let (z, r, it) = self.correct(&z_pred, &k.tangent, &k.jac, sec, stats)?;
+        self.accept(z, (r, it), sec, &k.tangent, special, stats)
+    }
+
+    /// The point between `k` (arclength 0, test `f_lo`) and arclength `s_hi` (test
+    /// `f_hi`, of the other sign) where `test` vanishes: the Illinois method.
+    #[allow(clippy::too_many_arguments)]
+    fn locate(
+        &self,
+        k: &Point,
+        (s_hi, f_lo, f_hi): (f64, f64, f64),
+        sec: &Section,
+        test: &dyn Fn(&Point) -> f64,
+        tol: f64,
+        special: Special,
+        stats: &mut OrbitStats,
+    ) -> Result<Point, Fail> {
+        let (mut a, mut fa, mut b, mut fb) = (0.0, f_lo, s_hi, f_hi);
+        let mut last = 0i8;
+        let mut best: Option<Point> = None;
+        for _ in 0..60 {
+            let s = (a * fb - b * fa) / (fb - fa);
+            stats.locate_solves += 1;
+            let p = self.step_to(k, s, sec, special, stats)?;
+            let f = test(&p);
+            let done = f.abs() <= tol || (b - a) <= 1e-12 * s_hi;
+            best = Some(p);
+            if done {
+                break;
+            }
+            if side(f) == side(fa) {
+                (a, fa) = (s, f);
+                if last == -1 {
+                    fb *= 0.5;
+                }
+                last = -1;
+            } else {
+                (b, fb) = (s, f);
+                if last == 1 {
+                    fa *= 0.5;
+                }
+                last = 1;
+            }
+        }
+        best.ok_or(BranchEnd::LinearAlgebraFailed)
+    }
+
+    /// The Hopf row of `crit` (amplitude 0; multipliers `exp(lambda T)` of the other
+    /// eigenvalues).
+    fn hopf_row(&self, crit: &HopfCriticality, nf: &HopfNormalForm) -> Result<Orbit, Fail> {
+        let period = 2.0 * PI / crit.omega;
+        let mut eig = eigenvalues(&nf.jacobian).ok_or(BranchEnd::LinearAlgebraFailed)?;
+        for _ in 0..2 {
+            let k = (0..eig.len())
+                .min_by(|&a, &b| {
+                    let da = (eig[a].re.abs() + (eig[a].im.abs() - crit.omega).abs()).abs();
+                    let db = (eig[b].re.abs() + (eig[b].im.abs() - crit.omega).abs()).abs();
+                    da.total_cmp(&db)
+                })
+                .ok_or(BranchEnd::LinearAlgebraFailed)?;
+            eig.remove(k);
+        }
+        let n_unstable = eig.iter().filter(|l| l.re > 0.0).count() as u32;
+        let floquet_max = eig
+            .iter()
+            .map(|l| (l.re * period).exp())
+            .fold(0.0, f64::max);
+        Ok(Orbit {
+            omega0: self.base.omega0,
+            w0: crit.w0,
+            period,
+            amp_x: 0.0,
+            amp_w: 0.0,
+            min_chip: 1.0,
+            min_speed: 1.0,
+            floquet_max,
+            stable: n_unstable == 0,
+            n_unstable,
+            special: Special::Hopf,
+            phases: "cutting".into(),
+            residual: crit.re_lambda.abs() / crit.omega,
+            trivial_error: 0.0,
+            start: nf.model.steady_state(),
+        })
+    }
+
+    /// The first orbit: on the amplitude law `A_w^2 = k_w (W0 - W0*)` at the start
+    /// amplitude, corrected at fixed W0 from the linear prediction
+    /// `u_ss + 2 r Re q` (`r = A_w / (2 |q_w|)`).
+    fn first(
+        &self,
+        crit: &HopfCriticality,
+        nf: &HopfNormalForm,
+        stats: &mut OrbitStats,
+    ) -> Result<Point, Fail> {
+        let d = self.d;
+        let a_w = self.opts.start_amplitude * self.base.omega0;
+        let w1 = crit.w0 + a_w * a_w / crit.k_w;
+        let (lo, hi) = self.opts.w0_range;
+        if !(lo..=hi).contains(&w1) {
+            return Err(BranchEnd::LeftRange);
+        }
+        let q = &nf.lyapunov.pair.q;
+        let r = a_w / (2.0 * q[W].norm());
+        let mut u = self.model(w1)?.steady_state();
+        for (ui, qi) in u.iter_mut().zip(q) {
+            *ui += 2.0 * r * qi.re;
+        }
+        let z_guess = self.scale(&u, 2.0 * PI / crit.omega, w1);
+        let sec = self.section(&z_guess)?;
+        let mut fix_w0 = vec![0.0; d + 2];
+        fix_w0[d + 1] = 1.0;
+        let (jac, _) = self.linearise(&z_guess, stats)?;
+        let (z, res, it) = self.correct(&z_guess, &fix_w0, &jac, &sec, stats)?;
+        // Orient the branch away from the Hopf point.
+        let z_hopf = self.scale(&nf.model.steady_state(), 2.0 * PI / crit.omega, crit.w0);
+        let mut away: Vec<f64> = z.iter().zip(&z_hopf).map(|(a, b)| a - b).collect();
+        normalise(&mut away);
+        self.accept(z, (res, it), &sec, &away, Special::None, stats)
+    }
+
+    /// Walks the branch from the Hopf point of `crit`, pushing its rows; returns why it
+    /// ended (`Err` for a failure, `Ok` for a regular end).
+    pub(super) fn walk(
+        &self,
+        crit: &HopfCriticality,
+        nf: &HopfNormalForm,
+        rows: &mut Vec<Orbit>,
+        stats: &mut OrbitStats,
+    ) -> Result<BranchEnd, Fail> {
+        let d = self.d;
+        let o = self.opts;
+        rows.push(self.hopf_row(crit, nf)?);
+        let mut k = self.first(crit, nf, stats)?;
+        let mut ds = o.step;
+        loop {
+            if rows.len() >= o.max_points {
+                return Ok(BranchEnd::MaxPoints);
+            }
+            if let Some(end) = self.touch(&k) {
+                rows.push(k.row);
+                return Ok(end);
+            }
+            let sec = self.section(&k.z)?;
+            let new = match self.step_to(&k, ds, &sec, Special::None, stats) {
+                Ok(p) => p,
+                Err(BranchEnd::LeftRange) if ds <= o.min_step => return Ok(BranchEnd::LeftRange),
+                Err(e) => {
+                    stats.refused_steps += 1;
+                    ds *= 0.5;
+                    if ds < o.min_step {
+                        return Err(if e == BranchEnd::LeftRange {
+                            e
+                        } else {
+                            BranchEnd::StepTooSmall
+                        });
+                    }
+                    continue;
+                }
+            };
+            let (lo, hi) = o.w0_range;
+            if !(lo..=hi).contains(&new.row.w0) {
+                rows.push(k.row);
+                return Ok(BranchEnd::LeftRange);
+            }
+            let mut between = Vec::new();
+            if let Some(p) = self.touch_between(&k, &new, ds, &sec, stats)? {
+                rows.push(k.row);
+                let end = self.touch(&p).unwrap_or(BranchEnd::StepTooSmall);
+                rows.push(p.row);
+                return Ok(end);
+            }
+            let tests: [(Special, Test<'_>, f64); 3] = [
+                (Special::Fold, &|p: &Point| p.tangent[d + 1], 1e-9),
+                (
+                    Special::PeriodDoubling,
+                    &|p: &Point| p.mult.period_doubling_test(),
+                    1e-9,
+                ),
+                (Special::Torus, &|p: &Point| p.mult.torus_test(), 1e-9),
+            ];
+            for (special, test, tol) in tests {
+                let (f0, f1) = (test(&k), test(&new));
+                if side(f0) != side(f1) && self.crossing_is_real(special, &k, &new) {
+                    let p = self.locate(&k, (ds, f0, f1), &sec, test, tol, special, stats)?;
+                    between.push((dot(&p.z, &k.tangent), p.row));
+                }
+            }
+            between.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let iterations = new.iterations;
+            rows.push(std::mem::replace(&mut k, new).row);
+            rows.extend(between.into_iter().map(|(_, r)| r));
+            ds = match iterations {
+                0..=3 => (ds * 1.5).min(o.max_step),
+                4..=6 => ds,
+                _ => (ds * 0.6).max(o.min_step),
+            };
+        }
+    }
+
+    /// Whether the multipliers of `a` and `b` differ in the class that `special` is
+    /// about (so that a sign change of its test is a crossing, not two multipliers
+    /// meeting on the real axis).
+    fn crossing_is_real(&self, special: Special, a: &Point, b: &Point) -> bool {
+        let (ca, cb) = (a.mult.unstable_classes(), b.mult.unstable_classes());
+        match special {
+            Special::Fold => true,
+            Special::PeriodDoubling => ca.1 != cb.1,
+            Special::Torus => ca.2 != cb.2,
+            _ => false,
+        }
+    }
+
+    /// The end a located touch point stands for.
+    fn touch(&self, p: &Point) -> Option<BranchEnd> {
+        let tol = 1e-9;
+        if p.row.special == Special::Grazing
+            || p.row.min_chip.abs() <= tol && p.row.min_chip <= p.row.min_speed
+        {
+            Some(BranchEnd::Grazing)
+        } else if p.row.special == Special::StickTouch || p.row.min_speed.abs() <= tol {
+            Some(BranchEnd::StickTouch)
+        } else {
+            None
+        }
+    }
+
+    /// If the step from `k` to `new` (arclength `ds`) crosses grazing or stick touch,
+    /// the first of them, located.
+    fn touch_between(
+        &self,
+        k: &Point,
+        new: &Point,
+        ds: f64,
+        sec: &Section,
+        stats: &mut OrbitStats,
+    ) -> Result<Option<Point>, Fail> {
+        let frac = |a: f64, b: f64| {
+            if b <= 0.0 && a > 0.0 {
+                a / (a - b)
+            } else {
+                f64::INFINITY
+            }
+        };
+        let fc = frac(k.row.min_chip, new.row.min_chip);
+        let fs = frac(k.row.min_speed, new.row.min_speed);
+        if fc.is_infinite() && fs.is_infinite() {
+            return Ok(None);
+        }
+        let (special, test): (Special, &dyn Fn(&Point) -> f64) = if fc <= fs {
+            (Special::Grazing, &|p: &Point| p.row.min_chip)
+        } else {
+            (Special::StickTouch, &|p: &Point| p.row.min_speed)
+        };
+        let (f0, f1) = (test(k), test(new));
+        self.locate(k, (ds, f0, f1), sec, test, 1e-10, special, stats)
+            .map(Some)
+    }
+}

@@ -48,6 +48,10 @@ pub enum Command {
     Lobes(SpecArgs),
     /// The bounce-first / stick-first frontier of a sweep spec, refined by bisection.
     Frontier(SpecArgs),
+    /// The branches of periodic orbits of a spec's `[orbits]` table, continued in W0
+    /// from each Hopf point: amplitudes, Floquet multipliers, folds, grazing and stick
+    /// touch, and the bistable range.
+    Orbits(SpecArgs),
     /// Merge a directory of shard files (part-K-of-N.parquet) into the file a
     /// single-process run writes.
     Merge(MergeArgs),
@@ -111,7 +115,8 @@ pub struct CompareArgs {
     pub json: bool,
 }
 
-/// A command that reads one spec and writes one Parquet file (`lobes`, `frontier`).
+/// A command that reads one spec and writes one Parquet file (`lobes`, `frontier`,
+/// `orbits`).
 #[derive(Debug, Clone, Args)]
 pub struct SpecArgs {
     /// The spec (TOML).

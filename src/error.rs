@@ -81,6 +81,7 @@ fn sweep_is_bad_input(e: &drillsweep_sweep::Error) -> bool {
     use drillsweep_sweep::Error as E;
     match e {
         E::Param(_)
+        | E::Orbit(_)
         | E::Setting(_)
         | E::Spec { .. }
         | E::Checkpoints { .. }

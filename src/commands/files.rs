@@ -1,5 +1,5 @@
 //! The commands of a spec or a directory: `drillsweep run`, `lobes`, `frontier`,
-//! `merge` and `slurm`. Each runs the library on the progress bar's observer, writes
+//! `orbits`, `merge` and `slurm`. Each runs the library on the progress bar's observer, writes
 //! through a Parquet sink and says in one paragraph what it wrote.
 
 use super::{claim, load, load_with, write_out};
@@ -10,7 +10,7 @@ use drillsweep_sweep::exec::Executor;
 use drillsweep_sweep::shard::{shard_output, Shard};
 use drillsweep_sweep::sink::ParquetSink;
 use drillsweep_sweep::spec::Spec;
-use drillsweep_sweep::{frontier, lobes, settings, sweep, Error as SweepError};
+use drillsweep_sweep::{frontier, lobes, orbits, settings, sweep, Error as SweepError};
 use std::io::Write;
 
 /// `drillsweep run`: a whole sweep (or one shard of it) to one Parquet file.
@@ -126,6 +126,39 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
             s.seconds
         ),
     )
+}
+
+/// `drillsweep orbits`: the branches of periodic orbits to Parquet, with what came
+/// first on each branch and the bistable ranges.
+pub fn orbits(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
+    let (plan, output, _lock) = claim_spec(a, Spec::orbits, |p| &p.study)?;
+    let progress = Progress::new(!a.quiet);
+    let exec = Executor::new(a.threads, &progress)?;
+    let s = orbits::run(&plan, &exec, &mut ParquetSink::new(&output))?;
+    let mut msg = format!(
+        "{}: {} orbits on {} branches at N = {} in {:.2} s\n",
+        output.display(),
+        s.rows,
+        s.branches,
+        plan.orbits.modes,
+        s.seconds
+    );
+    for (omega0, w0, touch) in &s.first_touch {
+        let what = match touch {
+            Some(t) => format!("{} first", t.as_str().replace('_', " ")),
+            None => "neither grazing nor stick touch reached (see the `end` column)".into(),
+        };
+        msg.push_str(&format!(
+            "  Omega0 {omega0} rad/s, Hopf W0* {w0:.1} N: {what}\n"
+        ));
+    }
+    for b in &s.bistable {
+        msg.push_str(&format!(
+            "  bistable at Omega0 {} rad/s: W0 {:.1} - {:.1} N (fold - Hopf)\n",
+            b.omega0, b.fold_w0, b.hopf_w0
+        ));
+    }
+    write_out(out, &msg)
 }
 
 /// `drillsweep frontier`: the first-event frontier to Parquet.

@@ -26,6 +26,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Run(a) => files::run_sweep(&a, out),
         Command::Lobes(a) => files::lobes(&a, out),
         Command::Frontier(a) => files::frontier(&a, out),
+        Command::Orbits(a) => files::orbits(&a, out),
         Command::Merge(a) => files::merge(&a, out),
         Command::Slurm(a) => files::slurm(&a, out),
         Command::Plot(a) => plot::plot(&a, out),

@@ -317,6 +317,49 @@ impl Model {
     /// (transport product, arrowhead solve), so it costs about one right-hand side, not
     /// the `(N + 4)^2` of the dense [`Model::jacobian`]. Allocation-free.
     pub fn tangent(&self, phase: Phase, u: &[f64], rate: &[f64], dir: &[f64], out: &mut [f64]) {
+        self.tangents(phase, u, rate, dir, out);
+    }
+
+    /// [`Model::tangent`] for several directions at once: `dirs` and `out` hold them one
+    /// after the other (`N + 4` values each). On x86-64 with AVX2 it runs a copy
+    /// compiled for AVX2 without FMA, bit-identical to the baseline one (as
+    /// [`Model::rhs`]).
+    pub fn tangents(&self, phase: Phase, u: &[f64], rate: &[f64], dirs: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::integrate::Wide::now().get() {
+            // SAFETY: the CPU supports AVX and AVX2 (checked by `Wide::now`).
+            return unsafe { self.tangents_avx2(phase, u, rate, dirs, out) };
+        }
+        self.tangents_impl(phase, u, rate, dirs, out)
+    }
+
+    /// [`Model::tangents`] compiled for AVX2 (no FMA).
+    ///
+    /// # Safety
+    /// The CPU must support AVX and AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2")]
+    unsafe fn tangents_avx2(
+        &self,
+        phase: Phase,
+        u: &[f64],
+        rate: &[f64],
+        dirs: &[f64],
+        out: &mut [f64],
+    ) {
+        self.tangents_impl(phase, u, rate, dirs, out)
+    }
+
+    #[inline(always)]
+    fn tangents_impl(&self, phase: Phase, u: &[f64], rate: &[f64], dirs: &[f64], out: &mut [f64]) {
+        let d = self.dim();
+        for (dir, o) in dirs.chunks_exact(d).zip(out.chunks_exact_mut(d)) {
+            self.tangent_one(phase, u, rate, dir, o);
+        }
+    }
+
+    #[inline(always)]
+    fn tangent_one(&self, phase: Phase, u: &[f64], rate: &[f64], dir: &[f64], out: &mut [f64]) {
         let p = &self.params;
         let d = &self.derived;
         let g = &*self.galerkin;

@@ -14,6 +14,10 @@ pub enum Error {
     /// A model parameter is invalid.
     #[error(transparent)]
     Param(#[from] ParamError),
+    /// A branch of orbits refused its start (a Hopf point whose parameters the
+    /// criticality analysis refuses).
+    #[error(transparent)]
+    Orbit(#[from] drillsweep_model::orbit::OrbitError),
     /// A setting's value breaks its rule.
     #[error(transparent)]
     Setting(#[from] InvalidSetting),
@@ -190,6 +194,7 @@ impl Error {
         matches!(
             self,
             Error::Param(_)
+                | Error::Orbit(_)
                 | Error::Setting(_)
                 | Error::Spec { .. }
                 | Error::Checkpoints { .. }

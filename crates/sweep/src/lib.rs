@@ -53,6 +53,7 @@ pub mod io;
 pub mod lobes;
 pub mod merge;
 pub mod observer;
+pub mod orbits;
 pub mod params;
 pub mod plan;
 pub mod point;

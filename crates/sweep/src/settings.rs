@@ -115,6 +115,26 @@ pub enum Setting {
     CompareRtol,
     /// The absolute tolerance of `drillsweep compare` (`compare --atol`).
     CompareAtol,
+    /// An item of `[orbits] omega0` (rad/s).
+    OrbitsOmega0,
+    /// `[orbits] parameter`: the parameter continued.
+    OrbitsParameter,
+    /// `[orbits] w0 = { from, to }` (N).
+    OrbitsW0,
+    /// `[orbits] modes`.
+    OrbitsModes,
+    /// `[orbits] hopf`: which Hopf points start a branch.
+    OrbitsHopf,
+    /// `[orbits] step` (-).
+    OrbitsStep,
+    /// `[orbits] min_step` (-).
+    OrbitsMinStep,
+    /// `[orbits] max_step` (-).
+    OrbitsMaxStep,
+    /// `[orbits] max_points`.
+    OrbitsMaxPoints,
+    /// `[orbits] start_amplitude` (-).
+    OrbitsStartAmplitude,
 }
 
 /// How a setting's value is written in a message.
@@ -161,6 +181,16 @@ impl Setting {
             FrontierTolerance => "frontier.tolerance",
             OutputPath => "output.path",
             RowGroup => "output.row_group",
+            OrbitsOmega0 => "orbits.omega0",
+            OrbitsParameter => "orbits.parameter",
+            OrbitsW0 => "orbits.w0",
+            OrbitsModes => "orbits.modes",
+            OrbitsHopf => "orbits.hopf",
+            OrbitsStep => "orbits.step",
+            OrbitsMinStep => "orbits.min_step",
+            OrbitsMaxStep => "orbits.max_step",
+            OrbitsMaxPoints => "orbits.max_points",
+            OrbitsStartAmplitude => "orbits.start_amplitude",
             SampleDt | Threads | Output | ShardDir | Shard | Resume | GridSize | CompareRtol
             | CompareAtol => return None,
         })
@@ -185,10 +215,12 @@ impl Setting {
     /// How its value is written in a message.
     pub fn value_kind(self) -> ValueKind {
         match self {
-            Setting::StabilityMethod | Setting::SimulationMethod | Setting::Until => {
-                ValueKind::Text
-            }
-            Setting::Modes | Setting::LobesOmega0 => ValueKind::Item,
+            Setting::StabilityMethod
+            | Setting::SimulationMethod
+            | Setting::Until
+            | Setting::OrbitsParameter
+            | Setting::OrbitsHopf => ValueKind::Text,
+            Setting::Modes | Setting::LobesOmega0 | Setting::OrbitsOmega0 => ValueKind::Item,
             Setting::Name | Setting::OutputPath | Setting::Perturbation | Setting::GridSize => {
                 ValueKind::Hidden
             }

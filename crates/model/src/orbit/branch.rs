@@ -81,11 +81,11 @@ impl Default for BranchOptions {
             w0_range: (1.0, 1e9),
             step: 0.01,
             min_step: 1e-7,
-            max_step: 0.05,
+            max_step: 0.1,
             max_points: 500,
-            rtol: 1e-11,
+            rtol: 1e-12,
             newton_tol: 1e-11,
-            newton_max_iter: 12,
+            newton_max_iter: 16,
             start_amplitude: 0.01,
             samples: 2048,
             criticality: CriticalityOptions::default(),
@@ -358,19 +358,23 @@ impl Problem<'_> {
         })
     }
 
-    /// Chord iteration from `z_pred` on the hyperplane `(z - z_pred) . t = 0` with the
-    /// matrix of `jac`; returns the orbit, its residual and the iterations.
+    /// Chord iteration from `start` on the hyperplane `(z - z_pred) . t = 0`, with the
+    /// matrix of `jac`; where it contracts by less than half per iteration (a strongly
+    /// unstable orbit, whose map bends fast, or a far predictor), the matrix is
+    /// refreshed at the current iterate (one variational flow, at most
+    /// [`MAX_REFRESH`] times). Returns the orbit, its residual and the iterations.
     pub(super) fn correct(
         &self,
-        z_pred: &[f64],
+        (z_pred, start): (&[f64], &[f64]),
         t: &[f64],
         jac: &Mat<f64>,
         sec: &Section,
         stats: &mut OrbitStats,
     ) -> Result<(Vec<f64>, f64, u32), Fail> {
         let d = self.d;
-        let lu = self.bordered(jac, sec, t).partial_piv_lu();
-        let mut z = z_pred.to_vec();
+        let mut lu = self.bordered(jac, sec, t).partial_piv_lu();
+        let mut refreshes = 0;
+        let mut z = start.to_vec();
         let mut last_step = f64::INFINITY;
         for it in 1..=self.opts.newton_max_iter {
             stats.newton_iterations += 1;
@@ -389,12 +393,20 @@ impl Problem<'_> {
                     dot(&diff, t)
                 }
             });
-            let dz = lu.solve(rhs);
+            let mut dz = lu.solve(&rhs);
+            let mut step = (0..d + 2).fold(0.0f64, |a, i| a.max(dz[i].abs()));
+            // Slow contraction far from the tolerance: a fresh matrix, then the step.
+            if step > 0.5 * last_step && r > 1e3 * self.opts.newton_tol && refreshes < MAX_REFRESH {
+                refreshes += 1;
+                let (fresh, _) = self.linearise(&z, stats)?;
+                lu = self.bordered(&fresh, sec, t).partial_piv_lu();
+                dz = lu.solve(&rhs);
+                step = (0..d + 2).fold(0.0f64, |a, i| a.max(dz[i].abs()));
+            }
             if !(0..d + 2).all(|i| dz[i].is_finite()) {
                 return Err(BranchEnd::LinearAlgebraFailed);
             }
-            let step = (0..d + 2).fold(0.0f64, |a, i| a.max(dz[i].abs()));
-            // A growing chord step means the iteration diverges: refuse the step early.
+            // A chord step that grows with a fresh matrix: the predictor is too far.
             if step > 4.0 * last_step && it > 2 {
                 return Err(BranchEnd::StepTooSmall);
             }
@@ -406,6 +418,9 @@ impl Problem<'_> {
         Err(BranchEnd::StepTooSmall)
     }
 }
+
+/// Jacobian refreshes per corrector solve at most.
+const MAX_REFRESH: u32 = 3;
 
 impl<'a> Problem<'a> {
     /// The problem at the Hopf point of `nf` (Hopf frequency `omega`, rad/s).

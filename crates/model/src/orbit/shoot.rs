@@ -4,8 +4,8 @@
 //!
 //! Both integrate [`Model::rhs`] of [`Phase::Cutting`] (the smooth field, with the chip
 //! unclipped) with the adaptive 8(5,3) pair. The variational equations
-//! `Phi' = J(u) Phi`, `psi' = J(u) psi + df/dp` use [`Model::tangent`], one transport
-//! product per column, and are integrated on the state's steps (see [`variational`]).
+//! `Phi' = J(u) Phi`, `psi' = J(u) psi + df/dW0` use [`Model::tangents`], one transport
+//! product per column (see [`variational`]).
 
 use super::OrbitStats;
 use crate::integrate::{Event, Integrator, Options, SolveRequest, System, Termination};
@@ -32,14 +32,11 @@ impl System for Flow<'_> {
 /// psi]`, of length `d (d + 2)` with `d = N + 4`.
 struct Variational<'a> {
     model: &'a Model,
-    /// The model at `p + dp` and `p - dp`, for `df/dp` by a central difference (exact to
-    /// rounding for `w0`, on which the field depends affinely).
-    plus: &'a Model,
-    minus: &'a Model,
-    /// `2 dp` (units of p).
-    two_dp: f64,
-    /// Scratch: the transport rate (N), and `f(p + dp)`, `f(p - dp)` (d each).
-    scratch: RefCell<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+    /// `df/dW0` (SI units per second per N): constant, since W0 enters the cutting
+    /// field only through `W0` and `V0`, both affinely and not multiplied by the state.
+    df_dp: Vec<f64>,
+    /// Scratch: the transport rate (N values).
+    rate: RefCell<Vec<f64>>,
 }
 
 impl System for Variational<'_> {
@@ -54,19 +51,26 @@ impl System for Variational<'_> {
         let (u, dirs) = y.split_at(d);
         let (du, ddirs) = dy.split_at_mut(d);
         m.rhs(Phase::Cutting, u, du);
-        let mut s = self.scratch.borrow_mut();
-        let (rate, fp, fm) = &mut *s;
-        m.transport_rate(u, rate);
-        for (dir, out) in dirs.chunks_exact(d).zip(ddirs.chunks_exact_mut(d)) {
-            m.tangent(Phase::Cutting, u, rate, dir, out);
-        }
-        self.plus.rhs(Phase::Cutting, u, fp);
-        self.minus.rhs(Phase::Cutting, u, fm);
-        let last = &mut ddirs[d * d..];
-        for ((o, a), b) in last.iter_mut().zip(fp.iter()).zip(fm.iter()) {
-            *o += (a - b) / self.two_dp;
+        let mut rate = self.rate.borrow_mut();
+        m.transport_rate(u, &mut rate);
+        m.tangents(Phase::Cutting, u, &rate, dirs, ddirs);
+        for (o, c) in ddirs[d * d..].iter_mut().zip(&self.df_dp) {
+            *o += c;
         }
     }
+}
+
+/// `df/dW0` of the cutting field at `u` by a central difference of `plus` and `minus`
+/// (the model at `W0 +- dp`): exact to rounding, the field being affine in W0.
+fn field_w0_derivative(plus: &Model, minus: &Model, dp: f64, u: &[f64]) -> Vec<f64> {
+    let d = u.len();
+    let (mut fp, mut fm) = (vec![0.0; d], vec![0.0; d]);
+    plus.rhs(Phase::Cutting, u, &mut fp);
+    minus.rhs(Phase::Cutting, u, &mut fm);
+    fp.iter()
+        .zip(&fm)
+        .map(|(a, b)| (a - b) / (2.0 * dp))
+        .collect()
 }
 
 /// Why a flow over one period failed.
@@ -163,9 +167,8 @@ pub(super) fn variational(
     // norm the multipliers came out as 1e8). Loosely is enough: the fast modes'
     // multipliers are tiny, and the ones near the unit circle agree with a fully
     // controlled `Phi` to 1e-13 at `deriv_scale = 1e6` (test
-    // `loose_derivative_control_keeps_the_multipliers`), in a fifth of the steps. The
-    // tolerances shrink by `sqrt(d + 2)` because the norm is an RMS over all
-    // `d (d + 2)` entries: the state's share stays at least as tight as in [`flow`].
+    // `loose_derivative_control_keeps_the_multipliers`), and the run then takes the
+    // plain flow's steps (a fully controlled `Phi` took 5 times as many).
     let mut scale = vec![0.0; sys_dim];
     state_scales(model, &mut scale[..d]);
     for j in 0..d {
@@ -176,21 +179,13 @@ pub(super) fn variational(
     for i in 0..d {
         scale[d + d * d + i] = deriv_scale * scale[i] / dp;
     }
-    let shrink = 1.0 / ((d + 2) as f64).sqrt();
-    let opts = &Options {
-        rtol: opts.rtol * shrink,
-        atol: opts.atol * shrink,
-        ..*opts
-    };
     let mut integ = Integrator::new(sys_dim, 0);
     integ.set_atol_scale(Some(&scale));
     let mut events: Vec<Event> = Vec::new();
     let mut sys = Variational {
         model,
-        plus,
-        minus,
-        two_dp: 2.0 * dp,
-        scratch: RefCell::new((vec![0.0; n], vec![0.0; d], vec![0.0; d])),
+        df_dp: field_w0_derivative(plus, minus, dp, u0),
+        rate: RefCell::new(vec![0.0; n]),
     };
     let out = integ.solve(
         &mut sys,
@@ -217,4 +212,35 @@ pub(super) fn variational(
         psi: y[d + d * d..].to_vec(),
         field,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Params;
+
+    /// The shortcut of [`Variational`]: `df/dW0` is the same at any state.
+    #[test]
+    fn field_derivative_in_w0_does_not_depend_on_the_state() {
+        let base = Params {
+            omega0: 12.0,
+            w0: 50e3,
+            ..Params::default()
+        };
+        let at = |w0| Model::with_modes(Params { w0, ..base }, 12).unwrap();
+        let (plus, minus) = (at(50e3 + 5.0), at(50e3 - 5.0));
+        let u0 = at(50e3).steady_state();
+        let mut u1 = u0.clone();
+        for (k, x) in u1.iter_mut().enumerate() {
+            *x += 1e-3 * (k as f64 + 1.0).sin();
+        }
+        let (a, b) = (
+            field_w0_derivative(&plus, &minus, 5.0, &u0),
+            field_w0_derivative(&plus, &minus, 5.0, &u1),
+        );
+        assert!(a.iter().any(|x| x.abs() > 0.0));
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(1e-9), "{x} vs {y}");
+        }
+    }
 }

@@ -63,7 +63,7 @@ fn every_orbit_is_periodic_with_its_trivial_multiplier_at_one() {
     let b = nw12();
     assert_eq!(b.end, BranchEnd::StickTouch, "{:?}", b.stats);
     assert_eq!(b.rows[0].special, Special::Hopf);
-    assert!(b.rows.len() > 100, "{} rows", b.rows.len());
+    assert!(b.rows.len() > 30, "{} rows", b.rows.len());
     for r in &b.rows {
         assert!(r.residual < 1e-10, "{r:?}");
         assert!(r.trivial_error < 1e-8, "{r:?}");

@@ -9,7 +9,7 @@ use super::{BranchEnd, Orbit, OrbitStats, Special};
 use crate::criticality::{HopfCriticality, HopfNormalForm};
 use crate::system::{Model, W, X};
 use faer::linalg::solvers::Solve;
-use faer::Col;
+use faer::{Col, Mat};
 use std::f64::consts::PI;
 
 /// Half of max - min and the min of a periodic sequence, each extremum refined by the
@@ -147,46 +147,60 @@ impl Problem<'_> {
         stats: &mut OrbitStats,
     ) -> Result<Point, Fail> {
         let z_pred: Vec<f64> = k.z.iter().zip(&k.tangent).map(|(z, t)| z + s * t).collect();
-        let (z, r, it) = self.correct(&z_pred, &k.tangent, &k.jac, sec, stats)?;
+        let (z, r, it) = self.correct((&z_pred, &z_pred), &k.tangent, &k.jac, sec, stats)?;
         self.accept(z, (r, it), sec, &k.tangent, special, stats)
     }
 
-    /// The point between `k` (arclength 0, test `f_lo`) and arclength `s_hi` (test
-    /// `f_hi`, of the other sign) where `test` vanishes: the Illinois method.
+    /// The point between `k` (arclength 0) and `far` (arclength `s_hi`, along `k`'s
+    /// tangent) where `test` (of opposite signs there) vanishes: the Illinois method.
+    /// Each trial is corrected on the hyperplane of its arclength from the
+    /// interpolation of the bracket's ends, with the Jacobian of the nearer end.
     #[allow(clippy::too_many_arguments)]
     fn locate(
         &self,
-        k: &Point,
-        (s_hi, f_lo, f_hi): (f64, f64, f64),
+        (k, far, s_hi): (&Point, &Point, f64),
         sec: &Section,
         test: &dyn Fn(&Point) -> f64,
         tol: f64,
         special: Special,
         stats: &mut OrbitStats,
     ) -> Result<Point, Fail> {
-        let (mut a, mut fa, mut b, mut fb) = (0.0, f_lo, s_hi, f_hi);
+        // A bracket end: arclength, test value, orbit, Jacobian.
+        type End = (f64, f64, Vec<f64>, Mat<f64>);
+        let mut lo: End = (0.0, test(k), k.z.clone(), k.jac.clone());
+        let mut hi: End = (s_hi, test(far), far.z.clone(), far.jac.clone());
         let mut last = 0i8;
         let mut best: Option<Point> = None;
         for _ in 0..60 {
-            let s = (a * fb - b * fa) / (fb - fa);
+            let s = (lo.0 * hi.1 - hi.0 * lo.1) / (hi.1 - lo.1);
+            let frac = (s - lo.0) / (hi.0 - lo.0);
+            let start: Vec<f64> =
+                lo.2.iter()
+                    .zip(&hi.2)
+                    .map(|(a, b)| a + frac * (b - a))
+                    .collect();
+            let z_pred: Vec<f64> = k.z.iter().zip(&k.tangent).map(|(z, t)| z + s * t).collect();
+            let jac = if frac < 0.5 { &lo.3 } else { &hi.3 };
             stats.locate_solves += 1;
-            let p = self.step_to(k, s, sec, special, stats)?;
+            let (z, r, it) = self.correct((&z_pred, &start), &k.tangent, jac, sec, stats)?;
+            let p = self.accept(z, (r, it), sec, &k.tangent, special, stats)?;
             let f = test(&p);
-            let done = f.abs() <= tol || (b - a) <= 1e-12 * s_hi;
+            let done = f.abs() <= tol || (hi.0 - lo.0) <= 1e-12 * s_hi;
+            let end = (s, f, p.z.clone(), p.jac.clone());
             best = Some(p);
             if done {
                 break;
             }
-            if side(f) == side(fa) {
-                (a, fa) = (s, f);
+            if side(f) == side(lo.1) {
+                lo = end;
                 if last == -1 {
-                    fb *= 0.5;
+                    hi.1 *= 0.5;
                 }
                 last = -1;
             } else {
-                (b, fb) = (s, f);
+                hi = end;
                 if last == 1 {
-                    fa *= 0.5;
+                    lo.1 *= 0.5;
                 }
                 last = 1;
             }
@@ -233,16 +247,15 @@ impl Problem<'_> {
         })
     }
 
-    /// The first orbit: on the amplitude law `A_w^2 = k_w (W0 - W0*)` at the start
-    /// amplitude, corrected at fixed W0 from the linear prediction
-    /// `u_ss + 2 r Re q` (`r = A_w / (2 |q_w|)`).
+    /// The first orbit: from the linear prediction `u_ss + 2 r Re q`
+    /// (`r = A_w / (2 |q_w|)`, `A_w` the start amplitude) at the W0 of the amplitude
+    /// law `A_w^2 = k_w (W0 - W0*)`, corrected at its amplitude.
     fn first(
         &self,
         crit: &HopfCriticality,
         nf: &HopfNormalForm,
         stats: &mut OrbitStats,
     ) -> Result<Point, Fail> {
-        let d = self.d;
         let a_w = self.opts.start_amplitude * self.base.omega0;
         let w1 = crit.w0 + a_w * a_w / crit.k_w;
         let (lo, hi) = self.opts.w0_range;
@@ -257,14 +270,14 @@ impl Problem<'_> {
         }
         let z_guess = self.scale(&u, 2.0 * PI / crit.omega, w1);
         let sec = self.section(&z_guess)?;
-        let mut fix_w0 = vec![0.0; d + 2];
-        fix_w0[d + 1] = 1.0;
-        let (jac, _) = self.linearise(&z_guess, stats)?;
-        let (z, res, it) = self.correct(&z_guess, &fix_w0, &jac, &sec, stats)?;
-        // Orient the branch away from the Hopf point.
+        // The correction keeps the distance from the Hopf point along the prediction
+        // (the amplitude), not W0: at fixed W0 the amplitude direction is nearly
+        // singular near the Hopf point (its multiplier tends to 1).
         let z_hopf = self.scale(&nf.model.steady_state(), 2.0 * PI / crit.omega, crit.w0);
-        let mut away: Vec<f64> = z.iter().zip(&z_hopf).map(|(a, b)| a - b).collect();
+        let mut away: Vec<f64> = z_guess.iter().zip(&z_hopf).map(|(a, b)| a - b).collect();
         normalise(&mut away);
+        let (jac, _) = self.linearise(&z_guess, stats)?;
+        let (z, res, it) = self.correct((&z_guess, &z_guess), &away, &jac, &sec, stats)?;
         self.accept(z, (res, it), &sec, &away, Special::None, stats)
     }
 
@@ -285,10 +298,6 @@ impl Problem<'_> {
         loop {
             if rows.len() >= o.max_points {
                 return Ok(BranchEnd::MaxPoints);
-            }
-            if let Some(end) = self.touch(&k) {
-                rows.push(k.row);
-                return Ok(end);
             }
             let sec = self.section(&k.z)?;
             let new = match self.step_to(&k, ds, &sec, Special::None, stats) {
@@ -312,13 +321,17 @@ impl Problem<'_> {
                 rows.push(k.row);
                 return Ok(BranchEnd::LeftRange);
             }
+            // A grazing or stick touch ends the branch there: the other special points
+            // are looked for up to it.
+            let (new, s_new, end) = match self.touch_between(&k, &new, ds, &sec, stats)? {
+                Some(p) => {
+                    let s = self.arclength(&k, &p);
+                    let end = self.touch(&p);
+                    (p, s, end)
+                }
+                None => (new, ds, None),
+            };
             let mut between = Vec::new();
-            if let Some(p) = self.touch_between(&k, &new, ds, &sec, stats)? {
-                rows.push(k.row);
-                let end = self.touch(&p).unwrap_or(BranchEnd::StepTooSmall);
-                rows.push(p.row);
-                return Ok(end);
-            }
             let tests: [(Special, Test<'_>, f64); 3] = [
                 (Special::Fold, &|p: &Point| p.tangent[d + 1], 1e-9),
                 (
@@ -331,17 +344,25 @@ impl Problem<'_> {
             for (special, test, tol) in tests {
                 let (f0, f1) = (test(&k), test(&new));
                 if side(f0) != side(f1) && self.crossing_is_real(special, &k, &new) {
-                    let p = self.locate(&k, (ds, f0, f1), &sec, test, tol, special, stats)?;
-                    between.push((dot(&p.z, &k.tangent), p.row));
+                    let p = self.locate((&k, &new, s_new), &sec, test, tol, special, stats)?;
+                    between.push((self.arclength(&k, &p), p.row));
                 }
             }
             between.sort_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some(end) = end {
+                rows.push(k.row);
+                rows.extend(between.into_iter().map(|(_, r)| r));
+                rows.push(new.row);
+                return Ok(end);
+            }
             let iterations = new.iterations;
             rows.push(std::mem::replace(&mut k, new).row);
             rows.extend(between.into_iter().map(|(_, r)| r));
+            // A chord iteration (one plain flow) costs a twentieth of the variational
+            // flow of an orbit: longer steps that need a few more iterations pay.
             ds = match iterations {
-                0..=3 => (ds * 1.5).min(o.max_step),
-                4..=6 => ds,
+                0..=6 => (ds * 1.5).min(o.max_step),
+                7..=9 => ds,
                 _ => (ds * 0.6).max(o.min_step),
             };
         }
@@ -358,6 +379,13 @@ impl Problem<'_> {
             Special::Torus => ca.2 != cb.2,
             _ => false,
         }
+    }
+
+    /// The arclength from `k` to `p` along `k`'s tangent (exact for a point corrected
+    /// on the hyperplane of that step).
+    fn arclength(&self, k: &Point, p: &Point) -> f64 {
+        let diff: Vec<f64> = p.z.iter().zip(&k.z).map(|(a, b)| a - b).collect();
+        dot(&diff, &k.tangent)
     }
 
     /// The end a located touch point stands for.
@@ -401,8 +429,7 @@ impl Problem<'_> {
         } else {
             (Special::StickTouch, &|p: &Point| p.row.min_speed)
         };
-        let (f0, f1) = (test(k), test(new));
-        self.locate(k, (ds, f0, f1), sec, test, 1e-10, special, stats)
+        self.locate((k, new, ds), sec, test, 1e-10, special, stats)
             .map(Some)
     }
 }

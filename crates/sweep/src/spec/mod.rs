@@ -12,6 +12,7 @@ mod tables;
 
 use crate::error::{Error, Result};
 use crate::grid::{Axis, Grid};
+use crate::orbits::{OrbitsPlan, OrbitsSettings};
 use crate::plan::{Analyses, FrontierPlan, LobesPlan, SimulationPlan, Study, SweepPlan};
 use crate::settings::{self, LobesSettings, Setting, DEFAULT_MODES};
 use axes::axis_def;
@@ -173,6 +174,8 @@ pub struct Spec {
     pub lobes: Option<LobesSettings>,
     /// `[frontier] tolerance` (N), if present.
     pub frontier: Option<f64>,
+    /// `[orbits]`, if present.
+    pub orbits: Option<OrbitsSettings>,
 }
 
 impl Spec {
@@ -237,7 +240,7 @@ impl Spec {
     /// let spec = "name = \"m\"\n[axes]\nw0 = [2e4, 3e4]\nomega0 = { from = 1.0, to = 40.0, steps = 5 }\n";
     /// // Without an analysis there is nothing to run, and the error says what to add.
     /// let e = Spec::parse(spec).unwrap_err();
-    /// assert!(e.to_string().contains("add a [stability], [simulation] or [lobes] table"));
+    /// assert!(e.to_string().contains("add a [stability], [simulation], [lobes] or [orbits] table"));
     /// let plan = Spec::parse(&format!("{spec}[stability]\n"))?.sweep()?;
     /// assert_eq!(plan.study.grid.len(), 10);
     /// assert!(plan.analyses.stability().is_some() && plan.analyses.simulation().is_none());
@@ -264,6 +267,17 @@ impl Spec {
         Ok(LobesPlan {
             study: self.study,
             lobes,
+        })
+    }
+
+    /// The plan of `drillsweep orbits`: needs `[orbits]`.
+    pub fn orbits(self) -> std::result::Result<OrbitsPlan, SpecError> {
+        let orbits = self.orbits.ok_or_else(|| {
+            SpecError::whole("no [orbits] table: `drillsweep orbits` needs one (see the README)")
+        })?;
+        Ok(OrbitsPlan {
+            study: self.study,
+            orbits,
         })
     }
 
@@ -324,9 +338,14 @@ fn validate(raw: &RawSpec, src: &str) -> std::result::Result<Spec, SpecError> {
         .as_ref()
         .map(|f| tables::frontier(&cx, &f.tolerance))
         .transpose()?;
-    if stability.is_none() && simulation.is_none() && lobes.is_none() {
+    let orbits = raw
+        .orbits
+        .as_ref()
+        .map(|o| tables::orbits(&cx, o))
+        .transpose()?;
+    if stability.is_none() && simulation.is_none() && lobes.is_none() && orbits.is_none() {
         return Err(SpecError::whole(
-            "nothing to compute: add a [stability], [simulation] or [lobes] table",
+            "nothing to compute: add a [stability], [simulation], [lobes] or [orbits] table",
         ));
     }
     let out = raw.output.clone().unwrap_or_default();
@@ -344,6 +363,7 @@ fn validate(raw: &RawSpec, src: &str) -> std::result::Result<Spec, SpecError> {
         simulation,
         lobes,
         frontier,
+        orbits,
     })
 }
 
@@ -380,8 +400,8 @@ fn model(cx: &Ctx, raw: &RawSpec, grid: &Grid) -> std::result::Result<Params, Sp
         }
     }
     let mut varied = grid.axis_names();
-    if raw.lobes.is_some() {
-        // `drillsweep lobes` varies W0 and Omega0 over its own window.
+    if raw.lobes.is_some() || raw.orbits.is_some() {
+        // `drillsweep lobes` and `orbits` vary W0 and Omega0 over their own window.
         varied.extend(["w0", "omega0"]);
     }
     if let Err(e) = base.validate() {

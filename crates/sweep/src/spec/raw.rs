@@ -27,6 +27,34 @@ pub struct RawSpec {
     pub lobes: Option<RawLobes>,
     /// Frontier search settings (`drillsweep frontier`).
     pub frontier: Option<RawFrontier>,
+    /// Periodic-orbit continuation settings (`drillsweep orbits`).
+    pub orbits: Option<RawOrbits>,
+}
+
+/// `[orbits]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOrbits {
+    /// The Omega0 values (rad/s): a list or `{ from, to, steps, spacing }`.
+    pub omega0: Spanned<Value>,
+    /// The parameter continued: `"w0"`.
+    pub parameter: Option<Spanned<String>>,
+    /// The W0 window (N): `{ from, to }`.
+    pub w0: Spanned<Value>,
+    /// Galerkin modes N.
+    pub modes: Option<Spanned<i64>>,
+    /// Which Hopf points start a branch: `"boundary"` or `"all"`.
+    pub hopf: Option<Spanned<String>>,
+    /// First arclength step (-).
+    pub step: Option<Spanned<f64>>,
+    /// Smallest arclength step (-).
+    pub min_step: Option<Spanned<f64>>,
+    /// Largest arclength step (-).
+    pub max_step: Option<Spanned<f64>>,
+    /// Rows per branch at most.
+    pub max_points: Option<Spanned<i64>>,
+    /// Bit-speed amplitude of the first orbit, a fraction of Omega0 (-).
+    pub start_amplitude: Option<Spanned<f64>>,
 }
 
 /// `[lobes]`.

@@ -3,8 +3,9 @@
 //! column.
 
 use super::axes::axis_values;
-use super::raw::{RawLobes, RawOutput, RawPerturbation, RawSimulation, RawStability};
+use super::raw::{RawLobes, RawOrbits, RawOutput, RawPerturbation, RawSimulation, RawStability};
 use super::{as_f64, Ctx, SpecError};
+use crate::orbits::{OrbitsInput, OrbitsSettings};
 use crate::plan::SimulationPlan;
 use crate::settings::{
     self, InvalidSetting, LobesInput, LobesSettings, PerturbationInput, SimulationInput,
@@ -109,14 +110,18 @@ pub(super) fn simulation(cx: &Ctx, s: &RawSimulation) -> Result<SimulationPlan, 
     })
 }
 
-/// The `{ from, to }` of `[lobes] w0`, as far as given.
-fn window(cx: &Ctx, w0: &Spanned<Value>) -> Result<(Option<f64>, Option<f64>), SpecError> {
+/// The `{ from, to }` of `[lobes] w0` or `[orbits] w0` (`key`), as far as given.
+fn window(
+    cx: &Ctx,
+    key: &str,
+    w0: &Spanned<Value>,
+) -> Result<(Option<f64>, Option<f64>), SpecError> {
     match w0.get_ref() {
         Value::Table(t) => {
             if let Some(k) = t.keys().find(|k| *k != "from" && *k != "to") {
                 return Err(cx.err(
                     Some(w0.span()),
-                    format!("`lobes.w0.{k}`: unknown key (expected from, to)"),
+                    format!("`{key}.{k}`: unknown key (expected from, to)"),
                 ));
             }
             let g = |k: &str| t.get(k).and_then(as_f64);
@@ -124,9 +129,42 @@ fn window(cx: &Ctx, w0: &Spanned<Value>) -> Result<(Option<f64>, Option<f64>), S
         }
         other => Err(cx.err(
             Some(w0.span()),
-            format!("`lobes.w0` = {other} must be a table {{ from, to }} (N)"),
+            format!("`{key}` = {other} must be a table {{ from, to }} (N)"),
         )),
     }
+}
+
+/// `[orbits]`.
+pub(super) fn orbits(cx: &Ctx, o: &RawOrbits) -> Result<OrbitsSettings, SpecError> {
+    use settings::Setting::*;
+    let text = |v: &Option<Spanned<String>>| v.as_ref().map(|s| s.get_ref().clone());
+    let input = OrbitsInput {
+        omega0: axis_values(cx, "orbits.omega0", &o.omega0)?,
+        parameter: text(&o.parameter),
+        w0: window(cx, "orbits.w0", &o.w0)?,
+        modes: o.modes.as_ref().map(|m| *m.get_ref()),
+        hopf: text(&o.hopf),
+        step: o.step.as_ref().map(|m| *m.get_ref()),
+        min_step: o.min_step.as_ref().map(|m| *m.get_ref()),
+        max_step: o.max_step.as_ref().map(|m| *m.get_ref()),
+        max_points: o.max_points.as_ref().map(|m| *m.get_ref()),
+        start_amplitude: o.start_amplitude.as_ref().map(|m| *m.get_ref()),
+    };
+    input.settings().map_err(|e| {
+        let where_ = match e.setting {
+            OrbitsOmega0 => Some(o.omega0.span()),
+            OrbitsW0 => Some(o.w0.span()),
+            OrbitsParameter => span(&o.parameter),
+            OrbitsHopf => span(&o.hopf),
+            OrbitsModes => span(&o.modes),
+            OrbitsMinStep => span(&o.min_step),
+            OrbitsMaxStep => span(&o.max_step),
+            OrbitsMaxPoints => span(&o.max_points),
+            OrbitsStartAmplitude => span(&o.start_amplitude),
+            _ => span(&o.step),
+        };
+        cx.err(where_, e.spec_message())
+    })
 }
 
 /// `[lobes]`.
@@ -134,7 +172,7 @@ pub(super) fn lobes(cx: &Ctx, l: &RawLobes) -> Result<LobesSettings, SpecError> 
     use settings::Setting::*;
     let input = LobesInput {
         omega0: axis_values(cx, "lobes.omega0", &l.omega0)?,
-        w0: window(cx, &l.w0)?,
+        w0: window(cx, "lobes.w0", &l.w0)?,
         modes: l.modes.as_ref().map(|m| *m.get_ref()),
         scan: l.scan.as_ref().map(|m| *m.get_ref()),
         tolerance: l.tolerance.as_ref().map(|m| *m.get_ref()),

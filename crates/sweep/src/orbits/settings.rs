@@ -1,0 +1,279 @@
+//! The settings of `[orbits]`: as given ([`OrbitsInput`]) and validated
+//! ([`OrbitsSettings`]). The rules of the branch's own settings are the model's
+//! ([`BranchOptions::validate`]); the window, the parameter, the modes and the choice of
+//! Hopf points are the sweep's.
+
+use crate::settings::{modes, InvalidSetting, Setting, DEFAULT_MODES};
+use drillsweep_model::orbit::{BranchOptions, OrbitError};
+use drillsweep_model::params::fmt_num;
+
+/// Which Hopf points at each Omega0 start a branch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum HopfChoice {
+    /// The Hopf points on the stability boundary (every other root stable): the
+    /// branches that decide what steady drilling coexists with. The default.
+    Boundary,
+    /// Every Hopf point in the window.
+    All,
+}
+
+impl HopfChoice {
+    /// The name in a spec.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            HopfChoice::Boundary => "boundary",
+            HopfChoice::All => "all",
+        }
+    }
+}
+
+/// The settings of an `[orbits]` table as given; `None` takes the default.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct OrbitsInput {
+    /// The Omega0 values (rad/s).
+    pub omega0: Vec<f64>,
+    /// The parameter continued (`w0`).
+    pub parameter: Option<String>,
+    /// The W0 window `{ from, to }` (N): where Hopf points are looked for and where the
+    /// branch may go.
+    pub w0: (Option<f64>, Option<f64>),
+    /// Galerkin modes N.
+    pub modes: Option<i64>,
+    /// `boundary` or `all`.
+    pub hopf: Option<String>,
+    /// First arclength step (-).
+    pub step: Option<f64>,
+    /// Smallest arclength step (-).
+    pub min_step: Option<f64>,
+    /// Largest arclength step (-).
+    pub max_step: Option<f64>,
+    /// Rows per branch at most.
+    pub max_points: Option<i64>,
+    /// Bit-speed amplitude of the first orbit, a fraction of Omega0 (-).
+    pub start_amplitude: Option<f64>,
+}
+
+/// Validated `[orbits]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrbitsSettings {
+    /// The Omega0 values (rad/s), as given.
+    pub omega0: Vec<f64>,
+    /// Galerkin modes N.
+    pub modes: usize,
+    /// Which Hopf points start a branch.
+    pub hopf: HopfChoice,
+    /// The branch settings (with the W0 window as `w0_range`).
+    pub branch: BranchOptions,
+}
+
+/// The setting of a field of [`BranchOptions`].
+fn setting_of(field: &str) -> Setting {
+    match field {
+        "w0" => Setting::OrbitsW0,
+        "step" => Setting::OrbitsStep,
+        "min_step" => Setting::OrbitsMinStep,
+        "max_step" => Setting::OrbitsMaxStep,
+        "max_points" => Setting::OrbitsMaxPoints,
+        "start_amplitude" => Setting::OrbitsStartAmplitude,
+        _ => Setting::OrbitsStep,
+    }
+}
+
+impl OrbitsInput {
+    /// The validated settings, with their defaults.
+    pub fn settings(&self) -> Result<OrbitsSettings, InvalidSetting> {
+        if let Some(bad) = self.omega0.iter().find(|x| !(**x > 0.0 && x.is_finite())) {
+            return Err(InvalidSetting::new(
+                Setting::OrbitsOmega0,
+                fmt_num(*bad),
+                "must be finite and > 0 (rad/s)",
+            ));
+        }
+        match self.parameter.as_deref() {
+            None | Some("w0") => {}
+            Some(other) => {
+                return Err(InvalidSetting::new(
+                    Setting::OrbitsParameter,
+                    other,
+                    "the parameter continued must be \"w0\" (the weight on bit, N)",
+                ))
+            }
+        }
+        let hopf = match self.hopf.as_deref() {
+            None | Some("boundary") => HopfChoice::Boundary,
+            Some("all") => HopfChoice::All,
+            Some(other) => {
+                return Err(InvalidSetting::new(
+                    Setting::OrbitsHopf,
+                    other,
+                    "use \"boundary\" (the Hopf points on the stability boundary) or \"all\"",
+                ))
+            }
+        };
+        let w0_range = match self.w0 {
+            (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => (a, b),
+            (a, b) => {
+                let text = |x: Option<f64>| x.map_or_else(|| "(missing)".to_string(), fmt_num);
+                return Err(InvalidSetting::new(
+                    Setting::OrbitsW0,
+                    format!("{{ from = {}, to = {} }}", text(a), text(b)),
+                    "must have finite from and to with 0 < from < to (N)",
+                ));
+            }
+        };
+        let modes = match self.modes {
+            None => DEFAULT_MODES,
+            Some(m) => modes(m as f64, Setting::OrbitsModes)?,
+        };
+        let d = BranchOptions::default();
+        let max_points = match self.max_points {
+            None => d.max_points,
+            Some(v) if (2..=1_000_000).contains(&v) => v as usize,
+            Some(v) => {
+                return Err(InvalidSetting::new(
+                    Setting::OrbitsMaxPoints,
+                    v,
+                    "must be in 2..=1000000",
+                ))
+            }
+        };
+        let branch = BranchOptions {
+            w0_range,
+            step: self.step.unwrap_or(d.step),
+            min_step: self.min_step.unwrap_or(d.min_step),
+            max_step: self.max_step.unwrap_or(d.max_step),
+            max_points,
+            start_amplitude: self.start_amplitude.unwrap_or(d.start_amplitude),
+            ..d
+        };
+        branch.validate().map_err(|e| match e {
+            OrbitError::Setting { field, value, rule } => InvalidSetting {
+                setting: setting_of(field),
+                value: fmt_num(value),
+                rule: rule.to_string(),
+                message: e.to_string(),
+            },
+            other => InvalidSetting::new(Setting::OrbitsStep, "", other.to_string()),
+        })?;
+        Ok(OrbitsSettings {
+            omega0: self.omega0.clone(),
+            modes,
+            hopf,
+            branch,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input() -> OrbitsInput {
+        OrbitsInput {
+            omega0: vec![12.0],
+            w0: (Some(40e3), Some(80e3)),
+            ..OrbitsInput::default()
+        }
+    }
+
+    #[test]
+    fn defaults_are_the_models() {
+        let s = input().settings().unwrap();
+        assert_eq!(s.modes, DEFAULT_MODES);
+        assert_eq!(s.hopf, HopfChoice::Boundary);
+        let d = BranchOptions::default();
+        assert_eq!((s.branch.step, s.branch.max_points), (d.step, d.max_points));
+        assert_eq!(s.branch.w0_range, (40e3, 80e3));
+    }
+
+    #[test]
+    fn each_bad_value_is_refused_with_its_setting_and_rule() {
+        let cases: Vec<(OrbitsInput, Setting, &str)> = vec![
+            (
+                OrbitsInput {
+                    omega0: vec![12.0, -1.0],
+                    ..input()
+                },
+                Setting::OrbitsOmega0,
+                "> 0",
+            ),
+            (
+                OrbitsInput {
+                    parameter: Some("kappa".into()),
+                    ..input()
+                },
+                Setting::OrbitsParameter,
+                "\"w0\"",
+            ),
+            (
+                OrbitsInput {
+                    hopf: Some("some".into()),
+                    ..input()
+                },
+                Setting::OrbitsHopf,
+                "\"all\"",
+            ),
+            (
+                OrbitsInput {
+                    w0: (Some(5e4), Some(4e4)),
+                    ..input()
+                },
+                Setting::OrbitsW0,
+                "from < to",
+            ),
+            (
+                OrbitsInput {
+                    modes: Some(0),
+                    ..input()
+                },
+                Setting::OrbitsModes,
+                "whole number",
+            ),
+            (
+                OrbitsInput {
+                    step: Some(-0.1),
+                    ..input()
+                },
+                Setting::OrbitsStep,
+                "> 0",
+            ),
+            (
+                OrbitsInput {
+                    step: Some(0.5),
+                    ..input()
+                },
+                Setting::OrbitsStep,
+                "[min_step, max_step]",
+            ),
+            (
+                OrbitsInput {
+                    max_step: Some(f64::NAN),
+                    ..input()
+                },
+                Setting::OrbitsMaxStep,
+                "finite",
+            ),
+            (
+                OrbitsInput {
+                    max_points: Some(1),
+                    ..input()
+                },
+                Setting::OrbitsMaxPoints,
+                "2..=",
+            ),
+            (
+                OrbitsInput {
+                    start_amplitude: Some(0.7),
+                    ..input()
+                },
+                Setting::OrbitsStartAmplitude,
+                "(0, 0.5)",
+            ),
+        ];
+        for (inp, setting, rule) in cases {
+            let e = inp.settings().unwrap_err();
+            assert_eq!(e.setting, setting, "{e:?}");
+            assert!(e.rule.contains(rule), "{e:?}");
+        }
+    }
+}

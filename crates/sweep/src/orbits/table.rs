@@ -1,0 +1,121 @@
+//! The columns of an orbits file: one row per orbit of every branch.
+
+use super::BranchRun;
+use crate::io::Metadata;
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array};
+use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
+use drillsweep_model::criticality::HopfCriticality;
+use drillsweep_model::orbit::Orbit;
+use std::sync::Arc;
+
+/// The schema of an orbits file. Per orbit: `omega0` (rad/s), `w0` (N), `period` (s),
+/// `amp_x` (m), `amp_w` (rad/s), `min_chip` (-, of `c0`), `min_speed` (-, of Omega0),
+/// `floquet_max` (-), `stable`, `n_unstable`, `special`, `phases`, `residual` (-),
+/// `trivial_error` (-); per branch, on each of its rows: `branch` (its index in the
+/// file), `point` (the row's index in the branch), `modes`, `hopf_w0` (the exact W0*
+/// it started from, N), `hopf_omega` (rad/s), `hopf_kind`, `criticality`, `l1_w`
+/// (s^2), `k_w` (rad^2 s^-2 N^-1) and `end` (why the branch ended).
+pub fn schema(meta: &Metadata) -> SchemaRef {
+    let f = |n: &str, t: DataType, null: bool| Field::new(n, t, null);
+    use DataType::{Boolean, Float64, UInt32, Utf8};
+    Arc::new(Schema::new_with_metadata(
+        vec![
+            f("omega0", Float64, false),
+            f("w0", Float64, false),
+            f("period", Float64, false),
+            f("amp_x", Float64, false),
+            f("amp_w", Float64, false),
+            f("min_chip", Float64, false),
+            f("min_speed", Float64, false),
+            f("floquet_max", Float64, false),
+            f("stable", Boolean, false),
+            f("n_unstable", UInt32, false),
+            f("special", Utf8, false),
+            f("phases", Utf8, false),
+            f("residual", Float64, false),
+            f("trivial_error", Float64, false),
+            f("branch", UInt32, false),
+            f("point", UInt32, false),
+            f("modes", UInt32, false),
+            f("hopf_w0", Float64, false),
+            f("hopf_omega", Float64, false),
+            f("hopf_kind", Utf8, false),
+            f("criticality", Utf8, true),
+            f("l1_w", Float64, true),
+            f("k_w", Float64, true),
+            f("end", Utf8, false),
+        ],
+        meta.to_map(),
+    ))
+}
+
+/// The rows of `runs` (`modes` for its column) in `schema`.
+pub fn batch(
+    runs: &[BranchRun],
+    modes: usize,
+    schema: SchemaRef,
+) -> Result<RecordBatch, ArrowError> {
+    // (branch index, point index, the run, the orbit) for every row.
+    let rows: Vec<(u32, u32, &BranchRun, &Orbit)> = runs
+        .iter()
+        .enumerate()
+        .flat_map(|(b, run)| {
+            run.branch
+                .rows
+                .iter()
+                .enumerate()
+                .map(move |(k, o)| (b as u32, k as u32, run, o))
+        })
+        .collect();
+    let orbit_f64 = |g: fn(&Orbit) -> f64| -> ArrayRef {
+        Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| g(r.3))))
+    };
+    let run_f64 = |g: fn(&BranchRun) -> Option<f64>| -> ArrayRef {
+        Arc::new(rows.iter().map(|r| g(r.2)).collect::<Float64Array>())
+    };
+    let strs = |g: &dyn Fn(&(u32, u32, &BranchRun, &Orbit)) -> Option<String>| -> ArrayRef {
+        Arc::new(rows.iter().map(g).collect::<StringArray>())
+    };
+    let u32s = |g: &dyn Fn(&(u32, u32, &BranchRun, &Orbit)) -> u32| -> ArrayRef {
+        Arc::new(UInt32Array::from_iter_values(rows.iter().map(g)))
+    };
+    fn converged(r: &BranchRun) -> Option<HopfCriticality> {
+        let c = r.branch.criticality;
+        c.criticality.is_some().then_some(c)
+    }
+    let cols: Vec<ArrayRef> = vec![
+        orbit_f64(|o| o.omega0),
+        orbit_f64(|o| o.w0),
+        orbit_f64(|o| o.period),
+        orbit_f64(|o| o.amp_x),
+        orbit_f64(|o| o.amp_w),
+        orbit_f64(|o| o.min_chip),
+        orbit_f64(|o| o.min_speed),
+        orbit_f64(|o| o.floquet_max),
+        Arc::new(
+            rows.iter()
+                .map(|r| Some(r.3.stable))
+                .collect::<BooleanArray>(),
+        ),
+        u32s(&|r| r.3.n_unstable),
+        strs(&|r| Some(r.3.special.as_str().to_string())),
+        strs(&|r| Some(r.3.phases.clone())),
+        orbit_f64(|o| o.residual),
+        orbit_f64(|o| o.trivial_error),
+        u32s(&|r| r.0),
+        u32s(&|r| r.1),
+        u32s(&|_| modes as u32),
+        run_f64(|r| Some(r.hopf.w0)),
+        run_f64(|r| Some(r.hopf.omega)),
+        strs(&|r| Some(r.2.hopf.kind.as_str().to_string())),
+        strs(&|r| {
+            converged(r.2)
+                .and_then(|c| c.criticality)
+                .map(|c| c.as_str().to_string())
+        }),
+        run_f64(|r| converged(r).map(|c| c.l1_w)),
+        run_f64(|r| converged(r).map(|c| c.k_w)),
+        strs(&|r| Some(r.2.branch.end.as_str().to_string())),
+    ];
+    RecordBatch::try_new(schema, cols)
+}

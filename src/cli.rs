@@ -435,6 +435,10 @@ pub struct PlotArgs {
     /// A `drillsweep frontier` file whose points are drawn on the first-event map.
     #[arg(long, value_name = "FRONTIER")]
     pub frontier: Option<PathBuf>,
+    /// A `drillsweep orbits` file whose bistable ranges (fold to Hopf point) are shaded
+    /// on the stability map or the lobes chart.
+    #[arg(long, value_name = "ORBITS")]
+    pub orbits: Option<PathBuf>,
     /// The N to map when the file holds several (default: the largest).
     #[arg(long, value_name = "N")]
     pub modes: Option<u32>,
@@ -471,6 +475,7 @@ impl PlotArgs {
             kind: self.kind,
             boundary: self.boundary.clone(),
             frontier: self.frontier.clone(),
+            orbits: self.orbits.clone(),
             modes: self.modes,
             width: self.width,
             height: self.height,
@@ -518,6 +523,7 @@ pub fn plot_flag(option: PlotOption) -> &'static str {
         PlotOption::Kind => "--kind",
         PlotOption::Boundary => "--boundary",
         PlotOption::Frontier => "--frontier",
+        PlotOption::Orbits => "--orbits",
         PlotOption::Modes => "--modes",
         PlotOption::Width => "--width",
         PlotOption::Height => "--height",

@@ -1,4 +1,4 @@
-//! `drillsweep check SPEC`: the validation of `run`, `lobes` and `frontier`, and the
+//! `drillsweep check SPEC`: the validation of `run`, `lobes`, `frontier` and `orbits`, and the
 //! plan it gives, printed without computing anything or writing any file.
 
 use super::{load, write_report};
@@ -50,6 +50,16 @@ struct CommandReport {
     wall_seconds: f64,
 }
 
+/// The `[orbits]` part of a check.
+#[derive(Debug, Serialize)]
+struct OrbitsReport {
+    omega0: usize,
+    w0: (f64, f64),
+    modes: usize,
+    hopf: &'static str,
+    max_points: usize,
+}
+
 /// What `drillsweep check` prints.
 #[derive(Debug, Serialize)]
 struct CheckReport {
@@ -65,6 +75,7 @@ struct CheckReport {
     lobes_omega0: Option<usize>,
     lobes_w0: Option<(f64, f64)>,
     frontier_tolerance: Option<f64>,
+    orbits: Option<OrbitsReport>,
     output: String,
     row_group: usize,
     chunks: u64,
@@ -115,6 +126,9 @@ fn commands(spec: &Spec, threads: usize) -> std::result::Result<Vec<CommandRepor
     if spec.frontier.is_some() {
         add("frontier", cost::frontier(&spec.clone().frontier()?));
     }
+    if spec.orbits.is_some() {
+        add("orbits", cost::orbits(&spec.clone().orbits()?));
+    }
     Ok(out)
 }
 
@@ -149,6 +163,13 @@ fn report(path: &str, spec: &Spec, threads: usize) -> std::result::Result<CheckR
         lobes_omega0: spec.lobes.as_ref().map(|l| l.omega0.len()),
         lobes_w0: spec.lobes.as_ref().map(|l| l.w0_range),
         frontier_tolerance: spec.frontier,
+        orbits: spec.orbits.as_ref().map(|o| OrbitsReport {
+            omega0: o.omega0.len(),
+            w0: o.branch.w0_range,
+            modes: o.modes,
+            hopf: o.hopf.as_str(),
+            max_points: o.branch.max_points,
+        }),
         output: s.output.display().to_string(),
         row_group: s.row_group,
         chunks: points.div_ceil(s.row_group as u64),
@@ -202,6 +223,12 @@ fn table(r: &CheckReport) -> String {
     }
     if let Some(f) = r.frontier_tolerance {
         t.push_str(&format!("  frontier  tolerance {f} N\n"));
+    }
+    if let Some(o) = &r.orbits {
+        t.push_str(&format!(
+            "  orbits    {} Omega0 values, W0 window {}..{} N, N = {}, Hopf points: {}, at most {} rows per branch\n",
+            o.omega0, o.w0.0, o.w0.1, o.modes, o.hopf, o.max_points
+        ));
     }
     t.push_str(&format!(
         "  output    {} (row_group {}: {} chunk(s); --shard K/N with N up to {})\n",

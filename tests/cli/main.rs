@@ -12,6 +12,7 @@ mod certified;
 mod ci_small;
 mod compare;
 mod input_checks;
+mod orbits;
 mod output_files;
 mod params_check;
 mod plot;

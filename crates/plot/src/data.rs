@@ -227,6 +227,8 @@ pub(super) struct StabilityChart {
     pub(super) missing: usize,
     /// The x and y axes.
     pub(super) axes: (AxisInfo, AxisInfo),
+    /// The bistable ranges of an orbits file (`--orbits`).
+    pub(super) bistable: Option<super::orbits::Bistable>,
 }
 
 pub(super) struct EventsChart {
@@ -247,7 +249,8 @@ pub(super) enum ChartData {
     Stability(StabilityChart),
     Events(EventsChart),
     Convergence(ConvergenceChart),
-    Lobes(Boundary),
+    Lobes(Boundary, Option<super::orbits::Bistable>),
+    Orbits(super::orbits::OrbitsChart),
     /// A 1-D sweep: the quantity against its one axis.
     Line(LineChart),
     /// A trajectory file's time series.
@@ -342,6 +345,7 @@ pub(super) fn plane_of(
         for (option, v) in [
             (PlotOption::Boundary, &a.boundary),
             (PlotOption::Frontier, &a.frontier),
+            (PlotOption::Orbits, &a.orbits),
         ] {
             if let Some(p) = v {
                 return Err(Error::Option {
@@ -413,6 +417,7 @@ pub(super) fn stability_chart(
             contour,
             missing,
             axes: (plane.x, yaxis),
+            bistable: a.orbits.as_deref().map(read_bistable).transpose()?,
         }),
         title,
     ))

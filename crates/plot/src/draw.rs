@@ -333,6 +333,9 @@ where
             vec![Legend::Line(BLACK, 2, "zero contour (grid)".into())]
         }
     };
+    if let Some(b) = &c.bistable {
+        legend.extend(draw_bistable(&mut chart, b)?);
+    }
     if c.missing > 0 {
         legend.push(Legend::Swatch(grey, format!("no verdict ({})", c.missing)));
     }
@@ -651,7 +654,8 @@ where
         ChartData::Stability(c) => draw_stability(root, title, c),
         ChartData::Events(c) => draw_events(root, title, c),
         ChartData::Convergence(c) => draw_convergence(root, title, c),
-        ChartData::Lobes(b) => draw_lobes(root, title, b),
+        ChartData::Lobes(b, bistable) => draw_lobes(root, title, b, bistable.as_ref()),
+        ChartData::Orbits(c) => draw_orbits(root, title, c),
         ChartData::Line(c) => draw_line(root, title, c),
         ChartData::Trajectory(c) => draw_trajectory(root, title, c),
         ChartData::Categories(c) => draw_categories(root, title, c),

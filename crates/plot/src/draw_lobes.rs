@@ -40,6 +40,7 @@ pub(super) fn draw_lobes<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     b: &Boundary,
+    bistable: Option<&Bistable>,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -98,6 +99,19 @@ where
         dh.iter()
             .map(|&p| TriangleMarker::new(p, 7, RGBColor(255, 221, 0).filled())),
     )?;
+    let mut legend = lobes_legend(&counts, b.double_hopf.len());
+    if let Some(bi) = bistable {
+        legend.extend(draw_bistable(&mut chart, bi)?);
+    }
+    legend.push(Legend::Note("direction: as W0 grows".into()));
+    let (top, _) = plot_rows(chart.plotting_area(), &side);
+    draw_legend(&side, 12, top + 8, &legend)?;
+    Ok(())
+}
+
+/// The legend of a lobes chart: each direction with its count, the boundary, the
+/// double Hopf points.
+fn lobes_legend(counts: &BTreeMap<&str, usize>, double_hopf: usize) -> Vec<Legend> {
     let mut legend: Vec<Legend> = counts
         .iter()
         .map(|(d, n)| match *d {
@@ -107,12 +121,9 @@ where
         .collect();
     legend.push(Legend::Triangle(
         RGBColor(255, 221, 0),
-        format!("double Hopf ({})", b.double_hopf.len()),
+        format!("double Hopf ({})", double_hopf),
     ));
-    legend.push(Legend::Note("direction: as W0 grows".into()));
-    let (top, _) = plot_rows(chart.plotting_area(), &side);
-    draw_legend(&side, 12, top + 8, &legend)?;
-    Ok(())
+    legend
 }
 
 /// Draws lobe lines run by run, with `style(destabilising, on_boundary)` giving the

@@ -29,6 +29,8 @@ pub enum PlotOption {
     Y,
     /// The value of another swept axis (`NAME=VALUE`).
     Where,
+    /// The orbits file whose bistable ranges are drawn on a stability map.
+    Orbits,
 }
 
 impl PlotOption {
@@ -46,6 +48,7 @@ impl PlotOption {
             PlotOption::X => "x",
             PlotOption::Y => "y",
             PlotOption::Where => "where",
+            PlotOption::Orbits => "orbits",
         }
     }
 }

@@ -42,6 +42,7 @@ mod draw_line;
 mod draw_lobes;
 pub mod error;
 pub mod grid;
+pub mod orbits;
 pub mod plane;
 pub mod table;
 pub mod trajectory;
@@ -52,6 +53,7 @@ pub use data::*;
 use draw::*;
 use draw_line::*;
 use draw_lobes::*;
+use orbits::*;
 use plane::pick_plane;
 use trajectory::*;
 // Explicit, so that it wins over the `DrawResult` of plotters' prelude.
@@ -96,11 +98,13 @@ pub enum Kind {
     Regimes,
     /// The stick-slip severity over (Omega0, W0), in bands, with the stability boundary.
     Severity,
+    /// A `drillsweep orbits` file: the bifurcation diagram of its branches.
+    Orbits,
 }
 
 impl Kind {
     /// Every kind.
-    pub const ALL: [Kind; 7] = [
+    pub const ALL: [Kind; 8] = [
         Kind::Stability,
         Kind::Events,
         Kind::Convergence,
@@ -108,6 +112,7 @@ impl Kind {
         Kind::Trajectory,
         Kind::Regimes,
         Kind::Severity,
+        Kind::Orbits,
     ];
 
     /// Its name (`--kind`).
@@ -120,6 +125,7 @@ impl Kind {
             Kind::Trajectory => "trajectory",
             Kind::Regimes => "regimes",
             Kind::Severity => "severity",
+            Kind::Orbits => "orbits",
         }
     }
 
@@ -133,6 +139,7 @@ impl Kind {
             Kind::Trajectory => "trajectory chart",
             Kind::Regimes => "regime map",
             Kind::Severity => "severity map",
+            Kind::Orbits => "bifurcation diagram",
         }
     }
 }
@@ -145,7 +152,7 @@ impl std::str::FromStr for Kind {
             .into_iter()
             .find(|k| k.as_str() == s)
             .ok_or_else(|| {
-                "must be stability, events, convergence, lobes, trajectory, regimes or severity"
+                "must be stability, events, convergence, lobes, trajectory, regimes, severity or orbits"
                     .to_string()
             })
     }
@@ -228,6 +235,9 @@ pub struct PlotOptions {
     pub boundary: Option<PathBuf>,
     /// A `drillsweep frontier` file whose points are drawn on the first-event map.
     pub frontier: Option<PathBuf>,
+    /// A `drillsweep orbits` file whose bistable ranges are drawn on the stability map
+    /// or the lobes chart.
+    pub orbits: Option<PathBuf>,
     /// The N to map when the file holds several; `None`: the largest.
     pub modes: Option<u32>,
     /// Chart width (px), in `MIN_SIDE..=MAX_SIDE`.
@@ -255,6 +265,7 @@ impl PlotOptions {
             kind: None,
             boundary: None,
             frontier: None,
+            orbits: None,
             modes: None,
             width: DEFAULT_WIDTH,
             height: DEFAULT_HEIGHT,
@@ -301,6 +312,8 @@ pub fn detect_kind(columns: &[&str], distinct_modes: usize) -> Option<Kind> {
         }
     } else if has("outcome") && has("w0") && has("omega0") {
         Some(Kind::Events)
+    } else if has("special") && has("floquet_max") && has("amp_w") && has("branch") {
+        Some(Kind::Orbits)
     } else if has("omega0") && has("w0") && has("kind") && has("direction") {
         Some(Kind::Lobes)
     } else if ["t", "v", "phase", "chip", "bit_speed"]
@@ -323,6 +336,7 @@ fn required(kind: Kind) -> &'static [&'static str] {
         Kind::Trajectory => &["t", "v", "phase", "chip", "bit_speed"],
         Kind::Regimes => &["omega0", "w0", "modes", "status", "regime"],
         Kind::Severity => &["omega0", "w0", "modes", "status", "severity"],
+        Kind::Orbits => &["branch", "omega0", "w0", "special", "stable", "amp_w"],
     }
 }
 
@@ -443,6 +457,12 @@ fn check_overlays(a: &PlotOptions, kind: Kind) -> Result<()> {
             Kind::Events,
             &[Kind::Events][..],
         ),
+        (
+            PlotOption::Orbits,
+            &a.orbits,
+            Kind::Stability,
+            &[Kind::Stability, Kind::Lobes][..],
+        ),
     ] {
         if let Some(v) = value.as_ref().filter(|_| !kinds.contains(&kind)) {
             return Err(bad(
@@ -477,7 +497,8 @@ fn lobes_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, String)> {
         .collect::<Vec<_>>()
         .join(", ");
     let title = format!("Stability boundary W0*(Omega0): {}, N = {n}", b.name);
-    Ok((ChartData::Lobes(b), title))
+    let bistable = a.orbits.as_deref().map(read_bistable).transpose()?;
+    Ok((ChartData::Lobes(b, bistable), title))
 }
 
 /// Reads the file, builds the chart of the requested or detected kind and writes it
@@ -504,6 +525,7 @@ pub fn plot(a: &PlotOptions) -> Result<PlotSummary> {
         Kind::Trajectory => trajectory_chart(&t, a)?,
         Kind::Regimes => category_chart(&t, a, LongRunMap::Regimes, &mut notes)?,
         Kind::Severity => category_chart(&t, a, LongRunMap::Severity, &mut notes)?,
+        Kind::Orbits => orbits_chart(&t, a)?,
     };
     let bytes = render(&data, &title, format, (a.width, a.height)).map_err(|e| Error::Draw {
         path: output.clone(),

@@ -13,7 +13,9 @@
 //!   state dimension) and by [`DOPRI5_FACTOR`] for dopri5;
 //! - a frontier simulates its grid, then bisects one bracket per W0 line down to its
 //!   tolerance;
-//! - a lobe diagram costs [`LOBES_US_PER_OMEGA0`] per Omega0 value.
+//! - a lobe diagram costs [`LOBES_US_PER_OMEGA0`] per Omega0 value;
+//! - an orbits run costs [`ORBITS_S_PER_OMEGA0`] per Omega0 value at N = 16, scaled by
+//!   `(N / 16)^1.3`.
 //!
 //! The point costs vary with the parameters (low Omega0 and long delays are slower, an
 //! early event ends a simulation sooner); the estimate is the order of magnitude, good
@@ -33,6 +35,11 @@ pub const SIM_US_PER_SECOND: f64 = 82.0;
 /// A run to the horizon at N = 16 with dop853, per simulated second (us on one core):
 /// `sweeps/regimes.toml`, 10^4 runs of 120 s in 108 s on 2 cores.
 pub const SIM_US_PER_SECOND_HORIZON: f64 = 180.0;
+/// Core seconds of the branches of one Omega0 value of `drillsweep orbits` at N = 16:
+/// `sweeps/nw2013-orbits.toml` (40 values from 8 to 30 rad/s, 39 branches, 2442 orbits)
+/// took 77 core-s (BENCHMARKS.md). The N = 8 run of the same branches at 12 and 20
+/// rad/s took 0.78 s per value, hence the exponent 1.3 of the N scaling.
+pub const ORBITS_S_PER_OMEGA0: f64 = 1.95;
 /// How much slower dopri5 is than dop853 (-).
 pub const DOPRI5_FACTOR: f64 = 2.2;
 /// A lobe diagram, per Omega0 value (us on one core).
@@ -131,6 +138,16 @@ pub fn frontier(plan: &FrontierPlan) -> Cost {
         core_seconds: per_modes(&g.modes, sims_per_mode, |n| {
             simulation_seconds(&plan.simulation, n)
         }),
+    }
+}
+
+/// `drillsweep orbits`.
+pub fn orbits(plan: &crate::orbits::OrbitsPlan) -> Cost {
+    let o = &plan.orbits;
+    let k = o.omega0.len() as u64;
+    Cost {
+        units: k,
+        core_seconds: k as f64 * ORBITS_S_PER_OMEGA0 * (o.modes as f64 / 16.0).powf(1.3),
     }
 }
 

@@ -290,7 +290,6 @@ impl Problem<'_> {
         rows: &mut Vec<Orbit>,
         stats: &mut OrbitStats,
     ) -> Result<BranchEnd, Fail> {
-        let d = self.d;
         let o = self.opts;
         rows.push(self.hopf_row(crit, nf)?);
         let mut k = self.first(crit, nf, stats)?;
@@ -331,24 +330,7 @@ impl Problem<'_> {
                 }
                 None => (new, ds, None),
             };
-            let mut between = Vec::new();
-            let tests: [(Special, Test<'_>, f64); 3] = [
-                (Special::Fold, &|p: &Point| p.tangent[d + 1], 1e-9),
-                (
-                    Special::PeriodDoubling,
-                    &|p: &Point| p.mult.period_doubling_test(),
-                    1e-9,
-                ),
-                (Special::Torus, &|p: &Point| p.mult.torus_test(), 1e-9),
-            ];
-            for (special, test, tol) in tests {
-                let (f0, f1) = (test(&k), test(&new));
-                if side(f0) != side(f1) && self.crossing_is_real(special, &k, &new) {
-                    let p = self.locate((&k, &new, s_new), &sec, test, tol, special, stats)?;
-                    between.push((self.arclength(&k, &p), p.row));
-                }
-            }
-            between.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let between = self.specials_between(&k, &new, s_new, &sec, stats)?;
             if let Some(end) = end {
                 rows.push(k.row);
                 rows.extend(between.into_iter().map(|(_, r)| r));
@@ -366,6 +348,38 @@ impl Problem<'_> {
                 _ => (ds * 0.6).max(o.min_step),
             };
         }
+    }
+
+    /// The fold, period-doubling and torus points between `k` and `new` (at arclength
+    /// `s_new`), located, with their arclengths, in arclength order.
+    fn specials_between(
+        &self,
+        k: &Point,
+        new: &Point,
+        s_new: f64,
+        sec: &Section,
+        stats: &mut OrbitStats,
+    ) -> Result<Vec<(f64, Orbit)>, Fail> {
+        let d = self.d;
+        let mut between = Vec::new();
+        let tests: [(Special, Test<'_>, f64); 3] = [
+            (Special::Fold, &|p: &Point| p.tangent[d + 1], 1e-9),
+            (
+                Special::PeriodDoubling,
+                &|p: &Point| p.mult.period_doubling_test(),
+                1e-9,
+            ),
+            (Special::Torus, &|p: &Point| p.mult.torus_test(), 1e-9),
+        ];
+        for (special, test, tol) in tests {
+            let (f0, f1) = (test(k), test(new));
+            if side(f0) != side(f1) && self.crossing_is_real(special, k, new) {
+                let p = self.locate((k, new, s_new), sec, test, tol, special, stats)?;
+                between.push((self.arclength(k, &p), p.row));
+            }
+        }
+        between.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(between)
     }
 
     /// Whether the multipliers of `a` and `b` differ in the class that `special` is

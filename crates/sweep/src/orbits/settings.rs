@@ -79,6 +79,31 @@ fn setting_of(field: &str) -> Setting {
     }
 }
 
+/// `[orbits] parameter`: `w0`, the default.
+fn parameter(p: Option<&str>) -> Result<(), InvalidSetting> {
+    match p {
+        None | Some("w0") => Ok(()),
+        Some(other) => Err(InvalidSetting::new(
+            Setting::OrbitsParameter,
+            other,
+            "the parameter continued must be \"w0\" (the weight on bit, N)",
+        )),
+    }
+}
+
+/// `[orbits] hopf`: `boundary` (the default) or `all`.
+fn hopf(h: Option<&str>) -> Result<HopfChoice, InvalidSetting> {
+    match h {
+        None | Some("boundary") => Ok(HopfChoice::Boundary),
+        Some("all") => Ok(HopfChoice::All),
+        Some(other) => Err(InvalidSetting::new(
+            Setting::OrbitsHopf,
+            other,
+            "use \"boundary\" (the Hopf points on the stability boundary) or \"all\"",
+        )),
+    }
+}
+
 impl OrbitsInput {
     /// The validated settings, with their defaults.
     pub fn settings(&self) -> Result<OrbitsSettings, InvalidSetting> {
@@ -89,27 +114,8 @@ impl OrbitsInput {
                 "must be finite and > 0 (rad/s)",
             ));
         }
-        match self.parameter.as_deref() {
-            None | Some("w0") => {}
-            Some(other) => {
-                return Err(InvalidSetting::new(
-                    Setting::OrbitsParameter,
-                    other,
-                    "the parameter continued must be \"w0\" (the weight on bit, N)",
-                ))
-            }
-        }
-        let hopf = match self.hopf.as_deref() {
-            None | Some("boundary") => HopfChoice::Boundary,
-            Some("all") => HopfChoice::All,
-            Some(other) => {
-                return Err(InvalidSetting::new(
-                    Setting::OrbitsHopf,
-                    other,
-                    "use \"boundary\" (the Hopf points on the stability boundary) or \"all\"",
-                ))
-            }
-        };
+        parameter(self.parameter.as_deref())?;
+        let hopf = hopf(self.hopf.as_deref())?;
         let w0_range = match self.w0 {
             (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => (a, b),
             (a, b) => {

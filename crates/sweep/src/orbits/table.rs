@@ -49,14 +49,16 @@ pub fn schema(meta: &Metadata) -> SchemaRef {
     ))
 }
 
+/// One row: (branch index, point index, the branch, the orbit).
+type Row<'a> = (u32, u32, &'a BranchRun, &'a Orbit);
+
 /// The rows of `runs` (`modes` for its column) in `schema`.
 pub fn batch(
     runs: &[BranchRun],
     modes: usize,
     schema: SchemaRef,
 ) -> Result<RecordBatch, ArrowError> {
-    // (branch index, point index, the run, the orbit) for every row.
-    let rows: Vec<(u32, u32, &BranchRun, &Orbit)> = runs
+    let rows: Vec<Row<'_>> = runs
         .iter()
         .enumerate()
         .flat_map(|(b, run)| {
@@ -73,10 +75,10 @@ pub fn batch(
     let run_f64 = |g: fn(&BranchRun) -> Option<f64>| -> ArrayRef {
         Arc::new(rows.iter().map(|r| g(r.2)).collect::<Float64Array>())
     };
-    let strs = |g: &dyn Fn(&(u32, u32, &BranchRun, &Orbit)) -> Option<String>| -> ArrayRef {
+    let strs = |g: &dyn Fn(&Row<'_>) -> Option<String>| -> ArrayRef {
         Arc::new(rows.iter().map(g).collect::<StringArray>())
     };
-    let u32s = |g: &dyn Fn(&(u32, u32, &BranchRun, &Orbit)) -> u32| -> ArrayRef {
+    let u32s = |g: &dyn Fn(&Row<'_>) -> u32| -> ArrayRef {
         Arc::new(UInt32Array::from_iter_values(rows.iter().map(g)))
     };
     fn converged(r: &BranchRun) -> Option<HopfCriticality> {

@@ -1,0 +1,377 @@
+//! `drillsweep orbits` end to end: the branches of a small `[orbits]` spec with their
+//! special points and bistable ranges, the file's columns, the bifurcation diagram and
+//! the bistable overlay on a stability map, the criticality columns of `lobes`, and bad
+//! `[orbits]` settings refused with the key, the value and the rule before any work.
+
+use crate::common::*;
+use crate::plot::png_size;
+use arrow_array::cast::AsArray;
+use arrow_array::types::{Float64Type, UInt32Type};
+use arrow_array::{Array, RecordBatch};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use std::path::Path;
+
+const ORBITS: &str = r#"
+name = "orbits-e2e"
+[model]
+xi = 0.02
+[orbits]
+omega0 = [12.0, 20.0]     # rad/s
+w0 = { from = 40e3, to = 80e3 }
+modes = 8
+[output]
+path = "orbits.parquet"
+"#;
+
+const LOBES: &str = r#"
+name = "orbits-e2e-lobes"
+[model]
+xi = 0.02
+[lobes]
+omega0 = { from = 8.0, to = 30.0, steps = 12 }
+w0 = { from = 10e3, to = 100e3 }
+modes = 8
+[output]
+path = "lobes.parquet"
+"#;
+
+const MAP: &str = r#"
+name = "orbits-e2e-map"
+[model]
+xi = 0.02
+[axes]
+w0 = { from = 30e3, to = 70e3, steps = 9 }
+omega0 = { from = 8.0, to = 30.0, steps = 8 }
+modes = [8]
+[stability]
+[output]
+path = "map.parquet"
+"#;
+
+fn batch(path: &Path) -> RecordBatch {
+    let f = std::fs::File::open(path).unwrap();
+    let mut all: Vec<RecordBatch> = ParquetRecordBatchReaderBuilder::try_new(f)
+        .unwrap()
+        .build()
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    assert_eq!(all.len(), 1);
+    all.remove(0)
+}
+
+fn f64s(b: &RecordBatch, c: &str) -> Vec<Option<f64>> {
+    let a = b[c].as_primitive::<Float64Type>();
+    (0..a.len())
+        .map(|i| a.is_valid(i).then(|| a.value(i)))
+        .collect()
+}
+
+fn strs(b: &RecordBatch, c: &str) -> Vec<Option<String>> {
+    let a = b[c].as_string::<i32>();
+    (0..a.len())
+        .map(|i| a.is_valid(i).then(|| a.value(i).to_string()))
+        .collect()
+}
+
+fn write(d: &Path, name: &str, text: &str) {
+    std::fs::write(d.join(name), text).unwrap();
+}
+
+fn run_ok(d: &Path, args: &[&str]) -> String {
+    let o = run_in(d, args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    stdout(&o)
+}
+
+#[test]
+fn orbits_writes_each_branch_from_hopf_to_stick_touch_with_its_fold() {
+    let d = scratch("orbits-branches");
+    write(&d, "o.toml", ORBITS);
+    let out = run_ok(&d, &["orbits", "o.toml", "-q"]);
+    assert!(out.contains("orbits on 2 branches at N = 8"), "{out}");
+    assert!(
+        out.contains("Omega0 12 rad/s, Hopf W0* 57627.4 N: stick touch first"),
+        "{out}"
+    );
+    assert!(
+        out.contains("bistable at Omega0 12 rad/s: W0 5712"),
+        "{out}"
+    );
+    let b = batch(&d.join("orbits.parquet"));
+    for c in [
+        "omega0",
+        "w0",
+        "period",
+        "amp_x",
+        "amp_w",
+        "min_chip",
+        "min_speed",
+        "floquet_max",
+        "stable",
+        "n_unstable",
+        "special",
+        "phases",
+        "residual",
+        "trivial_error",
+        "branch",
+        "point",
+        "modes",
+        "hopf_w0",
+        "hopf_omega",
+        "hopf_kind",
+        "criticality",
+        "l1_w",
+        "k_w",
+        "end",
+    ] {
+        assert!(b.column_by_name(c).is_some(), "column {c}");
+    }
+    let special = strs(&b, "special");
+    let branch = b["branch"].as_primitive::<UInt32Type>();
+    let (res, triv) = (f64s(&b, "residual"), f64s(&b, "trivial_error"));
+    for br in 0..2u32 {
+        let rows: Vec<usize> = (0..b.num_rows())
+            .filter(|&i| branch.value(i) == br)
+            .collect();
+        let kinds: Vec<&str> = rows
+            .iter()
+            .map(|&i| special[i].as_deref().unwrap())
+            .collect();
+        assert_eq!(kinds[0], "hopf");
+        assert_eq!(*kinds.last().unwrap(), "stick_touch");
+        assert_eq!(
+            kinds.iter().filter(|k| **k == "fold").count(),
+            1,
+            "{kinds:?}"
+        );
+        for &i in &rows {
+            assert!(
+                res[i].unwrap() < 1e-10 && triv[i].unwrap() < 1e-8,
+                "row {i}"
+            );
+        }
+        let ends = strs(&b, "end");
+        assert!(rows
+            .iter()
+            .all(|&i| ends[i].as_deref() == Some("stick_touch")));
+    }
+    assert!(strs(&b, "criticality")
+        .iter()
+        .all(|c| c.as_deref() == Some("subcritical")));
+    assert!(strs(&b, "phases")
+        .iter()
+        .all(|c| c.as_deref() == Some("cutting")));
+    // Two threads and one write the same rows.
+    let again = run_ok(
+        &d,
+        &[
+            "orbits",
+            "o.toml",
+            "-q",
+            "--threads",
+            "1",
+            "-o",
+            "one.parquet",
+        ],
+    );
+    assert!(again.contains("one.parquet"));
+    assert_eq!(batch(&d.join("one.parquet")), b);
+}
+
+#[test]
+fn bifurcation_diagram_and_bistable_overlay_are_drawn() {
+    let d = scratch("orbits-plot");
+    write(&d, "o.toml", ORBITS);
+    write(&d, "map.toml", MAP);
+    write(&d, "lobes.toml", LOBES);
+    run_ok(&d, &["orbits", "o.toml", "-q"]);
+    run_ok(&d, &["run", "map.toml", "-q"]);
+    run_ok(&d, &["lobes", "lobes.toml", "-q"]);
+
+    let out = run_ok(&d, &["plot", "orbits.parquet"]);
+    assert!(
+        out.contains("bifurcation diagram (picked from the columns)"),
+        "{out}"
+    );
+    let svg = std::fs::read_to_string(d.join("orbits.svg")).unwrap();
+    for text in [
+        "Periodic orbits: amp_w against W0",
+        "W0, weight on bit (kN)",
+        "stable orbits",
+        "unstable orbits",
+        "Hopf point",
+        "fold",
+        "stick touch",
+        "Omega0 = 12 rad/s",
+    ] {
+        assert!(svg.contains(text), "{text} missing");
+    }
+    run_ok(
+        &d,
+        &[
+            "plot",
+            "orbits.parquet",
+            "--y",
+            "period",
+            "-o",
+            "period.png",
+        ],
+    );
+    assert!(png_size(&d.join("period.png")) == (900, 600));
+
+    let out = run_ok(
+        &d,
+        &[
+            "plot",
+            "map.parquet",
+            "--orbits",
+            "orbits.parquet",
+            "-o",
+            "map.svg",
+        ],
+    );
+    assert!(out.contains("stability map"), "{out}");
+    let svg = std::fs::read_to_string(d.join("map.svg")).unwrap();
+    assert!(svg.contains("bistable (2 Omega0)") && svg.contains("fold of cycles"));
+    run_ok(
+        &d,
+        &[
+            "plot",
+            "lobes.parquet",
+            "--orbits",
+            "orbits.parquet",
+            "-o",
+            "lobes.svg",
+        ],
+    );
+    assert!(std::fs::read_to_string(d.join("lobes.svg"))
+        .unwrap()
+        .contains("bistable"));
+
+    for (args, needle) in [
+        (
+            vec!["plot", "orbits.parquet", "--y", "speed"],
+            "--y \"speed\": must be one of amp_w",
+        ),
+        (
+            vec!["plot", "orbits.parquet", "--x", "omega0"],
+            "--x \"omega0\"",
+        ),
+        (
+            vec![
+                "plot",
+                "orbits.parquet",
+                "--orbits",
+                "orbits.parquet",
+                "-o",
+                "x.svg",
+            ],
+            "--orbits \"orbits.parquet\": is for the stability map",
+        ),
+        (
+            vec![
+                "plot",
+                "map.parquet",
+                "--orbits",
+                "map.parquet",
+                "-o",
+                "x.svg",
+            ],
+            "is not a `drillsweep orbits` file",
+        ),
+    ] {
+        let o = run_in(&d, &args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains(needle), "{args:?}: {e}");
+        assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    }
+    assert!(!d.join("x.svg").exists());
+}
+
+#[test]
+fn lobes_rows_carry_the_criticality_of_each_hopf_point() {
+    let d = scratch("orbits-lobes-criticality");
+    write(&d, "lobes.toml", LOBES);
+    let out = run_ok(&d, &["lobes", "lobes.toml", "-q"]);
+    assert!(out.contains("subcritical"), "{out}");
+    let b = batch(&d.join("lobes.parquet"));
+    let (status, crit) = (strs(&b, "criticality_status"), strs(&b, "criticality"));
+    let (kind, l1, k_w) = (strs(&b, "kind"), f64s(&b, "l1"), f64s(&b, "k_w"));
+    let on = b["on_boundary"].as_boolean();
+    let mut torsional_boundary = 0;
+    for i in 0..b.num_rows() {
+        match kind[i].as_deref() {
+            Some("double_hopf") => assert!(status[i].is_none() && crit[i].is_none()),
+            _ if status[i].as_deref() == Some("converged") => {
+                assert!(l1[i].unwrap().is_finite() && k_w[i].unwrap().is_finite());
+                let sign = if l1[i].unwrap() > 0.0 {
+                    "subcritical"
+                } else {
+                    "supercritical"
+                };
+                assert_eq!(crit[i].as_deref(), Some(sign));
+            }
+            _ => assert!(l1[i].is_none() && crit[i].is_none() && k_w[i].is_none()),
+        }
+        if kind[i].as_deref() == Some("torsional")
+            && on.is_valid(i)
+            && on.value(i)
+            && f64s(&b, "omega0")[i].unwrap() >= 12.0
+        {
+            torsional_boundary += 1;
+            assert_eq!(crit[i].as_deref(), Some("subcritical"), "row {i}");
+        }
+    }
+    assert!(torsional_boundary > 5);
+}
+
+#[test]
+fn bad_orbits_settings_are_refused_before_any_work() {
+    let d = scratch("orbits-bad");
+    for (edit, needle) in [
+        (
+            ("modes = 8", "modes = 8\nparameter = \"kappa\""),
+            "`orbits.parameter` = \"kappa\": the parameter continued must be \"w0\"",
+        ),
+        (
+            ("modes = 8", "modes = 8\nmax_step = -1.0"),
+            "`orbits.max_step` = -1 must be finite and > 0",
+        ),
+        (
+            ("modes = 8", "modes = 8\nhopf = \"some\""),
+            "`orbits.hopf` = \"some\": use \"boundary\"",
+        ),
+        (
+            ("modes = 8", "modes = 8\nstart_amplitude = 0.9"),
+            "`orbits.start_amplitude` = 0.9 must be in (0, 0.5)",
+        ),
+        (
+            ("omega0 = [12.0, 20.0]", "omega0 = [12.0, -2.0]"),
+            "`orbits.omega0` value -2 must be finite and > 0",
+        ),
+        (
+            (
+                "w0 = { from = 40e3, to = 80e3 }",
+                "w0 = { from = 80e3, to = 40e3 }",
+            ),
+            "`orbits.w0`",
+        ),
+        (
+            ("modes = 8", "modes = 8\nsteps = 4"),
+            "unknown field `steps`",
+        ),
+    ] {
+        write(&d, "bad.toml", &ORBITS.replace(edit.0, edit.1));
+        let o = run_in(&d, &["orbits", "bad.toml", "-q"]);
+        assert_eq!(o.status.code(), Some(2), "{edit:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{edit:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("bad.toml"), "{}", stderr(&o));
+        assert!(!d.join("orbits.parquet").exists());
+    }
+    write(&d, "lobes.toml", LOBES);
+    let o = run_in(&d, &["orbits", "lobes.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no [orbits] table"), "{}", stderr(&o));
+}

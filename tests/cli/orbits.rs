@@ -124,6 +124,8 @@ fn orbits_writes_each_branch_from_hopf_to_stick_touch_with_its_fold() {
         "l1_w",
         "k_w",
         "end",
+        "newton_iterations",
+        "steps",
     ] {
         assert!(b.column_by_name(c).is_some(), "column {c}");
     }
@@ -325,6 +327,41 @@ fn lobes_rows_carry_the_criticality_of_each_hopf_point() {
         }
     }
     assert!(torsional_boundary > 5);
+
+    // `criticality = "boundary"` keeps the boundary's rows and skips the others;
+    // "none" skips all; anything else is refused.
+    for (scope, keep_off_boundary, keep_on) in [("boundary", false, true), ("none", false, false)] {
+        let spec = LOBES.replace(
+            "modes = 8",
+            &format!("modes = 8\ncriticality = \"{scope}\""),
+        );
+        write(&d, "scoped.toml", &spec);
+        run_ok(&d, &["lobes", "scoped.toml", "-q", "-o", "scoped.parquet"]);
+        let s = batch(&d.join("scoped.parquet"));
+        let st = strs(&s, "criticality_status");
+        let on = s["on_boundary"].as_boolean();
+        let kinds = strs(&s, "kind");
+        for i in 0..s.num_rows() {
+            if kinds[i].as_deref() == Some("double_hopf") {
+                continue;
+            }
+            let boundary = on.is_valid(i) && on.value(i);
+            let keep = if boundary { keep_on } else { keep_off_boundary };
+            assert_eq!(st[i].is_some(), keep, "{scope}: row {i}");
+        }
+    }
+    write(
+        &d,
+        "bad.toml",
+        &LOBES.replace("modes = 8", "modes = 8\ncriticality = \"most\""),
+    );
+    let o = run_in(&d, &["lobes", "bad.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("`lobes.criticality` = \"most\": use \"all\""),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::exec::Executor;
 use crate::io::Metadata;
 use crate::plan::LobesPlan;
+use crate::settings::CriticalityScope;
 use crate::shard::Shard;
 use crate::sink::Sink;
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array};
@@ -42,7 +43,7 @@ pub struct LobesSummary {
     /// subcritical, supercritical, degenerate.
     pub boundary_criticality: [usize; 3],
     /// Hopf points whose criticality did not converge (a status other than
-    /// `converged`, or refused parameters).
+    /// `converged`).
     pub criticality_failed: usize,
     /// Evaluations of `det Delta` by the exact counts.
     pub evaluations: u64,
@@ -160,7 +161,15 @@ pub fn diagram(plan: &LobesPlan, exec: &Executor) -> (Vec<LobeRow>, u64) {
     let mut out = exec.map(&scratch, 0..samples.len() as u64, |_, i| {
         let (id, s) = samples[i as usize];
         let (p, evaluations) = hopf_point(&model, l.tolerance, id, s);
-        ((p, criticality_of(&model, &galerkin, &p)), evaluations)
+        let wanted = match l.criticality {
+            CriticalityScope::All => true,
+            CriticalityScope::Boundary => p.on_boundary == Some(true),
+            CriticalityScope::None => false,
+        };
+        let c = wanted
+            .then(|| criticality_of(&model, &galerkin, &p))
+            .flatten();
+        ((p, c), evaluations)
     });
     out.extend(exec.map(&scratch, 0..cross.len() as u64, |_, i| {
         let (p, evaluations) = double_hopf_point(&model, l.tolerance, &cross[i as usize]);
@@ -181,7 +190,8 @@ pub fn diagram(plan: &LobesPlan, exec: &Executor) -> (Vec<LobeRow>, u64) {
 /// The schema of a lobes file: `omega0`, `w0`, `omega`, `omega2`, `kind`, `direction`,
 /// `residual`, `iterations`, `modes`, `lobe`, `lobe2`, `piece`, `on_boundary`, and the
 /// criticality of each Hopf point for the Galerkin ODE of `modes` (null at double Hopf
-/// points; the numbers null unless `criticality_status` is `converged`):
+/// points and outside `[lobes] criticality`; the numbers null unless
+/// `criticality_status` is `converged`):
 /// `criticality_status`, `w0_galerkin` (N), `l1` (`s^-1 [z]^-2`), `l1_w` (s^2),
 /// `criticality`, `k_w` (rad^2 s^-2 N^-1).
 pub fn schema(meta: &Metadata) -> SchemaRef {
@@ -311,10 +321,11 @@ pub fn run(plan: &LobesPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<Lob
     let mut boundary_criticality = [0; 3];
     let mut criticality_failed = 0;
     for (p, c) in &rows {
-        if p.kind == PointKind::DoubleHopf {
+        // Double Hopf points and points outside `[lobes] criticality` have none.
+        let Some(c) = c.as_ref().filter(|_| p.kind != PointKind::DoubleHopf) else {
             continue;
-        }
-        match c.as_ref().and_then(|c| c.criticality) {
+        };
+        match c.criticality {
             None => criticality_failed += 1,
             Some(v) if p.on_boundary == Some(true) => {
                 boundary_criticality[match v {

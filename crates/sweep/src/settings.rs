@@ -86,6 +86,8 @@ pub enum Setting {
     LobesTolerance,
     /// `[lobes] resolution` (-).
     LobesResolution,
+    /// `[lobes] criticality`: at which Hopf points the criticality is computed.
+    LobesCriticality,
     /// `[frontier] tolerance` (N).
     FrontierTolerance,
     /// `[output] path`.
@@ -178,6 +180,7 @@ impl Setting {
             LobesScan => "lobes.scan",
             LobesTolerance => "lobes.tolerance",
             LobesResolution => "lobes.resolution",
+            LobesCriticality => "lobes.criticality",
             FrontierTolerance => "frontier.tolerance",
             OutputPath => "output.path",
             RowGroup => "output.row_group",
@@ -219,7 +222,8 @@ impl Setting {
             | Setting::SimulationMethod
             | Setting::Until
             | Setting::OrbitsParameter
-            | Setting::OrbitsHopf => ValueKind::Text,
+            | Setting::OrbitsHopf
+            | Setting::LobesCriticality => ValueKind::Text,
             Setting::Modes | Setting::LobesOmega0 | Setting::OrbitsOmega0 => ValueKind::Item,
             Setting::Name | Setting::OutputPath | Setting::Perturbation | Setting::GridSize => {
                 ValueKind::Hidden
@@ -512,6 +516,30 @@ pub struct LobesInput {
     pub tolerance: Option<f64>,
     /// Longest chord, a fraction of each axis of the window (-).
     pub resolution: Option<f64>,
+    /// `all`, `boundary` or `none`.
+    pub criticality: Option<String>,
+}
+
+/// At which Hopf points of a lobe diagram the criticality is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CriticalityScope {
+    /// Every Hopf point (the default).
+    All,
+    /// The Hopf points on the stability boundary.
+    Boundary,
+    /// None: the diagram alone, at its own cost.
+    None,
+}
+
+impl CriticalityScope {
+    /// The name in a spec.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CriticalityScope::All => "all",
+            CriticalityScope::Boundary => "boundary",
+            CriticalityScope::None => "none",
+        }
+    }
 }
 
 /// Validated `[lobes]`.
@@ -530,6 +558,8 @@ pub struct LobesSettings {
     pub tolerance: f64,
     /// Longest chord between samples, a fraction of each axis of the window (-).
     pub resolution: f64,
+    /// Where the criticality columns are computed.
+    pub criticality: CriticalityScope,
 }
 
 impl LobesInput {
@@ -579,6 +609,18 @@ impl LobesInput {
                 ))
             }
         };
+        let criticality = match self.criticality.as_deref() {
+            None | Some("all") => CriticalityScope::All,
+            Some("boundary") => CriticalityScope::Boundary,
+            Some("none") => CriticalityScope::None,
+            Some(other) => {
+                return Err(InvalidSetting::new(
+                    Setting::LobesCriticality,
+                    other,
+                    "use \"all\" (every Hopf point), \"boundary\" or \"none\"",
+                ))
+            }
+        };
         Ok(LobesSettings {
             omega0: self.omega0.clone(),
             w0_range,
@@ -586,6 +628,7 @@ impl LobesInput {
             scan,
             tolerance: lobes_tolerance(self.tolerance)?,
             resolution,
+            criticality,
         })
     }
 }

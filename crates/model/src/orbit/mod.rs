@@ -106,6 +106,19 @@ pub struct Orbit {
     /// The shooting vector `u(0)` (SI state, N + 4 values), on the phase section of the
     /// previous orbit: a start for `simulate`.
     pub start: Vec<f64>,
+    /// Corrector iterations spent on this row (for a located special point, on all the
+    /// trials of its location; refused steps count for the orbit that followed them).
+    pub newton_iterations: u32,
+    /// Integrator steps spent on this row, counted as `newton_iterations`.
+    pub steps: u64,
+}
+
+impl Orbit {
+    /// Charges the work done since `before` to this row.
+    pub(crate) fn charge(&mut self, before: &OrbitStats, now: &OrbitStats) {
+        self.newton_iterations = (now.newton_iterations - before.newton_iterations) as u32;
+        self.steps = now.steps - before.steps;
+    }
 }
 
 /// Work of a branch.

@@ -102,6 +102,8 @@ impl Problem<'_> {
                 mult.trivial_error()
             },
             start: u0,
+            newton_iterations: 0,
+            steps: 0,
         })
     }
 
@@ -169,6 +171,7 @@ impl Problem<'_> {
         type End = (f64, f64, Vec<f64>, Mat<f64>);
         let mut lo: End = (0.0, test(k), k.z.clone(), k.jac.clone());
         let mut hi: End = (s_hi, test(far), far.z.clone(), far.jac.clone());
+        let before = *stats;
         let mut last = 0i8;
         let mut best: Option<Point> = None;
         for _ in 0..60 {
@@ -205,7 +208,9 @@ impl Problem<'_> {
                 last = 1;
             }
         }
-        best.ok_or(BranchEnd::LinearAlgebraFailed)
+        let mut p = best.ok_or(BranchEnd::LinearAlgebraFailed)?;
+        p.row.charge(&before, stats);
+        Ok(p)
     }
 
     /// The Hopf row of `crit` (amplitude 0; multipliers `exp(lambda T)` of the other
@@ -244,6 +249,8 @@ impl Problem<'_> {
             residual: crit.re_lambda.abs() / crit.omega,
             trivial_error: 0.0,
             start: nf.model.steady_state(),
+            newton_iterations: 0,
+            steps: 0,
         })
     }
 
@@ -292,7 +299,10 @@ impl Problem<'_> {
     ) -> Result<BranchEnd, Fail> {
         let o = self.opts;
         rows.push(self.hopf_row(crit, nf)?);
+        let before = *stats;
         let mut k = self.first(crit, nf, stats)?;
+        k.row.charge(&before, stats);
+        let mut before = *stats;
         let mut ds = o.step;
         loop {
             if rows.len() >= o.max_points {
@@ -300,7 +310,11 @@ impl Problem<'_> {
             }
             let sec = self.section(&k.z)?;
             let new = match self.step_to(&k, ds, &sec, Special::None, stats) {
-                Ok(p) => p,
+                Ok(mut p) => {
+                    p.row.charge(&before, stats);
+                    before = *stats;
+                    p
+                }
                 Err(BranchEnd::LeftRange) if ds <= o.min_step => return Ok(BranchEnd::LeftRange),
                 Err(e) => {
                     stats.refused_steps += 1;

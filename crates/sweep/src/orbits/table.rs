@@ -2,7 +2,9 @@
 
 use super::BranchRun;
 use crate::io::Metadata;
-use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array};
+use arrow_array::{
+    ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
+};
 use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
 use drillsweep_model::criticality::HopfCriticality;
 use drillsweep_model::orbit::Orbit;
@@ -14,10 +16,11 @@ use std::sync::Arc;
 /// `trivial_error` (-); per branch, on each of its rows: `branch` (its index in the
 /// file), `point` (the row's index in the branch), `modes`, `hopf_w0` (the exact W0*
 /// it started from, N), `hopf_omega` (rad/s), `hopf_kind`, `criticality`, `l1_w`
-/// (s^2), `k_w` (rad^2 s^-2 N^-1) and `end` (why the branch ended).
+/// (s^2), `k_w` (rad^2 s^-2 N^-1) and `end` (why the branch ended); the work of each
+/// row: `newton_iterations` and `steps`.
 pub fn schema(meta: &Metadata) -> SchemaRef {
     let f = |n: &str, t: DataType, null: bool| Field::new(n, t, null);
-    use DataType::{Boolean, Float64, UInt32, Utf8};
+    use DataType::{Boolean, Float64, UInt32, UInt64, Utf8};
     Arc::new(Schema::new_with_metadata(
         vec![
             f("omega0", Float64, false),
@@ -44,6 +47,8 @@ pub fn schema(meta: &Metadata) -> SchemaRef {
             f("l1_w", Float64, true),
             f("k_w", Float64, true),
             f("end", Utf8, false),
+            f("newton_iterations", UInt32, false),
+            f("steps", UInt64, false),
         ],
         meta.to_map(),
     ))
@@ -118,6 +123,10 @@ pub fn batch(
         run_f64(|r| converged(r).map(|c| c.l1_w)),
         run_f64(|r| converged(r).map(|c| c.k_w)),
         strs(&|r| Some(r.2.branch.end.as_str().to_string())),
+        u32s(&|r| r.3.newton_iterations),
+        Arc::new(UInt64Array::from_iter_values(
+            rows.iter().map(|r| r.3.steps),
+        )),
     ];
     RecordBatch::try_new(schema, cols)
 }

@@ -73,6 +73,8 @@ pub struct RawLobes {
     pub tolerance: Option<Spanned<f64>>,
     /// Longest chord between samples, as a fraction of each axis of the window.
     pub resolution: Option<Spanned<f64>>,
+    /// At which Hopf points the criticality is computed: `all`, `boundary`, `none`.
+    pub criticality: Option<Spanned<String>>,
 }
 
 /// `[frontier]`.

@@ -177,6 +177,7 @@ pub(super) fn lobes(cx: &Ctx, l: &RawLobes) -> Result<LobesSettings, SpecError> 
         scan: l.scan.as_ref().map(|m| *m.get_ref()),
         tolerance: l.tolerance.as_ref().map(|m| *m.get_ref()),
         resolution: l.resolution.as_ref().map(|m| *m.get_ref()),
+        criticality: l.criticality.as_ref().map(|m| m.get_ref().clone()),
     };
     input.settings().map_err(|e| {
         let where_ = match e.setting {
@@ -185,6 +186,7 @@ pub(super) fn lobes(cx: &Ctx, l: &RawLobes) -> Result<LobesSettings, SpecError> 
             LobesModes => span(&l.modes),
             LobesScan => span(&l.scan),
             LobesTolerance => span(&l.tolerance),
+            LobesCriticality => span(&l.criticality),
             _ => span(&l.resolution),
         };
         cx.err(where_, e.spec_message())

@@ -88,6 +88,14 @@ fn run_ok(d: &Path, args: &[&str]) -> String {
 fn orbits_writes_each_branch_from_hopf_to_stick_touch_with_its_fold() {
     let d = scratch("orbits-branches");
     write(&d, "o.toml", ORBITS);
+    let plan = run_ok(&d, &["check", "o.toml"]);
+    assert!(
+        plan.contains(
+            "orbits    2 Omega0 values, W0 window 40000..80000 N, N = 8, Hopf points: boundary"
+        ),
+        "{plan}"
+    );
+    assert!(plan.contains("orbits    estimated"), "{plan}");
     let out = run_ok(&d, &["orbits", "o.toml", "-q"]);
     assert!(out.contains("orbits on 2 branches at N = 8"), "{out}");
     assert!(

@@ -169,6 +169,33 @@ fn orbits_writes_each_branch_from_hopf_to_stick_touch_with_its_fold() {
     assert!(strs(&b, "criticality")
         .iter()
         .all(|c| c.as_deref() == Some("subcritical")));
+    // Near each Hopf point the amplitude follows the branch's own k_w (within 2 % up to
+    // 20 N from it), at both Omega0.
+    let (w0, amp, k_w) = (f64s(&b, "w0"), f64s(&b, "amp_w"), f64s(&b, "k_w"));
+    for br in 0..2u32 {
+        let rows: Vec<usize> = (0..b.num_rows())
+            .filter(|&i| branch.value(i) == br)
+            .collect();
+        let w_hopf = w0[rows[0]].unwrap();
+        let near: Vec<usize> = rows[1..]
+            .iter()
+            .copied()
+            .filter(|&i| (w0[i].unwrap() - w_hopf).abs() <= 20.0)
+            .collect();
+        assert!(
+            near.len() >= 5,
+            "branch {br}: {} orbits within 20 N",
+            near.len()
+        );
+        for i in near {
+            let (a, k) = (amp[i].unwrap(), k_w[i].unwrap());
+            let ratio = a * a / (w0[i].unwrap() - w_hopf);
+            assert!(
+                (ratio - k).abs() <= 0.02 * k.abs(),
+                "branch {br}: {ratio} vs {k}"
+            );
+        }
+    }
     assert!(strs(&b, "phases")
         .iter()
         .all(|c| c.as_deref() == Some("cutting")));

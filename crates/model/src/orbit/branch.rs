@@ -58,7 +58,8 @@ pub struct BranchOptions {
     pub min_step: f64,
     /// Largest step (-).
     pub max_step: f64,
-    /// Orbits at most, the Hopf row and located special points included (>= 2).
+    /// Rows at most, the Hopf row included (>= 2); the special points located in the
+    /// last step may add to it.
     pub max_points: usize,
     /// Relative tolerance of every flow (the absolute one is `rtol` times the state
     /// scales of `simulate`).

@@ -312,3 +312,23 @@ fn loose_derivative_control_keeps_the_multipliers() {
     }
     assert!((loose.trivial - tight.trivial).norm() <= 1e-10);
 }
+
+/// A branch cut by `max_points` keeps that many rows, the last accepted orbit included,
+/// and they are the first rows of the uncut branch.
+#[test]
+fn max_points_keeps_the_rows_it_allows() {
+    let (w0, om) = torsional_point(12.0);
+    let g = Arc::new(Galerkin::new(16));
+    let opts = BranchOptions {
+        w0_range: (40e3, 80e3),
+        max_points: 10,
+        ..Default::default()
+    };
+    let b = continue_from_hopf(&Params::default(), &g, 12.0, w0, om, &opts).unwrap();
+    assert_eq!(b.end, BranchEnd::MaxPoints);
+    assert_eq!(b.rows.len(), 10);
+    for (cut, full) in b.rows.iter().zip(&nw12().rows) {
+        assert_eq!(cut.w0, full.w0);
+        assert_eq!(cut.amp_w, full.amp_w);
+    }
+}

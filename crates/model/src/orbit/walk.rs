@@ -304,28 +304,41 @@ impl Problem<'_> {
         k.row.charge(&before, stats);
         let mut before = *stats;
         let mut ds = o.step;
+        // Every end keeps the last accepted orbit `k`.
+        macro_rules! keep {
+            ($e:expr) => {
+                match $e {
+                    Ok(v) => v,
+                    Err(e) => {
+                        rows.push(k.row);
+                        return Err(e);
+                    }
+                }
+            };
+        }
         loop {
-            if rows.len() >= o.max_points {
+            if rows.len() + 1 >= o.max_points {
+                rows.push(k.row);
                 return Ok(BranchEnd::MaxPoints);
             }
-            let sec = self.section(&k.z)?;
+            let sec = keep!(self.section(&k.z));
             let new = match self.step_to(&k, ds, &sec, Special::None, stats) {
                 Ok(mut p) => {
                     p.row.charge(&before, stats);
                     before = *stats;
                     p
                 }
-                Err(BranchEnd::LeftRange) if ds <= o.min_step => return Ok(BranchEnd::LeftRange),
-                Err(e) => {
+                Err(BranchEnd::LeftRange) if ds <= o.min_step => {
+                    rows.push(k.row);
+                    return Ok(BranchEnd::LeftRange);
+                }
+                Err(_) if ds * 0.5 < o.min_step => {
+                    rows.push(k.row);
+                    return Err(BranchEnd::StepTooSmall);
+                }
+                Err(_) => {
                     stats.refused_steps += 1;
                     ds *= 0.5;
-                    if ds < o.min_step {
-                        return Err(if e == BranchEnd::LeftRange {
-                            e
-                        } else {
-                            BranchEnd::StepTooSmall
-                        });
-                    }
                     continue;
                 }
             };
@@ -336,7 +349,7 @@ impl Problem<'_> {
             }
             // A grazing or stick touch ends the branch there: the other special points
             // are looked for up to it.
-            let (new, s_new, end) = match self.touch_between(&k, &new, ds, &sec, stats)? {
+            let (new, s_new, end) = match keep!(self.touch_between(&k, &new, ds, &sec, stats)) {
                 Some(p) => {
                     let s = self.arclength(&k, &p);
                     let end = self.touch(&p);
@@ -344,7 +357,7 @@ impl Problem<'_> {
                 }
                 None => (new, ds, None),
             };
-            let between = self.specials_between(&k, &new, s_new, &sec, stats)?;
+            let between = keep!(self.specials_between(&k, &new, s_new, &sec, stats));
             if let Some(end) = end {
                 rows.push(k.row);
                 rows.extend(between.into_iter().map(|(_, r)| r));

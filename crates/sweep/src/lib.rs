@@ -1,11 +1,12 @@
 //! drillsweep's sweep machinery, as a library: specs, settings and the typed plan of
-//! each command, grids, one executor for sweeps, lobe diagrams and frontiers, sinks
+//! each command, grids, one executor for sweeps, lobe diagrams, frontiers and orbits, sinks
 //! (Parquet with checkpoints, or memory), merging shards, and the I/O toolkit. No
 //! flags, terminals or exit codes: the `drillsweep` binary owns those.
 //!
 //! The pipeline: a [`spec::Spec`] (TOML, every value checked by its [`settings`])
 //! gives a typed plan ([`plan::SweepPlan`], [`plan::LobesPlan`],
-//! [`plan::FrontierPlan`]); [`sweep::run`], [`lobes::run`] or [`frontier::run`]
+//! [`plan::FrontierPlan`], [`orbits::OrbitsPlan`]); [`sweep::run`], [`lobes::run`],
+//! [`frontier::run`] or [`orbits::run`]
 //! computes it on an [`exec::Executor`], reporting to an [`observer::Observer`], and
 //! hands the batches to a [`sink::Sink`].
 //!

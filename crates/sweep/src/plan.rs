@@ -1,7 +1,8 @@
 //! The typed plan of each command: what to compute, validated, with no optional holes.
 //! A [`crate::spec::Spec`] gives them ([`Spec::sweep`](crate::spec::Spec::sweep),
-//! [`Spec::lobes`](crate::spec::Spec::lobes), [`Spec::frontier`](crate::spec::Spec::frontier));
-//! a Rust program may also build them directly.
+//! [`Spec::lobes`](crate::spec::Spec::lobes), [`Spec::frontier`](crate::spec::Spec::frontier),
+//! [`Spec::orbits`](crate::spec::Spec::orbits), whose plan is
+//! [`crate::orbits::OrbitsPlan`]); a Rust program may also build them directly.
 
 use crate::grid::Grid;
 use crate::io::metadata::{self, RunInfo};

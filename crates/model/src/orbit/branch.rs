@@ -240,6 +240,9 @@ pub(super) struct Point {
     pub(super) tangent: Vec<f64>,
     pub(super) row: Orbit,
     pub(super) iterations: u32,
+    /// The branch's curvature here, `d tangent / ds` from the previous point (none at
+    /// the first orbit): it bends the corrector's start off the tangent line.
+    pub(super) curvature: Option<Vec<f64>>,
 }
 
 pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {

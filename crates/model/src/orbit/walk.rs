@@ -136,6 +136,7 @@ impl Problem<'_> {
             tangent,
             row,
             iterations,
+            curvature: None,
         })
     }
 
@@ -149,8 +150,24 @@ impl Problem<'_> {
         stats: &mut OrbitStats,
     ) -> Result<Point, Fail> {
         let z_pred: Vec<f64> = k.z.iter().zip(&k.tangent).map(|(z, t)| z + s * t).collect();
-        let (z, r, it) = self.correct((&z_pred, &z_pred), &k.tangent, &k.jac, sec, stats)?;
-        self.accept(z, (r, it), sec, &k.tangent, special, stats)
+        // Start on the hyperplane, bent by the curvature's part across the tangent.
+        let mut start = z_pred.clone();
+        if let Some(c) = &k.curvature {
+            let along = dot(c, &k.tangent);
+            for ((x, ci), ti) in start.iter_mut().zip(c).zip(&k.tangent) {
+                *x += 0.5 * s * s * (ci - along * ti);
+            }
+        }
+        let (z, r, it) = self.correct((&z_pred, &start), &k.tangent, &k.jac, sec, stats)?;
+        let mut p = self.accept(z, (r, it), sec, &k.tangent, special, stats)?;
+        p.curvature = Some(
+            p.tangent
+                .iter()
+                .zip(&k.tangent)
+                .map(|(a, b)| (a - b) / s)
+                .collect(),
+        );
+        Ok(p)
     }
 
     /// The point between `k` (arclength 0) and `far` (arclength `s_hi`, along `k`'s
@@ -322,19 +339,22 @@ impl Problem<'_> {
                 return Ok(BranchEnd::MaxPoints);
             }
             let sec = keep!(self.section(&k.z));
-            let new = match self.step_to(&k, ds, &sec, Special::None, stats) {
-                Ok(mut p) => {
-                    p.row.charge(&before, stats);
-                    before = *stats;
-                    p
+            // A location that fails (a corrector across a sharp turn of the branch)
+            // refuses the step, as a corrector that fails does: a shorter step
+            // brackets the point more tightly.
+            let (new, end, between) = match self.try_step(&k, ds, &sec, &mut before, stats) {
+                Ok(Some(found)) => found,
+                Ok(None) => {
+                    rows.push(k.row);
+                    return Ok(BranchEnd::LeftRange);
                 }
                 Err(BranchEnd::LeftRange) if ds <= o.min_step => {
                     rows.push(k.row);
                     return Ok(BranchEnd::LeftRange);
                 }
-                Err(_) if ds * 0.5 < o.min_step => {
+                Err(e) if ds * 0.5 < o.min_step => {
                     rows.push(k.row);
-                    return Err(BranchEnd::StepTooSmall);
+                    return Err(e);
                 }
                 Err(_) => {
                     stats.refused_steps += 1;
@@ -342,22 +362,6 @@ impl Problem<'_> {
                     continue;
                 }
             };
-            let (lo, hi) = o.w0_range;
-            if !(lo..=hi).contains(&new.row.w0) {
-                rows.push(k.row);
-                return Ok(BranchEnd::LeftRange);
-            }
-            // A grazing or stick touch ends the branch there: the other special points
-            // are looked for up to it.
-            let (new, s_new, end) = match keep!(self.touch_between(&k, &new, ds, &sec, stats)) {
-                Some(p) => {
-                    let s = self.arclength(&k, &p);
-                    let end = self.touch(&p);
-                    (p, s, end)
-                }
-                None => (new, ds, None),
-            };
-            let between = keep!(self.specials_between(&k, &new, s_new, &sec, stats));
             if let Some(end) = end {
                 rows.push(k.row);
                 rows.extend(between.into_iter().map(|(_, r)| r));
@@ -375,6 +379,52 @@ impl Problem<'_> {
                 _ => (ds * 0.6).max(o.min_step),
             };
         }
+    }
+
+    /// One step of arclength `ds` from `k`: the new orbit (its work charged since
+    /// `before`), or `None` when it lies outside the W0 window; then what lies between,
+    /// as [`Problem::locate_in_step`].
+    #[allow(clippy::type_complexity)]
+    fn try_step(
+        &self,
+        k: &Point,
+        ds: f64,
+        sec: &Section,
+        before: &mut OrbitStats,
+        stats: &mut OrbitStats,
+    ) -> Result<Option<(Point, Option<BranchEnd>, Vec<(f64, Orbit)>)>, Fail> {
+        let mut p = self.step_to(k, ds, sec, Special::None, stats)?;
+        p.row.charge(before, stats);
+        *before = *stats;
+        let (lo, hi) = self.opts.w0_range;
+        if !(lo..=hi).contains(&p.row.w0) {
+            return Ok(None);
+        }
+        self.locate_in_step(k, p, ds, sec, stats).map(Some)
+    }
+
+    /// What lies between `k` and `new` (arclength `ds`): a grazing or stick touch that
+    /// ends the branch (it then replaces `new`), and the fold, period-doubling and torus
+    /// points up to it.
+    #[allow(clippy::type_complexity)]
+    fn locate_in_step(
+        &self,
+        k: &Point,
+        new: Point,
+        ds: f64,
+        sec: &Section,
+        stats: &mut OrbitStats,
+    ) -> Result<(Point, Option<BranchEnd>, Vec<(f64, Orbit)>), Fail> {
+        let (new, s_new, end) = match self.touch_between(k, &new, ds, sec, stats)? {
+            Some(p) => {
+                let s = self.arclength(k, &p);
+                let end = self.touch(&p);
+                (p, s, end)
+            }
+            None => (new, ds, None),
+        };
+        let between = self.specials_between(k, &new, s_new, sec, stats)?;
+        Ok((new, end, between))
     }
 
     /// The fold, period-doubling and torus points between `k` and `new` (at arclength

@@ -311,15 +311,6 @@ pub(super) fn pick_modes(
     Ok((n, label))
 }
 
-/// A chart title: what, the parameter set and the N label (when there is one).
-pub(super) fn titled(what: &str, set: &str, nlabel: &str) -> String {
-    if nlabel.is_empty() {
-        format!("{what}: {set}")
-    } else {
-        format!("{what}: {set}, {nlabel}")
-    }
-}
-
 pub(super) fn grid_err(t: &Table) -> impl Fn(String) -> Error + '_ {
     move |m| drillsweep_sweep::Error::damaged(&t.path, m).into()
 }

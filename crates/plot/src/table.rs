@@ -172,6 +172,15 @@ pub fn model_overrides(spec: &str) -> Vec<String> {
         .collect()
 }
 
+/// A chart title: what, the parameter set and the N label (when there is one).
+pub(super) fn titled(what: &str, set: &str, nlabel: &str) -> String {
+    if nlabel.is_empty() {
+        format!("{what}: {set}")
+    } else {
+        format!("{what}: {set}, {nlabel}")
+    }
+}
+
 /// A number in at most 4 significant digits, without trailing zeros.
 pub(super) fn short(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {

@@ -134,6 +134,7 @@ fn orbits_writes_each_branch_from_hopf_to_stick_touch_with_its_fold() {
         "end",
         "newton_iterations",
         "steps",
+        "hopf_on_boundary",
     ] {
         assert!(b.column_by_name(c).is_some(), "column {c}");
     }
@@ -442,6 +443,24 @@ fn bad_orbits_settings_are_refused_before_any_work() {
         assert!(stderr(&o).contains("bad.toml"), "{}", stderr(&o));
         assert!(!d.join("orbits.parquet").exists());
     }
+    // Off the boundary (`hopf = "all"` at 8 rad/s, where two more roots are unstable)
+    // a subcritical branch with a fold bounds no bistable range.
+    let off = ORBITS
+        .replace("omega0 = [12.0, 20.0]", "omega0 = [8.0]")
+        .replace("modes = 8", "modes = 8\nhopf = \"all\"");
+    write(&d, "off.toml", &off);
+    let out = run_ok(&d, &["orbits", "off.toml", "-q", "-o", "off.parquet"]);
+    assert!(
+        out.contains("1 branches") && !out.contains("bistable"),
+        "{out}"
+    );
+    let b = batch(&d.join("off.parquet"));
+    let on = b["hopf_on_boundary"].as_boolean();
+    assert!((0..b.num_rows()).all(|i| on.is_valid(i) && !on.value(i)));
+    assert!(strs(&b, "special")
+        .iter()
+        .any(|s| s.as_deref() == Some("fold")));
+    run_ok(&d, &["plot", "off.parquet", "-o", "off.svg"]);
     write(&d, "lobes.toml", LOBES);
     let o = run_in(&d, &["orbits", "lobes.toml"]);
     assert_eq!(o.status.code(), Some(2));

@@ -123,11 +123,19 @@ pub(super) fn orbits_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, Str
 }
 
 /// The bistable ranges of the orbits file `path` (the `--orbits` overlay): for each
-/// subcritical branch whose cycle is stable right after its fold, from the fold to the
-/// Hopf point.
+/// subcritical branch from a Hopf point on the stability boundary whose cycle is stable
+/// right after its fold, from the fold to the Hopf point.
 pub(super) fn read_bistable(path: &Path) -> Result<Bistable> {
     let t = Table::read(path)?;
-    let needed = ["branch", "omega0", "w0", "special", "stable", "criticality"];
+    let needed = [
+        "branch",
+        "omega0",
+        "w0",
+        "special",
+        "stable",
+        "criticality",
+        "hopf_on_boundary",
+    ];
     if let Some(c) = needed.iter().find(|c| !t.has(c)) {
         return Err(bad(
             PlotOption::Orbits,
@@ -141,10 +149,13 @@ pub(super) fn read_bistable(path: &Path) -> Result<Bistable> {
         t.strs("special")?,
         t.strs("criticality")?,
     );
+    // Files of `hopf = "all"` hold branches from Hopf points off the boundary, where
+    // steady drilling is unstable on both sides: no bistability there.
+    let on = t.bools("hopf_on_boundary")?;
     let is = |i: usize, s: &str| special[i].as_deref() == Some(s);
     let mut bands = Vec::new();
     for rows in branch_rows(&t)?.into_values() {
-        let sub = crit[rows[0]].as_deref() == Some("subcritical");
+        let sub = crit[rows[0]].as_deref() == Some("subcritical") && on[rows[0]] == Some(true);
         let hopf = rows.iter().find(|&&i| is(i, "hopf"));
         let fold = rows.iter().position(|&i| is(i, "fold"));
         if let (true, Some(&h), Some(k)) = (sub, hopf, fold) {

@@ -151,11 +151,14 @@ pub fn branches(
     out.into_iter().collect()
 }
 
-/// The bistable range of a branch: subcritical, with a fold after which the cycle is
-/// stable.
+/// The bistable range of a branch: from a Hopf point on the stability boundary (the
+/// steady state stable on one side), subcritical (the cycle on that stable side), with a
+/// fold after which the cycle is stable.
 pub fn bistable(run: &BranchRun) -> Option<Bistable> {
     let b = &run.branch;
-    if b.criticality.criticality != Some(Criticality::Subcritical) {
+    if b.criticality.criticality != Some(Criticality::Subcritical)
+        || run.hopf.on_boundary != Some(true)
+    {
         return None;
     }
     let k = b.rows.iter().position(|r| r.special == Special::Fold)?;

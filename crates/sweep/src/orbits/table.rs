@@ -15,7 +15,8 @@ use std::sync::Arc;
 /// `floquet_max` (-), `stable`, `n_unstable`, `special`, `phases`, `residual` (-),
 /// `trivial_error` (-); per branch, on each of its rows: `branch` (its index in the
 /// file), `point` (the row's index in the branch), `modes`, `hopf_w0` (the exact W0*
-/// it started from, N), `hopf_omega` (rad/s), `hopf_kind`, `criticality`, `l1_w`
+/// it started from, N), `hopf_omega` (rad/s), `hopf_kind`, `hopf_on_boundary`,
+/// `criticality`, `l1_w`
 /// (s^2), `k_w` (rad^2 s^-2 N^-1) and `end` (why the branch ended); the work of each
 /// row: `newton_iterations` and `steps`.
 pub fn schema(meta: &Metadata) -> SchemaRef {
@@ -43,6 +44,7 @@ pub fn schema(meta: &Metadata) -> SchemaRef {
             f("hopf_w0", Float64, false),
             f("hopf_omega", Float64, false),
             f("hopf_kind", Utf8, false),
+            f("hopf_on_boundary", Boolean, true),
             f("criticality", Utf8, true),
             f("l1_w", Float64, true),
             f("k_w", Float64, true),
@@ -115,6 +117,11 @@ pub fn batch(
         run_f64(|r| Some(r.hopf.w0)),
         run_f64(|r| Some(r.hopf.omega)),
         strs(&|r| Some(r.2.hopf.kind.as_str().to_string())),
+        Arc::new(
+            rows.iter()
+                .map(|r| r.2.hopf.on_boundary)
+                .collect::<BooleanArray>(),
+        ),
         strs(&|r| {
             converged(r.2)
                 .and_then(|c| c.criticality)

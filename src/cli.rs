@@ -58,7 +58,7 @@ pub enum Command {
     /// Write (and with --submit, submit) a SLURM job array that runs a sweep in shards,
     /// plus a merge job that depends on it.
     Slurm(SlurmArgs),
-    /// Draw a chart of a sweep, lobes, convergence or trajectory file (SVG or PNG).
+    /// Draw a chart of a sweep, lobes, convergence, trajectory or orbits file (SVG or PNG).
     Plot(PlotArgs),
     /// List every model parameter with its default, unit and rule.
     Params(ParamsArgs),
@@ -419,7 +419,7 @@ impl SimulateArgs {
 /// `drillsweep plot`.
 #[derive(Debug, Clone, Args)]
 pub struct PlotArgs {
-    /// A Parquet file written by `drillsweep run`, `lobes`, `frontier` or `simulate --trajectory`.
+    /// A Parquet file written by `drillsweep run`, `lobes`, `frontier`, `orbits` or `simulate --trajectory`.
     #[arg(value_name = "FILE")]
     pub input: PathBuf,
     /// The chart to write: .svg or .png (default: FILE with .svg).
@@ -456,7 +456,7 @@ pub struct PlotArgs {
     /// The parameter on the x axis of a map (default omega0, or w0 when --where fixes omega0).
     #[arg(long, value_name = "NAME")]
     pub x: Option<String>,
-    /// The parameter on the y axis of a map (default w0 unless --where fixes it: then a line chart along --x).
+    /// The parameter on the y axis of a map (default w0 unless --where fixes it: then a line chart along --x); of an orbits file, the measure against W0: amp_w (default), amp_x, period, min_chip, min_speed or floquet_max.
     #[arg(long, value_name = "NAME")]
     pub y: Option<String>,
     /// Fix another swept axis at one of its values (repeatable), e.g. `--where

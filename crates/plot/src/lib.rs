@@ -225,7 +225,8 @@ impl Format {
 /// What to chart, and how.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlotOptions {
-    /// A Parquet file written by `drillsweep run`, `lobes` or `frontier`.
+    /// A Parquet file written by `drillsweep run`, `lobes`, `frontier`, `orbits` or
+    /// `simulate --trajectory`.
     pub input: PathBuf,
     /// The chart to write, `.svg` or `.png`; `None`: the input with `.svg`.
     pub output: Option<PathBuf>,

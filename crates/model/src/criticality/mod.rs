@@ -528,4 +528,4 @@ impl HopfCriticality {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

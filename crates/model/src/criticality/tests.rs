@@ -5,8 +5,9 @@ use crate::stability::{RootKind, StabilityOptions, Workspace};
 use faer::linalg::solvers::DenseSolveCore;
 
 /// The destabilising torsional Hopf point `(W0*, omega*)` of `det Delta` at `omega0`
-/// (docs/model.md defaults), found by the boundary search.
-fn torsional_point(omega0: f64) -> (f64, f64) {
+/// (docs/model.md defaults), found by the boundary search (also the start of the
+/// branch tests of [`crate::orbit`]).
+pub(crate) fn torsional_point(omega0: f64) -> (f64, f64) {
     let g = Arc::new(Galerkin::new(16));
     let mut ws = Workspace::new(16);
     let opts = BoundaryOptions {

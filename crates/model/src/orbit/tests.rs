@@ -1,34 +1,12 @@
 //! Checks of the branch of cycles against the normal form and the simulator.
 
 use super::*;
-use crate::boundary::{hopf_points, BoundaryOptions, Direction, PointKind};
+use crate::criticality::tests::torsional_point;
 use crate::integrate::Method;
 use crate::simulate::{SimOptions, Simulator, Trajectory, Until};
-use crate::stability::{RootKind, StabilityOptions, Workspace};
 use crate::system::{Phase, W};
 use crate::{Galerkin, Params};
 use std::sync::{Arc, OnceLock};
-
-/// The destabilising torsional Hopf point `(W0*, omega*)` of `det Delta` at `omega0`.
-fn torsional_point(omega0: f64) -> (f64, f64) {
-    let g = Arc::new(Galerkin::new(16));
-    let mut ws = Workspace::new(16);
-    let opts = BoundaryOptions {
-        w0_range: (10e3, 100e3),
-        scan: 60,
-        stability: StabilityOptions::default(),
-        residual_tol: 1e-12,
-    };
-    let pts = hopf_points(&Params::default(), omega0, &g, &mut ws, &opts);
-    let p = pts
-        .iter()
-        .find(|p| {
-            p.direction == Direction::Destabilising
-                && p.kind == PointKind::Hopf(RootKind::Torsional)
-        })
-        .unwrap_or_else(|| panic!("torsional point at {omega0}: {pts:?}"));
-    (p.w0, p.omega)
-}
 
 /// The branch from the torsional Hopf point at `omega0`, N modes, largest step.
 fn branch(omega0: f64, n: usize, max_step: f64) -> Branch {

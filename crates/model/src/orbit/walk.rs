@@ -322,23 +322,18 @@ impl Problem<'_> {
         let mut before = *stats;
         let mut ds = o.step;
         // Every end keeps the last accepted orbit `k`.
-        macro_rules! keep {
-            ($e:expr) => {
-                match $e {
-                    Ok(v) => v,
-                    Err(e) => {
-                        rows.push(k.row);
-                        return Err(e);
-                    }
-                }
-            };
-        }
         loop {
             if rows.len() + 1 >= o.max_points {
                 rows.push(k.row);
                 return Ok(BranchEnd::MaxPoints);
             }
-            let sec = keep!(self.section(&k.z));
+            let sec = match self.section(&k.z) {
+                Ok(sec) => sec,
+                Err(e) => {
+                    rows.push(k.row);
+                    return Err(e);
+                }
+            };
             // A location that fails (a corrector across a sharp turn of the branch)
             // refuses the step, as a corrector that fails does: a shorter step
             // brackets the point more tightly.
@@ -450,7 +445,7 @@ impl Problem<'_> {
         ];
         for (special, test, tol) in tests {
             let (f0, f1) = (test(k), test(new));
-            if side(f0) != side(f1) && self.crossing_is_real(special, k, new) {
+            if side(f0) != side(f1) && Self::crossing_is_real(special, k, new) {
                 let p = self.locate((k, new, s_new), sec, test, tol, special, stats)?;
                 between.push((self.arclength(k, &p), p.row));
             }
@@ -462,7 +457,7 @@ impl Problem<'_> {
     /// Whether the multipliers of `a` and `b` differ in the class that `special` is
     /// about (so that a sign change of its test is a crossing, not two multipliers
     /// meeting on the real axis).
-    fn crossing_is_real(&self, special: Special, a: &Point, b: &Point) -> bool {
+    fn crossing_is_real(special: Special, a: &Point, b: &Point) -> bool {
         let (ca, cb) = (a.mult.unstable_classes(), b.mult.unstable_classes());
         match special {
             Special::Fold => true,

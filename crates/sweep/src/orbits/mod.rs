@@ -19,7 +19,7 @@ use drillsweep_model::count::CountStats;
 use drillsweep_model::criticality::Criticality;
 use drillsweep_model::lobes::{hopf_facts, LobeModel, LobeWindow};
 use drillsweep_model::orbit::{continue_from_hopf, Branch, BranchEnd, OrbitError, Special};
-use drillsweep_model::stability::RootKind;
+use drillsweep_model::stability::{RootKind, StabilityOptions};
 use drillsweep_model::Galerkin;
 pub use settings::{HopfChoice, OrbitsInput, OrbitsSettings};
 use std::sync::Arc;
@@ -95,6 +95,8 @@ pub struct OrbitsSummary {
 pub fn hopf_starts(plan: &OrbitsPlan) -> Vec<HopfStart> {
     let o = &plan.orbits;
     let model = LobeModel::new(&plan.study.base);
+    // `on_boundary` with the stability verdict's default real-part tolerance (1/s).
+    let tolerance = StabilityOptions::default().tolerance;
     let mut out = Vec::new();
     for &om in &o.omega0 {
         let win = LobeWindow {
@@ -108,7 +110,7 @@ pub fn hopf_starts(plan: &OrbitsPlan) -> Vec<HopfStart> {
             .flat_map(|l| l.samples.iter())
             .map(|s| {
                 let mut st = CountStats::default();
-                let f = hopf_facts(&model, s.omega0, s.w0, s.omega, 1e-9, &mut st);
+                let f = hopf_facts(&model, s.omega0, s.w0, s.omega, tolerance, &mut st);
                 HopfStart {
                     omega0: s.omega0,
                     w0: s.w0,

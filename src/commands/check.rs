@@ -58,6 +58,8 @@ struct OrbitsReport {
     modes: usize,
     hopf: &'static str,
     max_points: usize,
+    through_switches: bool,
+    stop_after: &'static str,
 }
 
 /// What `drillsweep check` prints.
@@ -169,6 +171,8 @@ fn report(path: &str, spec: &Spec, threads: usize) -> std::result::Result<CheckR
             modes: o.modes,
             hopf: o.hopf.as_str(),
             max_points: o.branch.max_points,
+            through_switches: o.branch.through_switches,
+            stop_after: o.branch.stop_after.as_str(),
         }),
         output: s.output.display().to_string(),
         row_group: s.row_group,
@@ -226,8 +230,10 @@ fn table(r: &CheckReport) -> String {
     }
     if let Some(o) = &r.orbits {
         t.push_str(&format!(
-            "  orbits    {} Omega0 values, W0 window {}..{} N, N = {}, Hopf points: {}, at most {} rows per branch\n",
-            o.omega0, o.w0.0, o.w0.1, o.modes, o.hopf, o.max_points
+            "  orbits    {} Omega0 values, W0 window {}..{} N, N = {}, Hopf points: {}, at most {} rows per branch, {}, stop after: {}\n",
+            o.omega0, o.w0.0, o.w0.1, o.modes, o.hopf, o.max_points,
+            if o.through_switches { "through grazing and stick" } else { "ending at the first grazing or stick touch" },
+            o.stop_after
         ));
     }
     t.push_str(&format!(

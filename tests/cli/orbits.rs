@@ -19,6 +19,7 @@ xi = 0.02
 omega0 = [12.0, 20.0]     # rad/s
 w0 = { from = 40e3, to = 80e3 }
 modes = 8
+stop_after = "fold_and_touch"
 [output]
 path = "orbits.parquet"
 "#;
@@ -85,13 +86,13 @@ fn run_ok(d: &Path, args: &[&str]) -> String {
 }
 
 #[test]
-fn orbits_writes_each_branch_from_hopf_to_stick_touch_with_its_fold() {
+fn orbits_writes_each_branch_from_hopf_through_its_fold_and_stick_touch_into_stick_slip() {
     let d = scratch("orbits-branches");
     write(&d, "o.toml", ORBITS);
     let plan = run_ok(&d, &["check", "o.toml"]);
     assert!(
         plan.contains(
-            "orbits    2 Omega0 values, W0 window 40000..80000 N, N = 8, Hopf points: boundary"
+            "orbits    2 Omega0 values, W0 window 40000..80000 N, N = 8, Hopf points: boundary, at most 500 rows per branch, through grazing and stick, stop after: fold_and_touch"
         ),
         "{plan}"
     );
@@ -135,6 +136,8 @@ fn orbits_writes_each_branch_from_hopf_to_stick_touch_with_its_fold() {
         "newton_iterations",
         "steps",
         "hopf_on_boundary",
+        "stick_fraction",
+        "interrupted_fraction",
     ] {
         assert!(b.column_by_name(c).is_some(), "column {c}");
     }
@@ -150,7 +153,15 @@ fn orbits_writes_each_branch_from_hopf_to_stick_touch_with_its_fold() {
             .map(|&i| special[i].as_deref().unwrap())
             .collect();
         assert_eq!(kinds[0], "hopf");
-        assert_eq!(*kinds.last().unwrap(), "stick_touch");
+        // The stop rule: the orbit after the touch, which sticks once per period.
+        assert_eq!(kinds[kinds.len() - 2..], ["stick_touch", "none"]);
+        let (phases, stick) = (strs(&b, "phases"), f64s(&b, "stick_fraction"));
+        let last = *rows.last().unwrap();
+        assert_eq!(phases[last].as_deref(), Some("cutting,stick"));
+        assert!(stick[last].unwrap() > 0.0);
+        assert!(rows[..rows.len() - 1]
+            .iter()
+            .all(|&i| phases[i].as_deref() == Some("cutting") && stick[i] == Some(0.0)));
         assert_eq!(
             kinds.iter().filter(|k| **k == "fold").count(),
             1,
@@ -163,9 +174,7 @@ fn orbits_writes_each_branch_from_hopf_to_stick_touch_with_its_fold() {
             );
         }
         let ends = strs(&b, "end");
-        assert!(rows
-            .iter()
-            .all(|&i| ends[i].as_deref() == Some("stick_touch")));
+        assert!(rows.iter().all(|&i| ends[i].as_deref() == Some("stopped")));
     }
     assert!(strs(&b, "criticality")
         .iter()
@@ -197,9 +206,28 @@ fn orbits_writes_each_branch_from_hopf_to_stick_touch_with_its_fold() {
             );
         }
     }
-    assert!(strs(&b, "phases")
+    // Without going through the switches each branch ends at its touch, which is the
+    // same orbit.
+    write(
+        &d,
+        "smooth.toml",
+        &ORBITS.replace("stop_after", "through_switches = false\nstop_after"),
+    );
+    run_ok(&d, &["orbits", "smooth.toml", "-q", "-o", "smooth.parquet"]);
+    let sm = batch(&d.join("smooth.parquet"));
+    let sm_special = strs(&sm, "special");
+    assert_eq!(sm.num_rows(), b.num_rows() - 2);
+    assert!(strs(&sm, "end")
         .iter()
-        .all(|c| c.as_deref() == Some("cutting")));
+        .all(|e| e.as_deref() == Some("stick_touch")));
+    let touch_w0 = |b: &RecordBatch, s: &[Option<String>]| -> Vec<f64> {
+        let w = f64s(b, "w0");
+        (0..b.num_rows())
+            .filter(|&i| s[i].as_deref() == Some("stick_touch"))
+            .map(|i| w[i].unwrap())
+            .collect()
+    };
+    assert_eq!(touch_w0(&sm, &sm_special), touch_w0(&b, &special));
     // Two threads and one write the same rows.
     let again = run_ok(
         &d,
@@ -434,6 +462,10 @@ fn bad_orbits_settings_are_refused_before_any_work() {
         (
             ("modes = 8", "modes = 8\nsteps = 4"),
             "unknown field `steps`",
+        ),
+        (
+            ("stop_after = \"fold_and_touch\"", "stop_after = \"fold\""),
+            "`orbits.stop_after` = \"fold\": use \"none\"",
         ),
     ] {
         write(&d, "bad.toml", &ORBITS.replace(edit.0, edit.1));

@@ -137,6 +137,8 @@ pub enum Setting {
     OrbitsMaxPoints,
     /// `[orbits] start_amplitude` (-).
     OrbitsStartAmplitude,
+    /// `[orbits] stop_after`: when a branch stops early.
+    OrbitsStopAfter,
 }
 
 /// How a setting's value is written in a message.
@@ -194,6 +196,7 @@ impl Setting {
             OrbitsMaxStep => "orbits.max_step",
             OrbitsMaxPoints => "orbits.max_points",
             OrbitsStartAmplitude => "orbits.start_amplitude",
+            OrbitsStopAfter => "orbits.stop_after",
             SampleDt | Threads | Output | ShardDir | Shard | Resume | GridSize | CompareRtol
             | CompareAtol => return None,
         })
@@ -223,6 +226,7 @@ impl Setting {
             | Setting::Until
             | Setting::OrbitsParameter
             | Setting::OrbitsHopf
+            | Setting::OrbitsStopAfter
             | Setting::LobesCriticality => ValueKind::Text,
             Setting::Modes | Setting::LobesOmega0 | Setting::OrbitsOmega0 => ValueKind::Item,
             Setting::Name | Setting::OutputPath | Setting::Perturbation | Setting::GridSize => {

@@ -25,12 +25,19 @@
 //! multipliers (period doubling, torus), `min_chip` (grazing) and `min_speed` (stick
 //! touch). A sign change is located by the Illinois method on the arclength from the
 //! previous orbit, each evaluation one corrector solve, and written as its own row.
-//! The smooth branch ends at the first grazing or stick touch: past it the orbit of the
-//! cutting field is no longer one of the drill string.
+//!
+//! # Through the switches
+//! Past the first grazing or stick touch the orbit of the cutting field is no longer one
+//! of the drill string. With [`BranchOptions::through_switches`] the branch goes on as
+//! fixed points of the switched system's return map: the flows watch the switching
+//! functions of `simulate`, and the derivatives jump by the saltation matrix of each
+//! event (see [`super::shoot`]). The touch is a kink of the return map, which the walk
+//! crosses (or turns back at: a nonsmooth fold) with the far side's Jacobian
+//! (docs/model.md section 8).
 
 use super::floquet::Multipliers;
-use super::shoot::{flow, variational, Linearised, DERIVATIVE_SCALE};
-use super::{Orbit, OrbitStats};
+use super::shoot::{flow, variational, FlowFailure, Linearised, PhaseLog, DERIVATIVE_SCALE};
+use super::{Orbit, OrbitStats, Special};
 use crate::criticality::{
     hopf_normal_form, CriticalityError, CriticalityOptions, CriticalityStatus, HopfCriticality,
     HopfNormalForm,
@@ -43,6 +50,7 @@ use crate::Galerkin;
 use faer::linalg::solvers::Solve;
 use faer::{Col, Mat};
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
@@ -74,6 +82,45 @@ pub struct BranchOptions {
     pub samples: usize,
     /// The criticality analysis at the start.
     pub criticality: CriticalityOptions,
+    /// Whether the branch goes on through grazing and stick touch as orbits of the
+    /// switched system (bit-bounce and stick segments; module docs). If not, it ends at
+    /// the first of them, as an orbit of the cutting field alone.
+    pub through_switches: bool,
+    /// When the branch stops before `max_points` or the end of the W0 window.
+    pub stop_after: StopAfter,
+}
+
+/// A rule that stops a branch early, once it has found what a study needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopAfter {
+    /// No early stop.
+    None,
+    /// Once the branch has a fold row and a grazing or stick-touch row, after the next
+    /// orbit: the bistable range and which of bit-bounce and stick-slip comes first.
+    FoldAndTouch,
+}
+
+impl StopAfter {
+    /// The name in specs and files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StopAfter::None => "none",
+            StopAfter::FoldAndTouch => "fold_and_touch",
+        }
+    }
+
+    /// Whether `rows` meet the rule.
+    pub(super) fn met(self, rows: &[Orbit]) -> bool {
+        let has = |f: fn(Special) -> bool| rows.iter().any(|r| f(r.special));
+        match self {
+            StopAfter::None => false,
+            StopAfter::FoldAndTouch => {
+                has(|s| s == Special::Fold)
+                    && has(|s| matches!(s, Special::Grazing | Special::StickTouch))
+            }
+        }
+    }
 }
 
 impl Default for BranchOptions {
@@ -90,6 +137,8 @@ impl Default for BranchOptions {
             start_amplitude: 0.01,
             samples: 2048,
             criticality: CriticalityOptions::default(),
+            through_switches: true,
+            stop_after: StopAfter::None,
         }
     }
 }
@@ -166,19 +215,27 @@ pub enum BranchEnd {
     MaxPoints,
     /// The branch left the W0 window.
     LeftRange,
-    /// The orbit grazed (its last row): bit-bounce comes first on this branch.
+    /// The orbit grazed (its last row): bit-bounce comes first on this branch. Only
+    /// without [`BranchOptions::through_switches`].
     Grazing,
     /// The orbit touched stick (its last row): stick-slip comes first on this branch.
+    /// Only without [`BranchOptions::through_switches`].
     StickTouch,
     /// The corrector failed at the smallest step.
     StepTooSmall,
     /// The criticality analysis at the Hopf point failed (its status is in
     /// [`Branch::criticality`]), or it has no amplitude law to start from.
     NoStart,
-    /// An integration failed (step too small, non-finite state, step limit).
+    /// An integration failed (step too small, non-finite state, step limit, or an
+    /// event surface crossed tangentially).
     IntegrationFailed,
+    /// On an orbit through the switches the bit speed fell through 0 in flight
+    /// (docs/model.md section 7): the model ends there.
+    ReverseRotation,
     /// The bordered Jacobian or the multipliers could not be computed.
     LinearAlgebraFailed,
+    /// The rule of [`BranchOptions::stop_after`] was met.
+    Stopped,
 }
 
 impl BranchEnd {
@@ -192,7 +249,9 @@ impl BranchEnd {
             BranchEnd::StepTooSmall => "step_too_small",
             BranchEnd::NoStart => "no_start",
             BranchEnd::IntegrationFailed => "integration_failed",
+            BranchEnd::ReverseRotation => "reverse_rotation",
             BranchEnd::LinearAlgebraFailed => "linear_algebra_failed",
+            BranchEnd::Stopped => "stopped",
         }
     }
 }
@@ -223,6 +282,9 @@ pub(super) struct Problem<'a> {
     /// Orbit scales: the state's, then T, then W0.
     pub(super) sigma: Vec<f64>,
     pub(super) d: usize,
+    /// Whether the flows go through the switches: from the first grazing or stick
+    /// touch on, with [`BranchOptions::through_switches`].
+    pub(super) switched: Cell<bool>,
 }
 
 /// The phase section through the previous orbit.
@@ -300,8 +362,16 @@ impl Problem<'_> {
         }
         let m = self.model(w0)?;
         let mut u = u0.clone();
-        flow(&m, &mut u, period, &self.flow_opts, None, stats)
-            .map_err(|_| BranchEnd::IntegrationFailed)?;
+        self.start_is_cutting(&m, &u0)?;
+        flow(
+            &m,
+            &mut u,
+            (period, self.switched.get()),
+            &self.flow_opts,
+            None,
+            stats,
+        )
+        .map_err(flow_end)?;
         let g: Vec<f64> = (0..self.d)
             .map(|i| (u[i] - u0[i]) / self.sigma[i])
             .collect();
@@ -314,22 +384,23 @@ impl Problem<'_> {
         &self,
         z: &[f64],
         stats: &mut OrbitStats,
-    ) -> Result<(Mat<f64>, Linearised), Fail> {
+    ) -> Result<(Mat<f64>, Linearised, PhaseLog), Fail> {
         let d = self.d;
         let (u0, period, w0) = self.unscale(z);
         let m = self.model(w0)?;
+        self.start_is_cutting(&m, &u0)?;
         let dp = 1e-4 * self.sigma[d + 1];
         let (plus, minus) = (self.model(w0 + dp)?, self.model(w0 - dp)?);
-        let lin = variational(
+        let (lin, log) = variational(
             &m,
             (&plus, &minus, dp),
             &u0,
-            period,
+            (period, self.switched.get()),
             &self.flow_opts,
             DERIVATIVE_SCALE,
             stats,
         )
-        .map_err(|_| BranchEnd::IntegrationFailed)?;
+        .map_err(flow_end)?;
         let s = &self.sigma;
         let jac = Mat::from_fn(d, d + 2, |i, j| {
             if j < d {
@@ -341,7 +412,18 @@ impl Problem<'_> {
                 lin.psi[i] * s[d + 1] / s[i]
             }
         });
-        Ok((jac, lin))
+        Ok((jac, lin, log))
+    }
+
+    /// Orbits through the switches start in the interior of the cutting phase (the
+    /// branch starts at the bit speed's maximum, and the phase section keeps it near
+    /// there); a corrector iterate outside it is a failed step.
+    fn start_is_cutting(&self, m: &Model, u0: &[f64]) -> Result<(), Fail> {
+        let inside = Model::contact(u0) > 0.0 && m.params.omega0 + u0[W] > 0.0;
+        if self.switched.get() && !inside {
+            return Err(BranchEnd::StepTooSmall);
+        }
+        Ok(())
     }
 
     /// The bordered matrix `[dG/dz; phase row; border]`, square of size d + 2.
@@ -399,10 +481,14 @@ impl Problem<'_> {
             });
             let mut dz = lu.solve(&rhs);
             let mut step = (0..d + 2).fold(0.0f64, |a, i| a.max(dz[i].abs()));
-            // Slow contraction far from the tolerance: a fresh matrix, then the step.
-            if step > 0.5 * last_step && r > 1e3 * self.opts.newton_tol && refreshes < MAX_REFRESH {
+            // Slow contraction: a fresh matrix, then the step.
+            // Far from the tolerance on the smooth branch; anywhere through the
+            // switches, where a chord matrix from the other side of a switch (the
+            // stick changes the monodromy's rank) stalls near it.
+            let far = r > 1e3 * self.opts.newton_tol || self.switched.get();
+            if step > 0.5 * last_step && far && refreshes < MAX_REFRESH {
                 refreshes += 1;
-                let (fresh, _) = self.linearise(&z, stats)?;
+                let (fresh, ..) = self.linearise(&z, stats)?;
                 lu = self.bordered(&fresh, sec, t).partial_piv_lu();
                 dz = lu.solve(&rhs);
                 step = (0..d + 2).fold(0.0f64, |a, i| a.max(dz[i].abs()));
@@ -420,6 +506,14 @@ impl Problem<'_> {
             }
         }
         Err(BranchEnd::StepTooSmall)
+    }
+}
+
+/// The end of a branch whose flow failed.
+pub(super) fn flow_end(f: FlowFailure) -> Fail {
+    match f {
+        FlowFailure::ReverseRotation => BranchEnd::ReverseRotation,
+        FlowFailure::Integration(_) | FlowFailure::Tangential => BranchEnd::IntegrationFailed,
     }
 }
 
@@ -458,6 +552,7 @@ impl<'a> Problem<'a> {
             flow_opts,
             sigma,
             d,
+            switched: Cell::new(false),
         }
     }
 }

@@ -23,10 +23,13 @@ pub mod branch;
 mod floquet;
 mod shoot;
 #[cfg(test)]
+mod switched_tests;
+#[cfg(test)]
 mod tests;
+mod touch;
 mod walk;
 
-pub use branch::{continue_from_hopf, Branch, BranchEnd, BranchOptions, OrbitError};
+pub use branch::{continue_from_hopf, Branch, BranchEnd, BranchOptions, OrbitError, StopAfter};
 pub use floquet::{eigenvalues, Multipliers};
 
 use serde::{Deserialize, Serialize};
@@ -79,10 +82,11 @@ pub struct Orbit {
     pub amp_x: f64,
     /// Half of max - min of `w` over the orbit (rad/s).
     pub amp_w: f64,
-    /// `min (a1 + x) / c0` over the orbit (-): 1 at the Hopf point, 0 at grazing.
+    /// `min (a1 + x) / c0` over the orbit (-): 1 at the Hopf point, 0 at grazing,
+    /// negative on an orbit with bit-bounce (the bit's height above the cut).
     pub min_chip: f64,
     /// `min (Omega0 + w) / Omega0` over the orbit (-): 1 at the Hopf point, 0 at stick
-    /// touch.
+    /// touch and on every orbit with stick segments.
     pub min_speed: f64,
     /// Largest modulus of the nontrivial Floquet multipliers (-). At the Hopf row:
     /// `max |exp(lambda T)|` over the eigenvalues other than the crossing pair.
@@ -94,8 +98,14 @@ pub struct Orbit {
     pub n_unstable: u32,
     /// What is special about the row.
     pub special: Special,
-    /// The phases of one period, in order (`cutting` on the smooth branch).
+    /// The phases of one period, in order from the start (which is cutting), each
+    /// switch once: `cutting` on the smooth branch, `cutting,stick` for stick-slip,
+    /// `cutting,interrupted` for bit-bounce, and so on.
     pub phases: String,
+    /// Fraction of the period spent stuck (-).
+    pub stick_fraction: f64,
+    /// Fraction of the period spent out of contact (-).
+    pub interrupted_fraction: f64,
     /// `max_i |u_i(T) - u_i(0)| / sigma_i` with the orbit scales `sigma` of
     /// [`branch`] (-); at the Hopf row `|Re lambda| / omega` of the Galerkin pair.
     pub residual: f64,

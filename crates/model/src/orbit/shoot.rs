@@ -1,21 +1,149 @@
-//! The flow of the cutting field over one period and its derivatives: the plain flow
-//! `u(T; u0, p)`, and the variational flow that adds the monodromy matrix
-//! `M = du(T)/du0` and the parameter sensitivity `psi = du(T)/dp`.
+//! The flow over one period and its derivatives: the plain flow `u(T; u0, p)`, and the
+//! variational flow that adds the monodromy matrix `M = du(T)/du0` and the parameter
+//! sensitivity `psi = du(T)/dp`.
 //!
-//! Both integrate [`Model::rhs`] of [`Phase::Cutting`] (the smooth field, with the chip
-//! unclipped) with the adaptive 8(5,3) pair. The variational equations
-//! `Phi' = J(u) Phi`, `psi' = J(u) psi + df/dW0` use [`Model::tangents`], one transport
-//! product per column (see [`variational`]).
+//! Both integrate [`Model::rhs`] with the adaptive 8(5,3) pair from the cutting phase.
+//! On the smooth branch that is the cutting field alone (the chip unclipped); through
+//! the switches (`switched`) the flow is the drill string's: the contact, bit-speed and
+//! slip functions of `simulate` are watched on the dense output, and each located event
+//! changes the phase as a simulation does. The variational equations `Phi' = J(u) Phi`,
+//! `psi' = J(u) psi + df/dW0` use [`Model::tangents`], one transport product per column
+//! (see [`variational`]); at each event `Phi` and `psi` jump by the saltation matrix
+//! `S = I + (f+ - f-) n^T / (n . f-)` (`n` the event's form, `f-` and `f+` the fields
+//! of the phases before and after; the forms do not depend on W0, so `psi` jumps by
+//! the same `S`).
 
 use super::OrbitStats;
-use crate::integrate::{Event, Integrator, Options, SolveRequest, System, Termination};
+use crate::events::Affine;
+use crate::integrate::{
+    Event, EventAction, Integrator, Observables, Options, SolveRequest, System, Termination,
+};
 use crate::simulate::state_scales;
-use crate::system::{Model, Phase};
+use crate::simulate::switched::{self, form, transition};
+use crate::system::{Model, Phase, W};
 use std::cell::RefCell;
 
-/// The cutting field as an integrator system.
+/// What a flow over one period went through: the phase entered at each event, in
+/// order, with its time (s).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(super) struct PhaseLog {
+    pub(super) entries: Vec<(f64, Phase)>,
+}
+
+/// The time spent in each phase and the phase sequence of one period.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Segments {
+    /// `cutting`, `cutting,stick`, `cutting,interrupted`, ...: the cyclic sequence of
+    /// phases from the start (which is cutting), each switch once.
+    pub(super) phases: String,
+    /// Fraction of the period stuck (-).
+    pub(super) stick: f64,
+    /// Fraction of the period out of contact (-).
+    pub(super) interrupted: f64,
+}
+
+impl PhaseLog {
+    /// The segments of a period of length `period` (s) that started cutting.
+    pub(super) fn segments(&self, period: f64) -> Segments {
+        let mut seq = vec![Phase::Cutting];
+        let (mut stick, mut interrupted) = (0.0, 0.0);
+        let mut from = (0.0, Phase::Cutting);
+        let ends = self
+            .entries
+            .iter()
+            .copied()
+            .chain([(period, Phase::Cutting)]);
+        for (k, (t, phase)) in ends.enumerate() {
+            match from.1 {
+                Phase::Stick => stick += t - from.0,
+                Phase::Interrupted => interrupted += t - from.0,
+                Phase::Cutting => {}
+            }
+            from = (t, phase);
+            if k < self.entries.len() && seq.last() != Some(&phase) {
+                seq.push(phase);
+            }
+        }
+        if seq.len() > 1 && seq.last() == Some(&Phase::Cutting) {
+            seq.pop();
+        }
+        Segments {
+            phases: seq.iter().map(|p| p.as_str()).collect::<Vec<_>>().join(","),
+            stick: stick / period,
+            interrupted: interrupted / period,
+        }
+    }
+}
+
+/// The phase of a flow through the switches and the way it changes at events (the
+/// rules of [`crate::simulate`]).
+struct Switches {
+    /// Whether the switching functions are watched at all (the smooth branch: not).
+    on: bool,
+    phase: Phase,
+    log: PhaseLog,
+    /// Set when the flow had to stop: the bit turned backwards in flight, or an event
+    /// crossed its surface tangentially (no saltation exists there).
+    stopped: Option<FlowFailure>,
+}
+
+/// What an event does to the flow.
+enum Switch {
+    /// The phase changed from `.0` to `.1`.
+    Changed(Phase, Phase),
+    /// Nothing (a form made inactive by an event of the same instant, or the bit speed
+    /// reaching 0 together with a bounce).
+    Ignored,
+    /// The flow ends ([`Switches::stopped`] says why).
+    Stop,
+}
+
+impl Switches {
+    fn new(on: bool) -> Self {
+        Switches {
+            on,
+            phase: Phase::Cutting,
+            log: PhaseLog::default(),
+            stopped: None,
+        }
+    }
+
+    fn n_events(&self) -> usize {
+        if self.on {
+            switched::N_EVENTS
+        } else {
+            0
+        }
+    }
+
+    /// Applies the event of function `i` at `t` (s) to the phase and to the state `u`
+    /// (the bit speed is set to 0 exactly at a stick, as in a simulation).
+    fn apply(&mut self, model: &Model, i: usize, t: f64, u: &mut [f64]) -> Switch {
+        let phase = self.phase;
+        let Some((_, next)) = transition(i, phase) else {
+            // The bit speed at 0 in flight: with a bounce of the same instant it is the
+            // cutting phase's stick touching the bounce (go on, as a simulation does);
+            // otherwise the bit turns backwards, where the model ends.
+            let same_instant = self.log.entries.last().is_some_and(|e| e.0 == t);
+            if switched::is_bit_speed(i) && phase == Phase::Interrupted && !same_instant {
+                self.stopped = Some(FlowFailure::ReverseRotation);
+                return Switch::Stop;
+            }
+            return Switch::Ignored;
+        };
+        if next == Phase::Stick {
+            u[W] = -model.params.omega0;
+        }
+        self.phase = next;
+        self.log.entries.push((t, next));
+        Switch::Changed(phase, next)
+    }
+}
+
+/// The flow as an integrator system: the cutting field, or the switched one.
 struct Flow<'a> {
     model: &'a Model,
+    switches: Switches,
 }
 
 impl System for Flow<'_> {
@@ -24,19 +152,89 @@ impl System for Flow<'_> {
     }
 
     fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        self.model.rhs(Phase::Cutting, y, dy);
+        self.model.rhs(self.switches.phase, y, dy);
+    }
+
+    fn n_events(&self) -> usize {
+        self.switches.n_events()
+    }
+
+    fn switching(&self, i: usize) -> Affine {
+        form(self.model, self.switches.phase, i)
+    }
+
+    fn event_direction(&self, _i: usize) -> i8 {
+        -1
+    }
+
+    fn on_event(&mut self, i: usize, _dir: i8, t: f64, y: &mut [f64]) -> EventAction {
+        match self.switches.apply(self.model, i, t, y) {
+            Switch::Stop => EventAction::Stop,
+            _ => EventAction::Continue,
+        }
+    }
+
+    fn observables(&self) -> Option<Observables<'_>> {
+        Some(self.model.observables(self.switches.phase))
+    }
+
+    fn observable_rhs(&self, _t: f64, o: &[f64], levels: usize, d: &mut [f64]) {
+        self.model.observable_rhs(self.switches.phase, o, levels, d);
     }
 }
 
-/// The cutting field with its variational equations: state `[u | Phi (column-major) |
-/// psi]`, of length `d (d + 2)` with `d = N + 4`.
+/// The flow with its variational equations: state `[u | Phi (column-major) | psi]`, of
+/// length `d (d + 2)` with `d = N + 4`.
 struct Variational<'a> {
     model: &'a Model,
-    /// `df/dW0` (SI units per second per N): constant, since W0 enters the cutting
-    /// field only through `W0` and `V0`, both affinely and not multiplied by the state.
-    df_dp: Vec<f64>,
+    switches: Switches,
+    /// `df/dW0` of each phase (cutting, interrupted, stick; SI units per second per N):
+    /// constant, since W0 enters the field only through `W0` and `V0`, both affinely
+    /// and not multiplied by the state.
+    df_dp: [Vec<f64>; 3],
     /// Scratch: the transport rate (N values).
     rate: RefCell<Vec<f64>>,
+    /// Scratch for the saltation: the fields before and after an event (d values each).
+    before: Vec<f64>,
+    after: Vec<f64>,
+    /// Scratch: the state at the located event (d values).
+    located: Vec<f64>,
+}
+
+/// The index of a phase in per-phase tables.
+fn phase_index(phase: Phase) -> usize {
+    match phase {
+        Phase::Cutting => 0,
+        Phase::Interrupted => 1,
+        Phase::Stick => 2,
+    }
+}
+
+impl Variational<'_> {
+    /// `Phi` and `psi` (the columns after the state in `y`) times the saltation matrix
+    /// of the event of form `n` from phase `old` (field `f-` at the located state
+    /// `located`) to `new` (at the state after the event, in `y`).
+    fn saltation(&mut self, n: &Affine, old: Phase, new: Phase, located: &[f64], y: &mut [f64]) {
+        let m = self.model;
+        let d = m.dim();
+        m.rhs(old, located, &mut self.before);
+        m.rhs(new, &y[..d], &mut self.after);
+        let across: f64 = n.terms().iter().map(|&(j, c)| c * self.before[j]).sum();
+        // A tangential crossing has no saltation: the orbit grazes the surface there.
+        if !(across.abs() > 0.0) || !across.is_finite() {
+            self.switches.stopped = Some(FlowFailure::Tangential);
+            return;
+        }
+        for (a, b) in self.after.iter_mut().zip(&self.before) {
+            *a -= b;
+        }
+        for col in y[d..].chunks_exact_mut(d) {
+            let c = n.terms().iter().map(|&(j, w)| w * col[j]).sum::<f64>() / across;
+            for (x, jump) in col.iter_mut().zip(&self.after) {
+                *x += c * jump;
+            }
+        }
+    }
 }
 
 impl System for Variational<'_> {
@@ -48,25 +246,69 @@ impl System for Variational<'_> {
     fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
         let m = self.model;
         let d = m.dim();
+        let phase = self.switches.phase;
         let (u, dirs) = y.split_at(d);
         let (du, ddirs) = dy.split_at_mut(d);
-        m.rhs(Phase::Cutting, u, du);
+        m.rhs(phase, u, du);
         let mut rate = self.rate.borrow_mut();
         m.transport_rate(u, &mut rate);
-        m.tangents(Phase::Cutting, u, &rate, dirs, ddirs);
-        for (o, c) in ddirs[d * d..].iter_mut().zip(&self.df_dp) {
+        m.tangents(phase, u, &rate, dirs, ddirs);
+        for (o, c) in ddirs[d * d..]
+            .iter_mut()
+            .zip(&self.df_dp[phase_index(phase)])
+        {
             *o += c;
         }
     }
+
+    fn n_events(&self) -> usize {
+        self.switches.n_events()
+    }
+
+    fn switching(&self, i: usize) -> Affine {
+        form(self.model, self.switches.phase, i)
+    }
+
+    fn event_direction(&self, _i: usize) -> i8 {
+        -1
+    }
+
+    fn on_event(&mut self, i: usize, _dir: i8, t: f64, y: &mut [f64]) -> EventAction {
+        let d = self.model.dim();
+        let n = form(self.model, self.switches.phase, i);
+        let mut located = std::mem::take(&mut self.located);
+        located.copy_from_slice(&y[..d]);
+        let switch = self.switches.apply(self.model, i, t, &mut y[..d]);
+        if let Switch::Changed(old, new) = switch {
+            self.saltation(&n, old, new, &located, y);
+        }
+        self.located = located;
+        match switch {
+            Switch::Stop => EventAction::Stop,
+            Switch::Ignored => EventAction::Continue,
+            Switch::Changed(..) => match self.switches.stopped {
+                Some(_) => EventAction::Stop,
+                None => EventAction::Continue,
+            },
+        }
+    }
+
+    fn observables(&self) -> Option<Observables<'_>> {
+        Some(self.model.observables(self.switches.phase))
+    }
+
+    fn observable_rhs(&self, _t: f64, o: &[f64], levels: usize, d: &mut [f64]) {
+        self.model.observable_rhs(self.switches.phase, o, levels, d);
+    }
 }
 
-/// `df/dW0` of the cutting field at `u` by a central difference of `plus` and `minus`
-/// (the model at `W0 +- dp`): exact to rounding, the field being affine in W0.
-fn field_w0_derivative(plus: &Model, minus: &Model, dp: f64, u: &[f64]) -> Vec<f64> {
+/// `df/dW0` of the field of `phase` at `u` by a central difference of `plus` and
+/// `minus` (the model at `W0 +- dp`): exact to rounding, the field being affine in W0.
+fn field_w0_derivative(phase: Phase, plus: &Model, minus: &Model, dp: f64, u: &[f64]) -> Vec<f64> {
     let d = u.len();
     let (mut fp, mut fm) = (vec![0.0; d], vec![0.0; d]);
-    plus.rhs(Phase::Cutting, u, &mut fp);
-    minus.rhs(Phase::Cutting, u, &mut fm);
+    plus.rhs(phase, u, &mut fp);
+    minus.rhs(phase, u, &mut fm);
     fp.iter()
         .zip(&fm)
         .map(|(a, b)| (a - b) / (2.0 * dp))
@@ -75,25 +317,50 @@ fn field_w0_derivative(plus: &Model, minus: &Model, dp: f64, u: &[f64]) -> Vec<f
 
 /// Why a flow over one period failed.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct FlowFailure(pub Termination);
+pub(super) enum FlowFailure {
+    /// The integration ended early with this termination.
+    Integration(Termination),
+    /// The bit speed fell through 0 in flight: the model ends there.
+    ReverseRotation,
+    /// An event crossed its surface tangentially: no saltation matrix exists there.
+    Tangential,
+}
 
 /// Receives the samples of a flow: time (s) and state.
 pub(super) type Observer<'a> = &'a mut dyn FnMut(f64, &[f64]);
 
-/// Integrates the cutting field of `model` from `u` (in place) over `period` (s).
-/// `samples`: if `Some(n)`, `observer` sees `n` equally spaced states of `[0, period)`.
+/// The integrator for `dim` unknowns with the state's scales (times `extra` for the
+/// entries past the state, which the caller sets), for a flow through the switches if
+/// `switched`.
+fn integrator(model: &Model, dim: usize, switched: bool) -> (Integrator, Vec<f64>) {
+    let n_events = Switches::new(switched).n_events();
+    let mut scale = vec![0.0; dim];
+    state_scales(model, &mut scale[..model.dim()]);
+    (Integrator::new(dim, n_events), scale)
+}
+
+/// The end of a solve: `Ok` when it reached the period's end.
+fn finish(termination: Termination, switches: &Switches) -> Result<PhaseLog, FlowFailure> {
+    match (termination, switches.stopped) {
+        (_, Some(why)) => Err(why),
+        (Termination::ReachedEnd, None) => Ok(switches.log.clone()),
+        (t, None) => Err(FlowFailure::Integration(t)),
+    }
+}
+
+/// Integrates `model` from `u` (in place, starting in the cutting phase) over `period`
+/// (s): the cutting field, or the switched one if `switched`. `samples`: if `Some(n)`,
+/// `observer` sees `n` equally spaced states of `[0, period)`. Returns the phases gone
+/// through.
 pub(super) fn flow(
     model: &Model,
     u: &mut [f64],
-    period: f64,
+    (period, switched): (f64, bool),
     opts: &Options,
     samples: Option<(usize, Observer<'_>)>,
     stats: &mut OrbitStats,
-) -> Result<(), FlowFailure> {
-    let d = model.dim();
-    let mut integ = Integrator::new(d, 0);
-    let mut scale = vec![0.0; d];
-    state_scales(model, &mut scale);
+) -> Result<PhaseLog, FlowFailure> {
+    let (mut integ, scale) = integrator(model, model.dim(), switched);
     integ.set_atol_scale(Some(&scale));
     let mut events: Vec<Event> = Vec::new();
     let mut none = |_: f64, _: &[f64]| {};
@@ -101,8 +368,12 @@ pub(super) fn flow(
         Some((n, obs)) => (Some(period / n as f64), obs),
         None => (None, &mut none),
     };
+    let mut sys = Flow {
+        model,
+        switches: Switches::new(switched),
+    };
     let out = integ.solve(
-        &mut Flow { model },
+        &mut sys,
         SolveRequest {
             t0: 0.0,
             y: u,
@@ -116,10 +387,7 @@ pub(super) fn flow(
     stats.flow_runs += 1;
     stats.steps += out.stats.accepted + out.stats.rejected;
     stats.rhs_calls += out.stats.rhs_calls;
-    match out.termination {
-        Termination::ReachedEnd => Ok(()),
-        t => Err(FlowFailure(t)),
-    }
+    finish(out.termination, &sys.switches)
 }
 
 /// What [`variational`] returns: the monodromy matrix, `psi` and the field at the end
@@ -138,19 +406,20 @@ pub(super) struct Linearised {
 /// [`variational`]).
 pub(super) const DERIVATIVE_SCALE: f64 = 1e6;
 
-/// The variational flow of `model` from `u0` over `period` (s). `plus` and `minus` are
-/// the model at `p + dp` and `p - dp` (`dp` in units of p, `> 0`); `deriv_scale`
-/// loosens the control of the derivatives (normally [`DERIVATIVE_SCALE`]).
+/// The variational flow of `model` from `u0` over `period` (s), through the switches
+/// if `switched`. `plus` and `minus` are the model at `p + dp` and `p - dp` (`dp` in
+/// units of p, `> 0`); `deriv_scale` loosens the control of the derivatives (normally
+/// [`DERIVATIVE_SCALE`]).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn variational(
     model: &Model,
     (plus, minus, dp): (&Model, &Model, f64),
     u0: &[f64],
-    period: f64,
+    (period, switched): (f64, bool),
     opts: &Options,
     deriv_scale: f64,
     stats: &mut OrbitStats,
-) -> Result<Linearised, FlowFailure> {
+) -> Result<(Linearised, PhaseLog), FlowFailure> {
     let d = model.dim();
     let n = model.modes();
     let sys_dim = d * (d + 2);
@@ -169,8 +438,7 @@ pub(super) fn variational(
     // controlled `Phi` to 1e-13 at `deriv_scale = 1e6` (test
     // `loose_derivative_control_keeps_the_multipliers`), and the run then takes the
     // plain flow's steps (a fully controlled `Phi` took 5 times as many).
-    let mut scale = vec![0.0; sys_dim];
-    state_scales(model, &mut scale[..d]);
+    let (mut integ, mut scale) = integrator(model, sys_dim, switched);
     for j in 0..d {
         for i in 0..d {
             scale[d + j * d + i] = deriv_scale * scale[i] / scale[j];
@@ -179,13 +447,17 @@ pub(super) fn variational(
     for i in 0..d {
         scale[d + d * d + i] = deriv_scale * scale[i] / dp;
     }
-    let mut integ = Integrator::new(sys_dim, 0);
     integ.set_atol_scale(Some(&scale));
     let mut events: Vec<Event> = Vec::new();
+    let df = |phase| field_w0_derivative(phase, plus, minus, dp, u0);
     let mut sys = Variational {
         model,
-        df_dp: field_w0_derivative(plus, minus, dp, u0),
+        switches: Switches::new(switched),
+        df_dp: [df(Phase::Cutting), df(Phase::Interrupted), df(Phase::Stick)],
         rate: RefCell::new(vec![0.0; n]),
+        before: vec![0.0; d],
+        after: vec![0.0; d],
+        located: vec![0.0; d],
     };
     let out = integ.solve(
         &mut sys,
@@ -202,16 +474,15 @@ pub(super) fn variational(
     stats.variational_runs += 1;
     stats.steps += out.stats.accepted + out.stats.rejected;
     stats.rhs_calls += out.stats.rhs_calls;
-    if out.termination != Termination::ReachedEnd {
-        return Err(FlowFailure(out.termination));
-    }
+    let log = finish(out.termination, &sys.switches)?;
     let mut field = vec![0.0; d];
-    model.rhs(Phase::Cutting, &y[..d], &mut field);
-    Ok(Linearised {
+    model.rhs(sys.switches.phase, &y[..d], &mut field);
+    let lin = Linearised {
         monodromy: y[d..d + d * d].to_vec(),
         psi: y[d + d * d..].to_vec(),
         field,
-    })
+    };
+    Ok((lin, log))
 }
 
 #[cfg(test)]
@@ -219,9 +490,37 @@ mod tests {
     use super::*;
     use crate::Params;
 
+    /// The phase sequence is cyclic from the cutting start, and the fractions are the
+    /// times between the entries.
+    #[test]
+    fn segments_list_each_switch_once_and_time_each_phase() {
+        let log = |e: &[(f64, Phase)]| PhaseLog {
+            entries: e.to_vec(),
+        };
+        let s = log(&[]).segments(2.0);
+        assert_eq!(
+            (s.phases.as_str(), s.stick, s.interrupted),
+            ("cutting", 0.0, 0.0)
+        );
+        let s = log(&[(0.5, Phase::Stick), (1.0, Phase::Cutting)]).segments(2.0);
+        assert_eq!(
+            (s.phases.as_str(), s.stick, s.interrupted),
+            ("cutting,stick", 0.25, 0.0)
+        );
+        let s = log(&[
+            (0.2, Phase::Interrupted),
+            (0.6, Phase::Cutting),
+            (1.0, Phase::Stick),
+            (1.5, Phase::Interrupted),
+        ])
+        .segments(2.0);
+        assert_eq!(s.phases, "cutting,interrupted,cutting,stick,interrupted");
+        assert!((s.stick - 0.25).abs() < 1e-15 && (s.interrupted - 0.45).abs() < 1e-15);
+    }
+
     /// The shortcut of [`Variational`]: `df/dW0` is the same at any state.
     #[test]
-    fn field_derivative_in_w0_does_not_depend_on_the_state() {
+    fn field_derivative_in_w0_does_not_depend_on_the_state_in_any_phase() {
         let base = Params {
             omega0: 12.0,
             w0: 50e3,
@@ -234,13 +533,21 @@ mod tests {
         for (k, x) in u1.iter_mut().enumerate() {
             *x += 1e-3 * (k as f64 + 1.0).sin();
         }
-        let (a, b) = (
-            field_w0_derivative(&plus, &minus, 5.0, &u0),
-            field_w0_derivative(&plus, &minus, 5.0, &u1),
-        );
-        assert!(a.iter().any(|x| x.abs() > 0.0));
-        for (x, y) in a.iter().zip(&b) {
-            assert!((x - y).abs() <= 1e-9 * x.abs().max(1e-9), "{x} vs {y}");
+        for phase in [Phase::Cutting, Phase::Interrupted, Phase::Stick] {
+            let (a, b) = (
+                field_w0_derivative(phase, &plus, &minus, 5.0, &u0),
+                field_w0_derivative(phase, &plus, &minus, 5.0, &u1),
+            );
+            let big = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert!(big > 0.0);
+            // Entries that vanish in exact arithmetic are rounding noise of the
+            // difference quotient, at `eps` of the largest.
+            for (x, y) in a.iter().zip(&b) {
+                assert!(
+                    (x - y).abs() <= 1e-9 * x.abs() + 1e-12 * big,
+                    "{phase:?}: {x} vs {y}"
+                );
+            }
         }
     }
 }

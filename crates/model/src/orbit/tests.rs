@@ -8,20 +8,31 @@ use crate::system::{Phase, W};
 use crate::{Galerkin, Params};
 use std::sync::{Arc, OnceLock};
 
-/// The branch from the torsional Hopf point at `omega0`, N modes, largest step.
+/// The smooth branch (ending at the first touch) from the torsional Hopf point at
+/// `omega0`, N modes, largest step.
 fn branch(omega0: f64, n: usize, max_step: f64) -> Branch {
+    branch_with(
+        omega0,
+        n,
+        BranchOptions {
+            w0_range: (40e3, 80e3),
+            max_step,
+            through_switches: false,
+            ..Default::default()
+        },
+    )
+}
+
+/// The branch from the torsional Hopf point at `omega0`, N modes, with `opts`.
+pub(super) fn branch_with(omega0: f64, n: usize, opts: BranchOptions) -> Branch {
     let (w0, om) = torsional_point(omega0);
     let g = Arc::new(Galerkin::new(n));
-    let opts = BranchOptions {
-        w0_range: (40e3, 80e3),
-        max_step,
-        ..Default::default()
-    };
     continue_from_hopf(&Params::default(), &g, omega0, w0, om, &opts).expect("valid settings")
 }
 
-/// The NW2013 branch at 12 rad/s, N = 16 (computed once for the tests of this file).
-fn nw12() -> &'static Branch {
+/// The smooth NW2013 branch at 12 rad/s, N = 16 (computed once for the tests of this
+/// file).
+pub(super) fn nw12() -> &'static Branch {
     static B: OnceLock<Branch> = OnceLock::new();
     B.get_or_init(|| branch(12.0, 16, BranchOptions::default().max_step))
 }
@@ -100,7 +111,7 @@ fn subcritical_branch_folds_into_a_stable_cycle_before_stick_touch() {
 /// Period (s) and bit-speed amplitude (rad/s) of the last `periods` of a sampled run,
 /// from the upward crossings of the mid level of `w` (linear interpolation at the
 /// inflection) and the extremes refined by parabolas.
-fn last_cycle(tr: &Trajectory, periods: usize) -> (f64, f64) {
+pub(super) fn last_cycle(tr: &Trajectory, periods: usize) -> (f64, f64) {
     let w: Vec<f64> = (0..tr.len()).map(|k| tr.sample(k)[W]).collect();
     let (lo, hi) = w
         .iter()
@@ -266,11 +277,11 @@ fn loose_derivative_control_keeps_the_multipliers() {
     };
     let mut st = OrbitStats::default();
     let mut mults = |scale| {
-        let l = variational(
+        let (l, _) = variational(
             &m,
             (&mp, &mm, 1.0),
             &r.start,
-            r.period,
+            (r.period, false),
             &opts,
             scale,
             &mut st,

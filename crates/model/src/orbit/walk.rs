@@ -2,6 +2,7 @@
 //! the amplitude law, predictor-corrector steps, and the special points located between
 //! two orbits.
 
+use super::branch::flow_end;
 use super::branch::{dot, normalise, Fail, Point, Problem, Section};
 use super::floquet::{eigenvalues, Multipliers};
 use super::shoot::flow;
@@ -36,7 +37,7 @@ fn extremes(y: &[f64]) -> (f64, f64) {
 type Test<'a> = &'a dyn Fn(&Point) -> f64;
 
 /// Which side of zero (for sign changes of test functions).
-fn side(x: f64) -> bool {
+pub(super) fn side(x: f64) -> bool {
     x > 0.0
 }
 
@@ -65,15 +66,16 @@ impl Problem<'_> {
             chip.push(Model::contact(u));
         };
         let mut u = u0.clone();
-        flow(
+        let log = flow(
             &m,
             &mut u,
-            period,
+            (period, self.switched.get()),
             &self.flow_opts,
             Some((n, &mut obs)),
             stats,
         )
-        .map_err(|_| BranchEnd::IntegrationFailed)?;
+        .map_err(flow_end)?;
+        let seg = log.segments(period);
         // The sample at t = T repeats the one at 0.
         for v in [&mut x, &mut w, &mut chip] {
             v.truncate(n);
@@ -89,12 +91,20 @@ impl Problem<'_> {
             amp_x,
             amp_w,
             min_chip: min_chip / m.derived.c0,
-            min_speed: (omega0 + min_w) / omega0,
+            // Stuck is exactly 0 (the parabola through a sample at the plateau's edge
+            // would dip below it).
+            min_speed: if seg.stick > 0.0 {
+                0.0
+            } else {
+                (omega0 + min_w) / omega0
+            },
             floquet_max: mult.max_modulus(),
             stable: mult.n_unstable() == 0,
             n_unstable: mult.n_unstable(),
             special,
-            phases: "cutting".into(),
+            phases: seg.phases,
+            stick_fraction: seg.stick,
+            interrupted_fraction: seg.interrupted,
             residual,
             trivial_error: if special == Special::Fold {
                 mult.fold_trivial_error()
@@ -119,7 +129,7 @@ impl Problem<'_> {
         stats: &mut OrbitStats,
     ) -> Result<Point, Fail> {
         let d = self.d;
-        let (jac, lin) = self.linearise(&z, stats)?;
+        let (jac, lin, _) = self.linearise(&z, stats)?;
         let mult = Multipliers::of(&lin.monodromy, d).ok_or(BranchEnd::LinearAlgebraFailed)?;
         let e = Col::from_fn(d + 2, |i| if i == d + 1 { 1.0 } else { 0.0 });
         let t = self.bordered(&jac, sec, border).partial_piv_lu().solve(e);
@@ -141,7 +151,7 @@ impl Problem<'_> {
     }
 
     /// The corrected orbit at arclength `s` from `k` along its tangent.
-    fn step_to(
+    pub(super) fn step_to(
         &self,
         k: &Point,
         s: f64,
@@ -175,7 +185,7 @@ impl Problem<'_> {
     /// Each trial is corrected on the hyperplane of its arclength from the
     /// interpolation of the bracket's ends, with the Jacobian of the nearer end.
     #[allow(clippy::too_many_arguments)]
-    fn locate(
+    pub(super) fn locate(
         &self,
         (k, far, s_hi): (&Point, &Point, f64),
         sec: &Section,
@@ -263,6 +273,8 @@ impl Problem<'_> {
             n_unstable,
             special: Special::Hopf,
             phases: "cutting".into(),
+            stick_fraction: 0.0,
+            interrupted_fraction: 0.0,
             residual: crit.re_lambda.abs() / crit.omega,
             trivial_error: 0.0,
             start: nf.model.steady_state(),
@@ -271,9 +283,10 @@ impl Problem<'_> {
         })
     }
 
-    /// The first orbit: from the linear prediction `u_ss + 2 r Re q`
+    /// The first orbit: from the linear prediction `u_ss + 2 r Re (q e^{-i arg q_w})`
     /// (`r = A_w / (2 |q_w|)`, `A_w` the start amplitude) at the W0 of the amplitude
-    /// law `A_w^2 = k_w (W0 - W0*)`, corrected at its amplitude.
+    /// law `A_w^2 = k_w (W0 - W0*)`, corrected at its amplitude. The phase puts the
+    /// start at the bit speed's maximum, the point of the cycle farthest from stick.
     fn first(
         &self,
         crit: &HopfCriticality,
@@ -289,8 +302,9 @@ impl Problem<'_> {
         let q = &nf.lyapunov.pair.q;
         let r = a_w / (2.0 * q[W].norm());
         let mut u = self.model(w1)?.steady_state();
+        let (qw, qn) = (q[W], q[W].norm());
         for (ui, qi) in u.iter_mut().zip(q) {
-            *ui += 2.0 * r * qi.re;
+            *ui += 2.0 * r * (qi.re * qw.re + qi.im * qw.im) / qn;
         }
         let z_guess = self.scale(&u, 2.0 * PI / crit.omega, w1);
         let sec = self.section(&z_guess)?;
@@ -300,7 +314,7 @@ impl Problem<'_> {
         let z_hopf = self.scale(&nf.model.steady_state(), 2.0 * PI / crit.omega, crit.w0);
         let mut away: Vec<f64> = z_guess.iter().zip(&z_hopf).map(|(a, b)| a - b).collect();
         normalise(&mut away);
-        let (jac, _) = self.linearise(&z_guess, stats)?;
+        let (jac, ..) = self.linearise(&z_guess, stats)?;
         let (z, res, it) = self.correct((&z_guess, &z_guess), &away, &jac, &sec, stats)?;
         self.accept(z, (res, it), &sec, &away, Special::None, stats)
     }
@@ -326,6 +340,10 @@ impl Problem<'_> {
             if rows.len() + 1 >= o.max_points {
                 rows.push(k.row);
                 return Ok(BranchEnd::MaxPoints);
+            }
+            if o.stop_after.met(rows) {
+                rows.push(k.row);
+                return Ok(BranchEnd::Stopped);
             }
             let sec = match self.section(&k.z) {
                 Ok(sec) => sec,
@@ -360,8 +378,15 @@ impl Problem<'_> {
             if let Some(end) = end {
                 rows.push(k.row);
                 rows.extend(between.into_iter().map(|(_, r)| r));
-                rows.push(new.row);
-                return Ok(end);
+                if !o.through_switches {
+                    rows.push(new.row);
+                    return Ok(end);
+                }
+                // The first touch: the branch goes on through the switches.
+                k = self.pass_touch(new, ds, rows, stats)?;
+                k.row.charge(&before, stats);
+                before = *stats;
+                continue;
             }
             let iterations = new.iterations;
             rows.push(std::mem::replace(&mut k, new).row);
@@ -395,31 +420,50 @@ impl Problem<'_> {
         if !(lo..=hi).contains(&p.row.w0) {
             return Ok(None);
         }
-        self.locate_in_step(k, p, ds, sec, stats).map(Some)
+        self.locate_in_step(k, p, sec, stats).map(Some)
     }
 
-    /// What lies between `k` and `new` (arclength `ds`): a grazing or stick touch that
-    /// ends the branch (it then replaces `new`), and the fold, period-doubling and torus
-    /// points up to it.
+    /// What lies between `k` and `new`, in arclength order: the
+    /// grazing and stick touches, and the fold, period-doubling and torus points on
+    /// each side of them (the multipliers and the tangent jump at a touch, so their
+    /// tests are not watched across one). On the smooth branch the first touch
+    /// replaces `new`, with the end it stands for.
     #[allow(clippy::type_complexity)]
     fn locate_in_step(
         &self,
         k: &Point,
-        new: Point,
-        ds: f64,
+        mut new: Point,
         sec: &Section,
         stats: &mut OrbitStats,
     ) -> Result<(Point, Option<BranchEnd>, Vec<(f64, Orbit)>), Fail> {
-        let (new, s_new, end) = match self.touch_between(k, &new, ds, sec, stats)? {
-            Some(p) => {
-                let s = self.arclength(k, &p);
-                let end = self.touch(&p);
-                (p, s, end)
+        let mut between = Vec::new();
+        let mut from: Option<(Point, f64, Special)> = None;
+        loop {
+            let (base, s0, skip) = match &from {
+                Some((p, s, special)) => (p, *s, Some(*special)),
+                None => (k, 0.0, None),
+            };
+            let s_new = self.arclength(base, &new);
+            let Some(t) = self.touch_between(base, &new, s_new, skip, sec, stats)? else {
+                let rest = self.specials_between(base, &new, s_new, sec, stats)?;
+                between.extend(rest.into_iter().map(|(s, r)| (s0 + s, r)));
+                if from.is_some() {
+                    // A kink of the branch: its curvature is not a guide across it.
+                    new.curvature = None;
+                }
+                return Ok((new, None, between));
+            };
+            let s_t = self.arclength(base, &t);
+            let rest = self.specials_between(base, &t, s_t, sec, stats)?;
+            between.extend(rest.into_iter().map(|(s, r)| (s0 + s, r)));
+            if !self.switched.get() {
+                let end = self.touch(&t);
+                return Ok((t, end, between));
             }
-            None => (new, ds, None),
-        };
-        let between = self.specials_between(k, &new, s_new, sec, stats)?;
-        Ok((new, end, between))
+            between.push((s0 + s_t, t.row.clone()));
+            let special = t.row.special;
+            from = Some((t, s0 + s_t, special));
+        }
     }
 
     /// The fold, period-doubling and torus points between `k` and `new` (at arclength
@@ -472,50 +516,5 @@ impl Problem<'_> {
     fn arclength(&self, k: &Point, p: &Point) -> f64 {
         let diff: Vec<f64> = p.z.iter().zip(&k.z).map(|(a, b)| a - b).collect();
         dot(&diff, &k.tangent)
-    }
-
-    /// The end a located touch point stands for.
-    fn touch(&self, p: &Point) -> Option<BranchEnd> {
-        let tol = 1e-9;
-        if p.row.special == Special::Grazing
-            || p.row.min_chip.abs() <= tol && p.row.min_chip <= p.row.min_speed
-        {
-            Some(BranchEnd::Grazing)
-        } else if p.row.special == Special::StickTouch || p.row.min_speed.abs() <= tol {
-            Some(BranchEnd::StickTouch)
-        } else {
-            None
-        }
-    }
-
-    /// If the step from `k` to `new` (arclength `ds`) crosses grazing or stick touch,
-    /// the first of them, located.
-    fn touch_between(
-        &self,
-        k: &Point,
-        new: &Point,
-        ds: f64,
-        sec: &Section,
-        stats: &mut OrbitStats,
-    ) -> Result<Option<Point>, Fail> {
-        let frac = |a: f64, b: f64| {
-            if b <= 0.0 && a > 0.0 {
-                a / (a - b)
-            } else {
-                f64::INFINITY
-            }
-        };
-        let fc = frac(k.row.min_chip, new.row.min_chip);
-        let fs = frac(k.row.min_speed, new.row.min_speed);
-        if fc.is_infinite() && fs.is_infinite() {
-            return Ok(None);
-        }
-        let (special, test): (Special, &dyn Fn(&Point) -> f64) = if fc <= fs {
-            (Special::Grazing, &|p: &Point| p.row.min_chip)
-        } else {
-            (Special::StickTouch, &|p: &Point| p.row.min_speed)
-        };
-        self.locate((k, new, ds), sec, test, 1e-10, special, stats)
-            .map(Some)
     }
 }

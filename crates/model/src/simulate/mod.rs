@@ -42,7 +42,7 @@
 mod longrun;
 mod options;
 mod result;
-mod switched;
+pub(crate) mod switched;
 
 pub use longrun::{LongRun, Regime, SPEED_PROBES};
 pub use options::{

@@ -197,11 +197,12 @@ pub fn run(plan: &OrbitsPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<Or
     let first_touch = runs
         .iter()
         .map(|r| {
-            let touch = match r.branch.end {
-                BranchEnd::Grazing => Some(Special::Grazing),
-                BranchEnd::StickTouch => Some(Special::StickTouch),
-                _ => None,
-            };
+            let touch = r
+                .branch
+                .rows
+                .iter()
+                .map(|o| o.special)
+                .find(|s| matches!(s, Special::Grazing | Special::StickTouch));
             (r.hopf.omega0, r.hopf.w0, touch)
         })
         .collect();
@@ -214,6 +215,7 @@ pub fn run(plan: &OrbitsPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<Or
                     | BranchEnd::StickTouch
                     | BranchEnd::MaxPoints
                     | BranchEnd::LeftRange
+                    | BranchEnd::Stopped
             )
         })
         .count();

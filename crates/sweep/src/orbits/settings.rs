@@ -4,7 +4,7 @@
 //! Hopf points are the sweep's.
 
 use crate::settings::{modes, InvalidSetting, Setting, DEFAULT_MODES};
-use drillsweep_model::orbit::{BranchOptions, OrbitError};
+use drillsweep_model::orbit::{BranchOptions, OrbitError, StopAfter};
 use drillsweep_model::params::fmt_num;
 
 /// Which Hopf points at each Omega0 start a branch.
@@ -51,6 +51,10 @@ pub struct OrbitsInput {
     pub max_points: Option<i64>,
     /// Bit-speed amplitude of the first orbit, a fraction of Omega0 (-).
     pub start_amplitude: Option<f64>,
+    /// Whether branches go on through grazing and stick touch.
+    pub through_switches: Option<bool>,
+    /// `none` or `fold_and_touch`.
+    pub stop_after: Option<String>,
 }
 
 /// Validated `[orbits]`.
@@ -104,6 +108,19 @@ fn hopf(h: Option<&str>) -> Result<HopfChoice, InvalidSetting> {
     }
 }
 
+/// `[orbits] stop_after`: `none` (the default) or `fold_and_touch`.
+fn stop_after(v: Option<&str>) -> Result<StopAfter, InvalidSetting> {
+    match v {
+        None | Some("none") => Ok(StopAfter::None),
+        Some("fold_and_touch") => Ok(StopAfter::FoldAndTouch),
+        Some(other) => Err(InvalidSetting::new(
+            Setting::OrbitsStopAfter,
+            other,
+            "use \"none\" (run to max_points or the end of the w0 window) or \"fold_and_touch\" (stop once a branch has its fold and its first grazing or stick touch)",
+        )),
+    }
+}
+
 impl OrbitsInput {
     /// The validated settings, with their defaults.
     pub fn settings(&self) -> Result<OrbitsSettings, InvalidSetting> {
@@ -116,6 +133,7 @@ impl OrbitsInput {
         }
         parameter(self.parameter.as_deref())?;
         let hopf = hopf(self.hopf.as_deref())?;
+        let stop_after = stop_after(self.stop_after.as_deref())?;
         let w0_range = match self.w0 {
             (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => (a, b),
             (a, b) => {
@@ -150,6 +168,8 @@ impl OrbitsInput {
             max_step: self.max_step.unwrap_or(d.max_step),
             max_points,
             start_amplitude: self.start_amplitude.unwrap_or(d.start_amplitude),
+            through_switches: self.through_switches.unwrap_or(d.through_switches),
+            stop_after,
             ..d
         };
         branch.validate().map_err(|e| match e {

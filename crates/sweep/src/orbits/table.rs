@@ -18,7 +18,8 @@ use std::sync::Arc;
 /// it started from, N), `hopf_omega` (rad/s), `hopf_kind`, `hopf_on_boundary`,
 /// `criticality`, `l1_w`
 /// (s^2), `k_w` (rad^2 s^-2 N^-1) and `end` (why the branch ended); the work of each
-/// row: `newton_iterations` and `steps`.
+/// row: `newton_iterations` and `steps`; then per orbit `stick_fraction` and
+/// `interrupted_fraction` (-, of the period: the time stuck and out of contact).
 pub fn schema(meta: &Metadata) -> SchemaRef {
     let f = |n: &str, t: DataType, null: bool| Field::new(n, t, null);
     use DataType::{Boolean, Float64, UInt32, UInt64, Utf8};
@@ -51,6 +52,8 @@ pub fn schema(meta: &Metadata) -> SchemaRef {
             f("end", Utf8, false),
             f("newton_iterations", UInt32, false),
             f("steps", UInt64, false),
+            f("stick_fraction", Float64, false),
+            f("interrupted_fraction", Float64, false),
         ],
         meta.to_map(),
     ))
@@ -134,6 +137,8 @@ pub fn batch(
         Arc::new(UInt64Array::from_iter_values(
             rows.iter().map(|r| r.3.steps),
         )),
+        orbit_f64(|o| o.stick_fraction),
+        orbit_f64(|o| o.interrupted_fraction),
     ];
     RecordBatch::try_new(schema, cols)
 }

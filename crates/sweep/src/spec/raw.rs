@@ -55,6 +55,10 @@ pub struct RawOrbits {
     pub max_points: Option<Spanned<i64>>,
     /// Bit-speed amplitude of the first orbit, a fraction of Omega0 (-).
     pub start_amplitude: Option<Spanned<f64>>,
+    /// Whether branches go on through grazing and stick touch.
+    pub through_switches: Option<Spanned<bool>>,
+    /// When a branch stops early: `"none"` or `"fold_and_touch"`.
+    pub stop_after: Option<Spanned<String>>,
 }
 
 /// `[lobes]`.

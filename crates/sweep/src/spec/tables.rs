@@ -149,6 +149,8 @@ pub(super) fn orbits(cx: &Ctx, o: &RawOrbits) -> Result<OrbitsSettings, SpecErro
         max_step: o.max_step.as_ref().map(|m| *m.get_ref()),
         max_points: o.max_points.as_ref().map(|m| *m.get_ref()),
         start_amplitude: o.start_amplitude.as_ref().map(|m| *m.get_ref()),
+        through_switches: o.through_switches.as_ref().map(|m| *m.get_ref()),
+        stop_after: text(&o.stop_after),
     };
     input.settings().map_err(|e| {
         let where_ = match e.setting {
@@ -161,6 +163,7 @@ pub(super) fn orbits(cx: &Ctx, o: &RawOrbits) -> Result<OrbitsSettings, SpecErro
             OrbitsMaxStep => span(&o.max_step),
             OrbitsMaxPoints => span(&o.max_points),
             OrbitsStartAmplitude => span(&o.start_amplitude),
+            OrbitsStopAfter => span(&o.stop_after),
             _ => span(&o.step),
         };
         cx.err(where_, e.spec_message())

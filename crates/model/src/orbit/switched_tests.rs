@@ -1,0 +1,248 @@
+//! Checks of the branches through stick: the orbits past the touch, their saltation
+//! monodromy against finite differences of the switched flow, their stability against
+//! a simulation through stick and slip, and the nonsmooth fold at high Omega0.
+
+use super::shoot::{flow, variational, DERIVATIVE_SCALE};
+use super::tests::{branch_with, last_cycle, nw12};
+use super::*;
+use crate::integrate::{Method, Options};
+use crate::simulate::{state_scales, EventKind, SimOptions, Simulator, Trajectory, Until};
+use crate::system::{Model, Phase};
+use crate::Params;
+use std::sync::OnceLock;
+
+/// The NW2013 branch at 12 rad/s, N = 16, through the switches: 120 rows.
+fn nw12_through() -> &'static Branch {
+    static B: OnceLock<Branch> = OnceLock::new();
+    B.get_or_init(|| {
+        branch_with(
+            12.0,
+            16,
+            BranchOptions {
+                w0_range: (40e3, 80e3),
+                max_points: 120,
+                ..Default::default()
+            },
+        )
+    })
+}
+
+fn model_at(b: &Branch, w0: f64) -> Model {
+    let p = Params {
+        omega0: b.criticality.omega0,
+        w0,
+        ..Params::default()
+    };
+    Model::with_modes(p, b.criticality.modes).unwrap()
+}
+
+/// Up to the stick touch the branch through the switches is the smooth branch, row for
+/// row; past it every orbit sticks once per period, is periodic to the tolerance and
+/// keeps its trivial multiplier at 1.
+#[test]
+fn branch_goes_on_past_the_stick_touch_as_stick_slip_orbits() {
+    let (smooth, through) = (nw12(), nw12_through());
+    assert_eq!(smooth.end, BranchEnd::StickTouch);
+    assert_eq!(through.end, BranchEnd::MaxPoints, "{:?}", through.stats);
+    let k = smooth.rows.len();
+    assert_eq!(
+        &through.rows[..k],
+        &smooth.rows[..],
+        "the smooth part changed"
+    );
+    assert_eq!(through.rows[k - 1].special, Special::StickTouch);
+    let past = &through.rows[k..];
+    assert!(past.len() > 50, "{} orbits past the touch", past.len());
+    for r in &through.rows {
+        assert!(r.residual < 1e-10, "{r:?}");
+        assert!(r.trivial_error < 1e-8, "{r:?}");
+    }
+    for r in past.iter().take(40) {
+        assert_eq!(r.phases, "cutting,stick", "{r:?}");
+        assert!(r.stick_fraction > 0.0 && r.min_speed == 0.0, "{r:?}");
+        assert!(r.interrupted_fraction == 0.0 && r.min_chip > 0.0, "{r:?}");
+        assert!(r.w0 > through.rows[k - 1].w0);
+    }
+    // The stick grows as W0 rises, from 0 at the touch.
+    assert!(past
+        .windows(2)
+        .take(40)
+        .all(|p| p[1].stick_fraction > p[0].stick_fraction));
+    // The stick collapses the bit-speed direction: the multipliers shrink at once.
+    let touch = &through.rows[k - 1];
+    assert!(
+        touch.floquet_max > 0.9 && past[0].floquet_max < 0.5,
+        "{touch:?} {:?}",
+        past[0]
+    );
+}
+
+/// Central differences of the plain switched flow (events located on dense output,
+/// no derivatives integrated) against the monodromy matrix of the variational flow
+/// with its saltation matrices, at a stick-slip orbit.
+#[test]
+fn saltation_monodromy_matches_finite_differences_of_the_switched_flow() {
+    let b = nw12_through();
+    let r = b
+        .rows
+        .iter()
+        .find(|r| r.stick_fraction > 0.02)
+        .expect("a stick-slip orbit");
+    let (m, period) = (model_at(b, r.w0), r.period);
+    let d = m.dim();
+    let opts = Options {
+        rtol: 1e-13,
+        atol: 1e-13,
+        ..Options::default()
+    };
+    let mut stats = OrbitStats::default();
+    let dp = 1.0;
+    let (plus, minus) = (model_at(b, r.w0 + dp), model_at(b, r.w0 - dp));
+    let (lin, log) = variational(
+        &m,
+        (&plus, &minus, dp),
+        &r.start,
+        (period, true),
+        &opts,
+        DERIVATIVE_SCALE,
+        &mut stats,
+    )
+    .unwrap();
+    assert_eq!(log.segments(period).phases, "cutting,stick");
+    let mut scale = vec![0.0; d];
+    state_scales(&m, &mut scale);
+    let end = |u0: &[f64], model: &Model| {
+        let mut u = u0.to_vec();
+        flow(
+            model,
+            &mut u,
+            (period, true),
+            &opts,
+            None,
+            &mut OrbitStats::default(),
+        )
+        .unwrap();
+        u
+    };
+    // The mechanical columns and the first surface modes: the ones the saltation
+    // changes most (the stick resets the bit speed), at a step of 1e-5 of each scale.
+    let mut worst: f64 = 0.0;
+    for j in 0..8 {
+        let h = 1e-5 * scale[j].max(1e-12);
+        let (mut up, mut dn) = (r.start.clone(), r.start.clone());
+        up[j] += h;
+        dn[j] -= h;
+        let (fu, fd) = (end(&up, &m), end(&dn, &m));
+        for i in 0..8 {
+            let fdij = (fu[i] - fd[i]) / (2.0 * h);
+            let mij = lin.monodromy[j * d + i];
+            let unit = scale[i] / scale[j];
+            worst = worst.max((fdij - mij).abs() / unit);
+        }
+    }
+    assert!(worst < 1e-5, "largest scaled difference {worst:e}");
+    // The W0 sensitivity the same way.
+    let (fu, fd) = (end(&r.start, &plus), end(&r.start, &minus));
+    for i in 0..8 {
+        let fdi = (fu[i] - fd[i]) / (2.0 * dp);
+        assert!(
+            (fdi - lin.psi[i]).abs() <= 1e-5 * scale[i] / (0.01 * r.w0) * 100.0,
+            "psi[{i}] {} vs {fdi}",
+            lin.psi[i]
+        );
+    }
+}
+
+/// A stable stick-slip cycle of the branch, run by `simulate` through its sticks and
+/// slips with the other Runge-Kutta pair from the branch's start point, keeps its
+/// period and amplitude to 1e-6 and sticks once per period.
+#[test]
+fn stable_stick_slip_cycle_is_the_attractor_of_a_simulation_through_stick() {
+    let b = nw12_through();
+    let r = b
+        .rows
+        .iter()
+        .find(|r| r.stable && r.stick_fraction > 0.03 && r.special == Special::None)
+        .expect("a stable stick-slip orbit");
+    let m = model_at(b, r.w0);
+    let periods = 30.0;
+    let opts = SimOptions {
+        horizon: periods * r.period,
+        rtol: 1e-12,
+        method: Method::Dopri5,
+        sample_dt: Some(r.period / 4096.0),
+        until: Until::Horizon,
+        ..SimOptions::default()
+    };
+    let mut sim = Simulator::new(m.modes());
+    let mut tr = Trajectory::default();
+    let out = sim
+        .run_from(&m, &r.start, Phase::Cutting, &opts, Some(&mut tr))
+        .unwrap();
+    assert!(!out.termination.is_failure(), "{out:?}");
+    let count = |k| sim.events().iter().filter(|e| e.kind == k).count();
+    let (sticks, slips) = (count(EventKind::Stick), count(EventKind::Slip));
+    assert!(
+        (29..=31).contains(&sticks) && slips.abs_diff(sticks) <= 1,
+        "{sticks} sticks, {slips} slips"
+    );
+    let (period, amp) = last_cycle(&tr, 10);
+    assert!(
+        (period - r.period).abs() <= 1e-6 * r.period,
+        "{period} vs {}",
+        r.period
+    );
+    assert!(
+        (amp - r.amp_w).abs() <= 1e-6 * r.amp_w,
+        "{amp} vs {}",
+        r.amp_w
+    );
+    // The stick time of the last period, from the simulation's events.
+    let ev = sim.events();
+    let last_stick = ev.iter().rposition(|e| e.kind == EventKind::Stick).unwrap();
+    let slip = ev[last_stick..].iter().find(|e| e.kind == EventKind::Slip);
+    if let Some(slip) = slip {
+        let frac = (slip.t - ev[last_stick].t) / r.period;
+        assert!(
+            (frac - r.stick_fraction).abs() <= 1e-6,
+            "{frac} vs {}",
+            r.stick_fraction
+        );
+    }
+}
+
+/// At 25 rad/s the unstable cycle touches stick before its smooth fold: the branch
+/// turns back at the touch (a nonsmooth fold, written as a fold row at the touch)
+/// into stable stick-slip, which bounds the bistable range with the Hopf point; the
+/// stop rule ends the branch on the next orbit.
+#[test]
+fn branch_turns_back_at_the_stick_touch_into_stable_stick_slip() {
+    let b = branch_with(
+        25.0,
+        16,
+        BranchOptions {
+            w0_range: (30e3, 80e3),
+            stop_after: StopAfter::FoldAndTouch,
+            ..Default::default()
+        },
+    );
+    assert_eq!(b.end, BranchEnd::Stopped, "{:?}", b.stats);
+    let k = b
+        .rows
+        .iter()
+        .position(|r| r.special == Special::StickTouch)
+        .expect("a stick touch");
+    let (touch, fold, next) = (&b.rows[k], &b.rows[k + 1], &b.rows[k + 2]);
+    assert_eq!(fold.special, Special::Fold);
+    assert_eq!((fold.w0, fold.period), (touch.w0, touch.period));
+    assert!(touch.w0 < b.criticality.w0 && !touch.stable);
+    assert!(b.rows[..k].iter().all(|r| r.special != Special::Fold));
+    assert!(
+        next.w0 > touch.w0 && next.stable && next.stick_fraction > 0.0,
+        "{next:?}"
+    );
+    assert_eq!(b.rows.len(), k + 3);
+    for r in &b.rows {
+        assert!(r.residual < 1e-10 && r.trivial_error < 1e-8, "{r:?}");
+    }
+}

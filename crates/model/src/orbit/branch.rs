@@ -397,7 +397,11 @@ impl Problem<'_> {
             &u0,
             (period, self.switched.get()),
             &self.flow_opts,
-            DERIVATIVE_SCALE,
+            if self.switched.get() {
+                SWITCHED_SCALE
+            } else {
+                DERIVATIVE_SCALE
+            },
             stats,
         )
         .map_err(flow_end)?;
@@ -517,6 +521,11 @@ pub(super) fn flow_end(f: FlowFailure) -> Fail {
     }
 }
 
+/// [`DERIVATIVE_SCALE`] through the switches: tighter, since the saltation near
+/// grazing makes multipliers of 20 to 200, and at `1e6` the trivial one was off by
+/// 2.2e-8 there (5e-9 at `1e4`; the 40-Omega0 bistable run took 30.7 s instead of
+/// 29.7-30.3 s).
+const SWITCHED_SCALE: f64 = 1e4;
 /// Jacobian refreshes per corrector solve at most.
 const MAX_REFRESH: u32 = 3;
 

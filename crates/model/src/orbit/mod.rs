@@ -21,6 +21,7 @@
 
 pub mod branch;
 mod floquet;
+mod graze;
 mod shoot;
 #[cfg(test)]
 mod switched_tests;

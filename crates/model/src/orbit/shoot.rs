@@ -390,6 +390,45 @@ pub(super) fn flow(
     finish(out.termination, &sys.switches)
 }
 
+/// Integrates the field of `phase` alone (no switching functions watched) from `u` (in
+/// place) for `duration` (s): one segment of an orbit whose switches are unknowns.
+pub(super) fn segment(
+    model: &Model,
+    u: &mut [f64],
+    (phase, duration): (Phase, f64),
+    opts: &Options,
+    stats: &mut OrbitStats,
+) -> Result<(), FlowFailure> {
+    if duration == 0.0 {
+        return Ok(());
+    }
+    let (mut integ, scale) = integrator(model, model.dim(), false);
+    integ.set_atol_scale(Some(&scale));
+    let mut sys = Flow {
+        model,
+        switches: Switches {
+            phase,
+            ..Switches::new(false)
+        },
+    };
+    let out = integ.solve(
+        &mut sys,
+        SolveRequest {
+            t0: 0.0,
+            y: u,
+            t_end: duration,
+            opts,
+            events: &mut Vec::new(),
+            sample_dt: None,
+            observer: &mut |_, _| {},
+        },
+    );
+    stats.flow_runs += 1;
+    stats.steps += out.stats.accepted + out.stats.rejected;
+    stats.rhs_calls += out.stats.rhs_calls;
+    finish(out.termination, &sys.switches).map(|_| ())
+}
+
 /// What [`variational`] returns: the monodromy matrix, `psi` and the field at the end
 /// state.
 pub(super) struct Linearised {

@@ -246,3 +246,97 @@ fn branch_turns_back_at_the_stick_touch_into_stable_stick_slip() {
         assert!(r.residual < 1e-10 && r.trivial_error < 1e-8, "{r:?}");
     }
 }
+
+/// The Hopf point of the lobe that crosses the stability boundary at 9.13 rad/s near
+/// 31 kN (frequency about 27 rad/s), found by the boundary search.
+fn crossing_lobe_point(omega0: f64) -> (f64, f64) {
+    use crate::boundary::{hopf_points, BoundaryOptions};
+    use crate::stability::{StabilityOptions, Workspace};
+    let g = std::sync::Arc::new(crate::Galerkin::new(16));
+    let opts = BoundaryOptions {
+        w0_range: (25e3, 35e3),
+        scan: 60,
+        stability: StabilityOptions::default(),
+        residual_tol: 1e-12,
+    };
+    let pts = hopf_points(
+        &Params::default(),
+        omega0,
+        &g,
+        &mut Workspace::new(16),
+        &opts,
+    );
+    let p = pts.first().expect("a Hopf point near 31 kN");
+    (p.w0, p.omega)
+}
+
+/// The branch of the lobe crossing at 9.13 rad/s grazes before it sticks; past the
+/// grazing it goes on as bit-bounce orbits, the first with a bounce of 0.2 % of the
+/// period (the segmented solve). An independent run of `simulate` (the other pair, its
+/// own event location) from a bounce orbit's start comes back to it after one period,
+/// through one bounce and one recontact.
+#[test]
+fn branch_goes_on_past_grazing_as_bit_bounce_orbits() {
+    let omega0 = 9.128205128205128;
+    let (w0, om) = crossing_lobe_point(omega0);
+    let g = std::sync::Arc::new(crate::Galerkin::new(16));
+    let opts = BranchOptions {
+        w0_range: (10e3, 40e3),
+        max_points: 70,
+        ..Default::default()
+    };
+    let b = continue_from_hopf(&Params::default(), &g, omega0, w0, om, &opts).unwrap();
+    assert_eq!(b.end, BranchEnd::MaxPoints, "{:?}", b.stats);
+    let k = b
+        .rows
+        .iter()
+        .position(|r| r.special == Special::Grazing)
+        .expect("a grazing");
+    assert!(b.rows[..k].iter().all(|r| r.special != Special::StickTouch));
+    let past: Vec<&Orbit> = b.rows[k + 1..]
+        .iter()
+        .filter(|r| r.special == Special::None)
+        .collect();
+    assert!(past.len() > 10);
+    assert!(
+        (past[0].interrupted_fraction - 2e-3).abs() < 1e-4,
+        "{:?}",
+        past[0]
+    );
+    for r in &b.rows {
+        assert!(r.residual < 1e-10 && r.trivial_error < 1e-8, "{r:?}");
+    }
+    for r in &past {
+        assert_eq!(r.phases, "cutting,interrupted", "{r:?}");
+        assert!(r.min_chip < 0.0 && r.stick_fraction == 0.0, "{r:?}");
+    }
+    assert!(past
+        .windows(2)
+        .all(|p| p[1].interrupted_fraction > p[0].interrupted_fraction));
+    let r = past[past.len() / 2];
+    let m = model_at(&b, r.w0);
+    let opts = SimOptions {
+        horizon: r.period,
+        rtol: 1e-12,
+        method: Method::Dopri5,
+        sample_dt: Some(r.period / 64.0),
+        until: Until::Horizon,
+        ..SimOptions::default()
+    };
+    let mut sim = Simulator::new(m.modes());
+    let mut tr = Trajectory::default();
+    sim.run_from(&m, &r.start, Phase::Cutting, &opts, Some(&mut tr))
+        .unwrap();
+    let kinds: Vec<EventKind> = sim.events().iter().map(|e| e.kind).collect();
+    assert_eq!(kinds, [EventKind::Bounce, EventKind::Recontact]);
+    let last = tr.len() - 1;
+    assert!((tr.t[last] - r.period).abs() < 1e-9, "{}", tr.t[last]);
+    let mut scale = vec![0.0; m.dim()];
+    state_scales(&m, &mut scale);
+    for (i, (a, b)) in tr.sample(last).iter().zip(&r.start).enumerate() {
+        // The orbit is unstable (multipliers of about 20-40), so the defect of an
+        // independent integration is its tolerance amplified (measured: 5e-9 of the
+        // scales at most).
+        assert!((a - b).abs() <= 1e-7 * scale[i], "u[{i}] {a} vs {b}");
+    }
+}

@@ -53,6 +53,9 @@ impl Problem<'_> {
     ) -> Result<Point, Fail> {
         self.switched.set(true);
         let special = t.row.special;
+        if special == Special::Grazing {
+            return self.leave_grazing(&t, stats);
+        }
         let entered = |log: &PhaseLog| {
             let want = match special {
                 Special::Grazing => Phase::Interrupted,

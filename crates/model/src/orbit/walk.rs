@@ -119,7 +119,7 @@ impl Problem<'_> {
 
     /// The orbit `z` (corrected on `sec`, with `border` the previous tangent) made a
     /// point: its variational flow, multipliers, tangent and row.
-    fn accept(
+    pub(super) fn accept(
         &self,
         z: Vec<f64>,
         (residual, iterations): (f64, u32),

@@ -1,7 +1,8 @@
 //! The branch of periodic orbits born at the torsional Hopf point of the NW2013
 //! parameter set at Omega0 = 12 rad/s, from Rust: the exact Hopf point from the lobe
-//! diagram, the branch continued in W0 (docs/model.md section 8), and its special
-//! points printed with the bistable range they bound.
+//! diagram, the branch continued in W0 through its fold and its stick touch to the
+//! first stick-slip orbit (docs/model.md section 8), and its special points printed
+//! with the bistable range they bound.
 //!
 //! ```sh
 //! cargo run --release --example hopf_branch
@@ -9,7 +10,7 @@
 
 use drillsweep_model::count::CountStats;
 use drillsweep_model::lobes::{hopf_facts, LobeModel, LobeWindow};
-use drillsweep_model::orbit::{continue_from_hopf, BranchOptions, Special};
+use drillsweep_model::orbit::{continue_from_hopf, BranchOptions, Special, StopAfter};
 use drillsweep_model::{Galerkin, Params};
 use std::sync::Arc;
 
@@ -43,6 +44,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let galerkin = Arc::new(Galerkin::new(16));
     let opts = BranchOptions {
         w0_range: (40e3, 80e3),
+        // Through the stick touch into stick-slip, up to the first stick-slip orbit.
+        stop_after: StopAfter::FoldAndTouch,
         ..BranchOptions::default()
     };
     let b = continue_from_hopf(
@@ -70,19 +73,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         b.stats.steps
     );
     println!(
-        "{:>12} {:>10} {:>12} {:>9} {:>9} {:>8}  special",
+        "{:>12} {:>10} {:>12} {:>9} {:>9} {:>8}  special, phases",
         "W0 (N)", "period (s)", "amp_w (rad/s)", "min_chip", "min_speed", "stable"
     );
-    for r in b.rows.iter().filter(|r| r.special != Special::None) {
+    for r in b
+        .rows
+        .iter()
+        .filter(|r| r.special != Special::None || r.stick_fraction > 0.0)
+    {
         println!(
-            "{:>12.3} {:>10.6} {:>12.5} {:>9.4} {:>9.4} {:>8}  {}",
+            "{:>12.3} {:>10.6} {:>12.5} {:>9.4} {:>9.4} {:>8}  {}, {}",
             r.w0,
             r.period,
             r.amp_w,
             r.min_chip,
             r.min_speed,
             r.stable,
-            r.special.as_str()
+            r.special.as_str(),
+            r.phases
         );
     }
     if let Some(fold) = b.rows.iter().find(|r| r.special == Special::Fold) {

@@ -210,6 +210,21 @@ mod tests {
         let d = BranchOptions::default();
         assert_eq!((s.branch.step, s.branch.max_points), (d.step, d.max_points));
         assert_eq!(s.branch.w0_range, (40e3, 80e3));
+        assert_eq!(
+            (s.branch.through_switches, s.branch.stop_after),
+            (true, StopAfter::None)
+        );
+        let s = OrbitsInput {
+            through_switches: Some(false),
+            stop_after: Some("fold_and_touch".into()),
+            ..input()
+        }
+        .settings()
+        .unwrap();
+        assert_eq!(
+            (s.branch.through_switches, s.branch.stop_after),
+            (false, StopAfter::FoldAndTouch)
+        );
     }
 
     #[test]
@@ -294,6 +309,14 @@ mod tests {
                 },
                 Setting::OrbitsStartAmplitude,
                 "(0, 0.5)",
+            ),
+            (
+                OrbitsInput {
+                    stop_after: Some("fold".into()),
+                    ..input()
+                },
+                Setting::OrbitsStopAfter,
+                "\"fold_and_touch\"",
             ),
         ];
         for (inp, setting, rule) in cases {

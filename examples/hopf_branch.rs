@@ -14,18 +14,16 @@ use drillsweep_model::orbit::{continue_from_hopf, BranchOptions, Special, StopAf
 use drillsweep_model::{Galerkin, Params};
 use std::sync::Arc;
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let omega0 = 12.0; // rad/s
-    let base = Params::default();
-    // The exact Hopf points at this Omega0 (a lobe diagram of zero width), and the one
-    // on the stability boundary.
-    let lobes = LobeModel::new(&base);
+/// The exact Hopf point `(W0*, omega*)` (N, rad/s) on the stability boundary at
+/// `omega0` (rad/s): from a lobe diagram of zero width, the one with `on_boundary`.
+fn boundary_hopf(base: &Params, omega0: f64) -> Result<(f64, f64), Box<dyn std::error::Error>> {
+    let lobes = LobeModel::new(base);
     let window = LobeWindow {
         omega0: (omega0, omega0),
         w0: (10e3, 100e3),
         resolution: 0.004,
     };
-    let on_boundary = lobes
+    let s = lobes
         .trace(&window, &[omega0])
         .into_iter()
         .flat_map(|l| l.samples)
@@ -41,6 +39,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             f.on_boundary == Some(true)
         })
         .ok_or("no Hopf point on the boundary at this Omega0")?;
+    Ok((s.w0, s.omega))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let omega0 = 12.0; // rad/s
+    let base = Params::default();
+    let (w0_star, omega_star) = boundary_hopf(&base, omega0)?;
     let galerkin = Arc::new(Galerkin::new(16));
     let opts = BranchOptions {
         w0_range: (40e3, 80e3),
@@ -48,18 +53,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         stop_after: StopAfter::FoldAndTouch,
         ..BranchOptions::default()
     };
-    let b = continue_from_hopf(
-        &base,
-        &galerkin,
-        omega0,
-        on_boundary.w0,
-        on_boundary.omega,
-        &opts,
-    )?;
+    let b = continue_from_hopf(&base, &galerkin, omega0, w0_star, omega_star, &opts)?;
     let c = &b.criticality;
     println!(
         "Hopf point W0* = {:.2} N (Galerkin {:.2} N), omega = {:.4} rad/s: {}, k_w = {:.5} rad^2/(s^2 N)",
-        on_boundary.w0,
+        w0_star,
         c.w0,
         c.omega,
         c.criticality.map_or("not converged", |v| v.as_str()),

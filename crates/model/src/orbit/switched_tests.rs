@@ -340,3 +340,48 @@ fn branch_goes_on_past_grazing_as_bit_bounce_orbits() {
         assert!((a - b).abs() <= 1e-7 * scale[i], "u[{i}] {a} vs {b}");
     }
 }
+
+/// At 12 rad/s near 83 kN the stick-slip orbits begin to stick twice per period, and a
+/// little higher the slip between the two sticks vanishes again. No test function
+/// changes sign there (the stick time grows through both), so each change of the
+/// phase sequence is located by bisection and written as a stick-touch row with the
+/// sequence of the side it was approached from.
+#[test]
+fn a_second_stick_per_period_is_located_as_a_stick_touch() {
+    let b = branch_with(
+        12.0,
+        16,
+        BranchOptions {
+            w0_range: (40e3, 86e3),
+            max_step: 0.4,
+            ..Default::default()
+        },
+    );
+    assert_eq!(b.end, BranchEnd::LeftRange, "{:?}", b.stats);
+    let touches: Vec<usize> = (0..b.rows.len())
+        .filter(|&i| b.rows[i].special == Special::StickTouch)
+        .collect();
+    assert_eq!(
+        touches.len(),
+        3,
+        "{:?}",
+        touches.iter().map(|&i| b.rows[i].w0).collect::<Vec<_>>()
+    );
+    let (one, two) = ("cutting,stick", "cutting,stick,cutting,stick");
+    for (&i, (before, after)) in touches[1..].iter().zip([(one, two), (two, one)]) {
+        let (t, next) = (&b.rows[i], &b.rows[i + 1]);
+        assert_eq!(
+            (t.phases.as_str(), next.phases.as_str()),
+            (before, after),
+            "{t:?}"
+        );
+        assert!(t.w0 > 80e3 && t.stable && next.stable);
+        assert_eq!(b.rows[i - 1].phases, before);
+        // The stick time grows through both: no test function changes sign there.
+        assert!(b.rows[i - 1].stick_fraction < t.stick_fraction);
+        assert!(t.stick_fraction < next.stick_fraction, "{t:?} {next:?}");
+    }
+    for r in &b.rows {
+        assert!(r.residual < 1e-10 && r.trivial_error < 1e-8, "{r:?}");
+    }
+}

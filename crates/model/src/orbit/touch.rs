@@ -158,6 +158,13 @@ impl Problem<'_> {
             ),
         };
         if fc.is_infinite() && fs.is_infinite() {
+            // No test changed sign, but a segment appeared or vanished elsewhere in the
+            // period (a second stick, say): a touch of that segment.
+            if skip.is_none() && self.switched.get() && k.row.phases != new.row.phases {
+                return self
+                    .locate_sequence_change(k, new, ds, sec, stats)
+                    .map(Some);
+            }
             return Ok(None);
         }
         let (special, test): (Special, &dyn Fn(&Point) -> f64) = if fc <= fs {
@@ -177,5 +184,55 @@ fn stick_test(p: &Point) -> f64 {
         -p.row.stick_fraction
     } else {
         p.row.min_speed
+    }
+}
+
+/// Bisection steps at most when locating a change of the phase sequence.
+const SEQUENCE_BISECTIONS: u32 = 40;
+
+impl Problem<'_> {
+    /// The touch between `k` and `new` (arclength `s_hi` along `k`'s tangent) where the
+    /// phase sequence of the orbit changes with no test changing sign: bisection on the
+    /// arclength to `1e-9 s_hi`, each trial one corrector solve. Returns the last orbit
+    /// with `k`'s sequence, marked `stick_touch` if the number of stick segments changed
+    /// and `grazing` otherwise.
+    fn locate_sequence_change(
+        &self,
+        k: &Point,
+        new: &Point,
+        s_hi: f64,
+        sec: &Section,
+        stats: &mut OrbitStats,
+    ) -> Result<Point, Fail> {
+        let count =
+            |p: &Point, phase: &str| p.row.phases.split(',').filter(|x| *x == phase).count();
+        let special = if count(k, "stick") != count(new, "stick") {
+            Special::StickTouch
+        } else {
+            Special::Grazing
+        };
+        let before = *stats;
+        let (mut lo, mut hi) = ((0.0, k.z.clone()), (s_hi, new.z.clone()));
+        let mut best: Option<Point> = None;
+        for _ in 0..SEQUENCE_BISECTIONS {
+            if hi.0 - lo.0 <= 1e-9 * s_hi {
+                break;
+            }
+            let s = 0.5 * (lo.0 + hi.0);
+            let start: Vec<f64> = lo.1.iter().zip(&hi.1).map(|(a, b)| 0.5 * (a + b)).collect();
+            let z_pred: Vec<f64> = k.z.iter().zip(&k.tangent).map(|(z, t)| z + s * t).collect();
+            stats.locate_solves += 1;
+            let (z, r, it) = self.correct((&z_pred, &start), &k.tangent, &k.jac, sec, stats)?;
+            let p = self.accept(z, (r, it), sec, &k.tangent, special, stats)?;
+            if p.row.phases == k.row.phases {
+                lo = (s, p.z.clone());
+                best = Some(p);
+            } else {
+                hi = (s, p.z.clone());
+            }
+        }
+        let mut p = best.ok_or(BranchEnd::StepTooSmall)?;
+        p.row.charge(&before, stats);
+        Ok(p)
     }
 }

@@ -49,8 +49,9 @@ pub enum Command {
     /// The bounce-first / stick-first frontier of a sweep spec, refined by bisection.
     Frontier(SpecArgs),
     /// The branches of periodic orbits of a spec's `[orbits]` table, continued in W0
-    /// from each Hopf point: amplitudes, Floquet multipliers, folds, grazing and stick
-    /// touch, and the bistable range.
+    /// from each Hopf point through grazing and stick touch into bit-bounce and
+    /// stick-slip orbits: amplitudes, Floquet multipliers (with the saltation of each
+    /// switch), folds, grazing and stick touch, and the bistable range.
     Orbits(SpecArgs),
     /// Merge a directory of shard files (part-K-of-N.parquet) into the file a
     /// single-process run writes.

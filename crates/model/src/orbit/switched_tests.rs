@@ -214,7 +214,8 @@ fn stable_stick_slip_cycle_is_the_attractor_of_a_simulation_through_stick() {
 /// At 25 rad/s the unstable cycle touches stick before its smooth fold: the branch
 /// turns back at the touch (a nonsmooth fold, written as a fold row at the touch)
 /// into stable stick-slip, which bounds the bistable range with the Hopf point; the
-/// stop rule ends the branch on the next orbit.
+/// stop rule ends the branch on the next orbit. In that range the stick-slip cycle is an
+/// attractor of `simulate`, beside the stable steady state.
 #[test]
 fn branch_turns_back_at_the_stick_touch_into_stable_stick_slip() {
     let b = branch_with(
@@ -245,6 +246,62 @@ fn branch_turns_back_at_the_stick_touch_into_stable_stick_slip() {
     for r in &b.rows {
         assert!(r.residual < 1e-10 && r.trivial_error < 1e-8, "{r:?}");
     }
+    // In the bistable range: a run from the stable stick-slip cycle stays on it, and a
+    // small kick of the steady state (stable below W0*) decays.
+    assert!(next.w0 < b.criticality.w0);
+    let m = model_at(&b, next.w0);
+    let run = |u0: &[f64], horizon: f64, dt: f64| {
+        let opts = SimOptions {
+            horizon,
+            rtol: 1e-12,
+            method: Method::Dopri5,
+            sample_dt: Some(dt),
+            until: Until::Horizon,
+            ..SimOptions::default()
+        };
+        let mut sim = Simulator::new(m.modes());
+        let mut tr = Trajectory::default();
+        let out = sim
+            .run_from(&m, u0, Phase::Cutting, &opts, Some(&mut tr))
+            .unwrap();
+        assert!(!out.termination.is_failure(), "{out:?}");
+        (tr, sim.events().len())
+    };
+    let (tr, events) = run(&next.start, 20.0 * next.period, next.period / 4096.0);
+    assert!(events >= 38, "{events} events in 20 periods");
+    let (period, amp) = last_cycle(&tr, 5);
+    assert!(
+        (period - next.period).abs() <= 1e-6 * next.period,
+        "{period} vs {}",
+        next.period
+    );
+    assert!(
+        (amp - next.amp_w).abs() <= 1e-6 * next.amp_w,
+        "{amp} vs {}",
+        next.amp_w
+    );
+    let mut u = m.steady_state();
+    u[crate::system::W] += 0.05;
+    let (tr, events) = run(&u, 150.0, 0.01);
+    assert_eq!(events, 0);
+    let amp_at = |t0: f64| {
+        let ws = (0..tr.len())
+            .filter(|&i| tr.t[i] >= t0 && tr.t[i] < t0 + next.period)
+            .map(|i| tr.sample(i)[crate::system::W]);
+        let (lo, hi) = ws.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+        0.5 * (hi - lo)
+    };
+    // At the rate of the steady state's rightmost root (to 10 %), as at 12 rad/s.
+    let (a0, a1) = (amp_at(10.0), amp_at(140.0));
+    let rate = (a1 / a0).ln() / 130.0;
+    let re = b.criticality.alpha_prime * (next.w0 - b.criticality.w0);
+    assert!(a1 < a0 && rate < 0.0, "{a0} -> {a1}");
+    assert!(
+        (rate - re).abs() <= 0.1 * re.abs(),
+        "decay rate {rate} vs Re lambda {re}"
+    );
 }
 
 /// The Hopf point of the lobe that crosses the stability boundary at 9.13 rad/s near

@@ -13,6 +13,7 @@
 
 use super::branch::{dot, normalise, Fail, Point, Problem};
 use super::shoot::{flow, segment};
+use super::walk::vertex;
 use super::{BranchEnd, OrbitStats, Special};
 use crate::system::{Model, Phase};
 use faer::linalg::solvers::Solve;
@@ -110,14 +111,7 @@ impl Problem<'_> {
         .map_err(|_| BranchEnd::IntegrationFailed)?;
         chip.truncate(n);
         let k = (0..n).fold(0, |k, j| if chip[j] < chip[k] { j } else { k });
-        let (a, b, c) = (chip[(k + n - 1) % n], chip[k], chip[(k + 1) % n]);
-        let curv = a - 2.0 * b + c;
-        let offset = if curv > 0.0 {
-            0.5 * (a - c) / curv
-        } else {
-            0.0
-        };
-        Ok((k as f64 + offset) * period / n as f64)
+        Ok((k as f64 + vertex(&chip, k).0) * period / n as f64)
     }
 
     /// The periodicity defect (scaled, d values) and the two contact conditions

@@ -16,7 +16,7 @@
 use super::OrbitStats;
 use crate::events::Affine;
 use crate::integrate::{
-    Event, EventAction, Integrator, Observables, Options, SolveRequest, System, Termination,
+    EventAction, Integrator, Observables, Options, SolveRequest, System, Termination,
 };
 use crate::simulate::state_scales;
 use crate::simulate::switched::{self, form, transition};
@@ -140,6 +140,33 @@ impl Switches {
     }
 }
 
+/// The [`System`] methods that [`Flow`] and [`Variational`] share: the switching
+/// functions, their direction and the observables of the current phase, all read from
+/// the `model` and `switches` fields (the state is the first `N + 4` entries of both).
+macro_rules! switched_system {
+    () => {
+        fn n_events(&self) -> usize {
+            self.switches.n_events()
+        }
+
+        fn switching(&self, i: usize) -> Affine {
+            form(self.model, self.switches.phase, i)
+        }
+
+        fn event_direction(&self, _i: usize) -> i8 {
+            -1
+        }
+
+        fn observables(&self) -> Option<Observables<'_>> {
+            Some(self.model.observables(self.switches.phase))
+        }
+
+        fn observable_rhs(&self, _t: f64, o: &[f64], levels: usize, d: &mut [f64]) {
+            self.model.observable_rhs(self.switches.phase, o, levels, d);
+        }
+    };
+}
+
 /// The flow as an integrator system: the cutting field, or the switched one.
 struct Flow<'a> {
     model: &'a Model,
@@ -155,31 +182,13 @@ impl System for Flow<'_> {
         self.model.rhs(self.switches.phase, y, dy);
     }
 
-    fn n_events(&self) -> usize {
-        self.switches.n_events()
-    }
-
-    fn switching(&self, i: usize) -> Affine {
-        form(self.model, self.switches.phase, i)
-    }
-
-    fn event_direction(&self, _i: usize) -> i8 {
-        -1
-    }
+    switched_system!();
 
     fn on_event(&mut self, i: usize, _dir: i8, t: f64, y: &mut [f64]) -> EventAction {
         match self.switches.apply(self.model, i, t, y) {
             Switch::Stop => EventAction::Stop,
             _ => EventAction::Continue,
         }
-    }
-
-    fn observables(&self) -> Option<Observables<'_>> {
-        Some(self.model.observables(self.switches.phase))
-    }
-
-    fn observable_rhs(&self, _t: f64, o: &[f64], levels: usize, d: &mut [f64]) {
-        self.model.observable_rhs(self.switches.phase, o, levels, d);
     }
 }
 
@@ -261,17 +270,7 @@ impl System for Variational<'_> {
         }
     }
 
-    fn n_events(&self) -> usize {
-        self.switches.n_events()
-    }
-
-    fn switching(&self, i: usize) -> Affine {
-        form(self.model, self.switches.phase, i)
-    }
-
-    fn event_direction(&self, _i: usize) -> i8 {
-        -1
-    }
+    switched_system!();
 
     fn on_event(&mut self, i: usize, _dir: i8, t: f64, y: &mut [f64]) -> EventAction {
         let d = self.model.dim();
@@ -291,14 +290,6 @@ impl System for Variational<'_> {
                 None => EventAction::Continue,
             },
         }
-    }
-
-    fn observables(&self) -> Option<Observables<'_>> {
-        Some(self.model.observables(self.switches.phase))
-    }
-
-    fn observable_rhs(&self, _t: f64, o: &[f64], levels: usize, d: &mut [f64]) {
-        self.model.observable_rhs(self.switches.phase, o, levels, d);
     }
 }
 
@@ -329,14 +320,12 @@ pub(super) enum FlowFailure {
 /// Receives the samples of a flow: time (s) and state.
 pub(super) type Observer<'a> = &'a mut dyn FnMut(f64, &[f64]);
 
-/// The integrator for `dim` unknowns with the state's scales (times `extra` for the
-/// entries past the state, which the caller sets), for a flow through the switches if
-/// `switched`.
-fn integrator(model: &Model, dim: usize, switched: bool) -> (Integrator, Vec<f64>) {
-    let n_events = Switches::new(switched).n_events();
+/// The integrator for `dim` unknowns watching the switching functions of `switches`,
+/// and the state's scales (the entries past the state left 0, for the caller to set).
+fn integrator(model: &Model, dim: usize, switches: &Switches) -> (Integrator, Vec<f64>) {
     let mut scale = vec![0.0; dim];
     state_scales(model, &mut scale[..model.dim()]);
-    (Integrator::new(dim, n_events), scale)
+    (Integrator::new(dim, switches.n_events()), scale)
 }
 
 /// The end of a solve: `Ok` when it reached the period's end.
@@ -360,34 +349,8 @@ pub(super) fn flow(
     samples: Option<(usize, Observer<'_>)>,
     stats: &mut OrbitStats,
 ) -> Result<PhaseLog, FlowFailure> {
-    let (mut integ, scale) = integrator(model, model.dim(), switched);
-    integ.set_atol_scale(Some(&scale));
-    let mut events: Vec<Event> = Vec::new();
-    let mut none = |_: f64, _: &[f64]| {};
-    let (sample_dt, observer): (Option<f64>, Observer<'_>) = match samples {
-        Some((n, obs)) => (Some(period / n as f64), obs),
-        None => (None, &mut none),
-    };
-    let mut sys = Flow {
-        model,
-        switches: Switches::new(switched),
-    };
-    let out = integ.solve(
-        &mut sys,
-        SolveRequest {
-            t0: 0.0,
-            y: u,
-            t_end: period,
-            opts,
-            events: &mut events,
-            sample_dt,
-            observer,
-        },
-    );
-    stats.flow_runs += 1;
-    stats.steps += out.stats.accepted + out.stats.rejected;
-    stats.rhs_calls += out.stats.rhs_calls;
-    finish(out.termination, &sys.switches)
+    let switches = Switches::new(switched);
+    run_flow(model, u, (switches, period), opts, samples, stats)
 }
 
 /// Integrates the field of `phase` alone (no switching functions watched) from `u` (in
@@ -402,14 +365,30 @@ pub(super) fn segment(
     if duration == 0.0 {
         return Ok(());
     }
-    let (mut integ, scale) = integrator(model, model.dim(), false);
+    let switches = Switches {
+        phase,
+        ..Switches::new(false)
+    };
+    run_flow(model, u, (switches, duration), opts, None, stats).map(|_| ())
+}
+
+/// The plain flow of `model` from `u` (in place) for `duration` (s) with `switches`
+/// (its starting phase, and whether it watches the switching functions).
+fn run_flow(
+    model: &Model,
+    u: &mut [f64],
+    (switches, duration): (Switches, f64),
+    opts: &Options,
+    samples: Option<(usize, Observer<'_>)>,
+    stats: &mut OrbitStats,
+) -> Result<PhaseLog, FlowFailure> {
+    let mut sys = Flow { model, switches };
+    let (mut integ, scale) = integrator(model, model.dim(), &sys.switches);
     integ.set_atol_scale(Some(&scale));
-    let mut sys = Flow {
-        model,
-        switches: Switches {
-            phase,
-            ..Switches::new(false)
-        },
+    let mut none = |_: f64, _: &[f64]| {};
+    let (sample_dt, observer): (Option<f64>, Observer<'_>) = match samples {
+        Some((n, obs)) => (Some(duration / n as f64), obs),
+        None => (None, &mut none),
     };
     let out = integ.solve(
         &mut sys,
@@ -419,14 +398,14 @@ pub(super) fn segment(
             t_end: duration,
             opts,
             events: &mut Vec::new(),
-            sample_dt: None,
-            observer: &mut |_, _| {},
+            sample_dt,
+            observer,
         },
     );
     stats.flow_runs += 1;
     stats.steps += out.stats.accepted + out.stats.rejected;
     stats.rhs_calls += out.stats.rhs_calls;
-    finish(out.termination, &sys.switches).map(|_| ())
+    finish(out.termination, &sys.switches)
 }
 
 /// What [`variational`] returns: the monodromy matrix, `psi` and the field at the end
@@ -477,17 +456,6 @@ pub(super) fn variational(
     // controlled `Phi` to 1e-13 at `deriv_scale = 1e6` (test
     // `loose_derivative_control_keeps_the_multipliers`), and the run then takes the
     // plain flow's steps (a fully controlled `Phi` took 5 times as many).
-    let (mut integ, mut scale) = integrator(model, sys_dim, switched);
-    for j in 0..d {
-        for i in 0..d {
-            scale[d + j * d + i] = deriv_scale * scale[i] / scale[j];
-        }
-    }
-    for i in 0..d {
-        scale[d + d * d + i] = deriv_scale * scale[i] / dp;
-    }
-    integ.set_atol_scale(Some(&scale));
-    let mut events: Vec<Event> = Vec::new();
     let df = |phase| field_w0_derivative(phase, plus, minus, dp, u0);
     let mut sys = Variational {
         model,
@@ -498,6 +466,16 @@ pub(super) fn variational(
         after: vec![0.0; d],
         located: vec![0.0; d],
     };
+    let (mut integ, mut scale) = integrator(model, sys_dim, &sys.switches);
+    for j in 0..d {
+        for i in 0..d {
+            scale[d + j * d + i] = deriv_scale * scale[i] / scale[j];
+        }
+    }
+    for i in 0..d {
+        scale[d + d * d + i] = deriv_scale * scale[i] / dp;
+    }
+    integ.set_atol_scale(Some(&scale));
     let out = integ.solve(
         &mut sys,
         SolveRequest {
@@ -505,7 +483,7 @@ pub(super) fn variational(
             y: &mut y,
             t_end: period,
             opts,
-            events: &mut events,
+            events: &mut Vec::new(),
             sample_dt: None,
             observer: &mut |_, _| {},
         },

@@ -3,10 +3,12 @@
 //! a simulation through stick and slip, and the nonsmooth fold at high Omega0.
 
 use super::shoot::{flow, variational, DERIVATIVE_SCALE};
-use super::tests::{branch_with, last_cycle, nw12};
+use super::tests::{branch_with, kick_decay, last_cycle, nw12};
 use super::*;
 use crate::integrate::{Method, Options};
-use crate::simulate::{state_scales, EventKind, SimOptions, Simulator, Trajectory, Until};
+use crate::simulate::{
+    state_scales, EventKind, SimEvent, SimOptions, Simulator, Trajectory, Until,
+};
 use crate::system::{Model, Phase};
 use crate::Params;
 use std::sync::OnceLock;
@@ -34,6 +36,27 @@ fn model_at(b: &Branch, w0: f64) -> Model {
         ..Params::default()
     };
     Model::with_modes(p, b.criticality.modes).unwrap()
+}
+
+/// A run of `simulate` through stick, slip, bounce and recontact from `u0` (cutting)
+/// for `horizon` (s), sampled every `dt` (s), with the other Runge-Kutta pair at rtol
+/// 1e-12: its trajectory and its events.
+fn run_through(m: &Model, u0: &[f64], horizon: f64, dt: f64) -> (Trajectory, Vec<SimEvent>) {
+    let opts = SimOptions {
+        horizon,
+        rtol: 1e-12,
+        method: Method::Dopri5,
+        sample_dt: Some(dt),
+        until: Until::Horizon,
+        ..SimOptions::default()
+    };
+    let mut sim = Simulator::new(m.modes());
+    let mut tr = Trajectory::default();
+    let out = sim
+        .run_from(m, u0, Phase::Cutting, &opts, Some(&mut tr))
+        .unwrap();
+    assert!(!out.termination.is_failure(), "{out:?}");
+    (tr, sim.events().to_vec())
 }
 
 /// Up to the stick touch the branch through the switches is the smooth branch, row for
@@ -165,22 +188,8 @@ fn stable_stick_slip_cycle_is_the_attractor_of_a_simulation_through_stick() {
         .find(|r| r.stable && r.stick_fraction > 0.03 && r.special == Special::None)
         .expect("a stable stick-slip orbit");
     let m = model_at(b, r.w0);
-    let periods = 30.0;
-    let opts = SimOptions {
-        horizon: periods * r.period,
-        rtol: 1e-12,
-        method: Method::Dopri5,
-        sample_dt: Some(r.period / 4096.0),
-        until: Until::Horizon,
-        ..SimOptions::default()
-    };
-    let mut sim = Simulator::new(m.modes());
-    let mut tr = Trajectory::default();
-    let out = sim
-        .run_from(&m, &r.start, Phase::Cutting, &opts, Some(&mut tr))
-        .unwrap();
-    assert!(!out.termination.is_failure(), "{out:?}");
-    let count = |k| sim.events().iter().filter(|e| e.kind == k).count();
+    let (tr, ev) = run_through(&m, &r.start, 30.0 * r.period, r.period / 4096.0);
+    let count = |k| ev.iter().filter(|e| e.kind == k).count();
     let (sticks, slips) = (count(EventKind::Stick), count(EventKind::Slip));
     assert!(
         (29..=31).contains(&sticks) && slips.abs_diff(sticks) <= 1,
@@ -198,7 +207,6 @@ fn stable_stick_slip_cycle_is_the_attractor_of_a_simulation_through_stick() {
         r.amp_w
     );
     // The stick time of the last period, from the simulation's events.
-    let ev = sim.events();
     let last_stick = ev.iter().rposition(|e| e.kind == EventKind::Stick).unwrap();
     let slip = ev[last_stick..].iter().find(|e| e.kind == EventKind::Slip);
     if let Some(slip) = slip {
@@ -250,24 +258,8 @@ fn branch_turns_back_at_the_stick_touch_into_stable_stick_slip() {
     // small kick of the steady state (stable below W0*) decays.
     assert!(next.w0 < b.criticality.w0);
     let m = model_at(&b, next.w0);
-    let run = |u0: &[f64], horizon: f64, dt: f64| {
-        let opts = SimOptions {
-            horizon,
-            rtol: 1e-12,
-            method: Method::Dopri5,
-            sample_dt: Some(dt),
-            until: Until::Horizon,
-            ..SimOptions::default()
-        };
-        let mut sim = Simulator::new(m.modes());
-        let mut tr = Trajectory::default();
-        let out = sim
-            .run_from(&m, u0, Phase::Cutting, &opts, Some(&mut tr))
-            .unwrap();
-        assert!(!out.termination.is_failure(), "{out:?}");
-        (tr, sim.events().len())
-    };
-    let (tr, events) = run(&next.start, 20.0 * next.period, next.period / 4096.0);
+    let (tr, ev) = run_through(&m, &next.start, 20.0 * next.period, next.period / 4096.0);
+    let events = ev.len();
     assert!(events >= 38, "{events} events in 20 periods");
     let (period, amp) = last_cycle(&tr, 5);
     assert!(
@@ -282,20 +274,10 @@ fn branch_turns_back_at_the_stick_touch_into_stable_stick_slip() {
     );
     let mut u = m.steady_state();
     u[crate::system::W] += 0.05;
-    let (tr, events) = run(&u, 150.0, 0.01);
-    assert_eq!(events, 0);
-    let amp_at = |t0: f64| {
-        let ws = (0..tr.len())
-            .filter(|&i| tr.t[i] >= t0 && tr.t[i] < t0 + next.period)
-            .map(|i| tr.sample(i)[crate::system::W]);
-        let (lo, hi) = ws.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
-        0.5 * (hi - lo)
-    };
+    let (tr, ev) = run_through(&m, &u, 150.0, 0.01);
+    assert!(ev.is_empty());
     // At the rate of the steady state's rightmost root (to 10 %), as at 12 rad/s.
-    let (a0, a1) = (amp_at(10.0), amp_at(140.0));
-    let rate = (a1 / a0).ln() / 130.0;
+    let (a0, a1, rate) = kick_decay(&tr, next.period);
     let re = b.criticality.alpha_prime * (next.w0 - b.criticality.w0);
     assert!(a1 < a0 && rate < 0.0, "{a0} -> {a1}");
     assert!(
@@ -372,19 +354,8 @@ fn branch_goes_on_past_grazing_as_bit_bounce_orbits() {
         .all(|p| p[1].interrupted_fraction > p[0].interrupted_fraction));
     let r = past[past.len() / 2];
     let m = model_at(&b, r.w0);
-    let opts = SimOptions {
-        horizon: r.period,
-        rtol: 1e-12,
-        method: Method::Dopri5,
-        sample_dt: Some(r.period / 64.0),
-        until: Until::Horizon,
-        ..SimOptions::default()
-    };
-    let mut sim = Simulator::new(m.modes());
-    let mut tr = Trajectory::default();
-    sim.run_from(&m, &r.start, Phase::Cutting, &opts, Some(&mut tr))
-        .unwrap();
-    let kinds: Vec<EventKind> = sim.events().iter().map(|e| e.kind).collect();
+    let (tr, ev) = run_through(&m, &r.start, r.period, r.period / 64.0);
+    let kinds: Vec<EventKind> = ev.iter().map(|e| e.kind).collect();
     assert_eq!(kinds, [EventKind::Bounce, EventKind::Recontact]);
     let last = tr.len() - 1;
     assert!((tr.t[last] - r.period).abs() < 1e-9, "{}", tr.t[last]);

@@ -172,6 +172,22 @@ fn simulate(b: &Branch, w0: f64, u0: &[f64], horizon: f64, dt: f64) -> Trajector
     tr
 }
 
+/// The bit-speed amplitudes (rad/s) of a kicked run `tr` over one `period` (s) from
+/// 10 s and from 140 s, and the decay rate between them (1/s).
+pub(super) fn kick_decay(tr: &Trajectory, period: f64) -> (f64, f64, f64) {
+    let amp_at = |t0: f64| {
+        let ws = (0..tr.len())
+            .filter(|&k| tr.t[k] >= t0 && tr.t[k] < t0 + period)
+            .map(|k| tr.sample(k)[W]);
+        let (lo, hi) = ws.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+        0.5 * (hi - lo)
+    };
+    let (a0, a1) = (amp_at(10.0), amp_at(140.0));
+    (a0, a1, (a1 / a0).ln() / 130.0)
+}
+
 /// A stable cycle of the branch, run for 40 periods by `simulate` with the other
 /// Runge-Kutta pair from the branch's start point, keeps its period and amplitude; and
 /// in that bistable range a small kick of the steady state decays at the rate of the
@@ -209,17 +225,7 @@ fn stable_cycle_is_an_attractor_of_simulate_beside_the_stable_steady_state() {
     let mut u = m.steady_state();
     u[W] += 0.05;
     let tr = simulate(b, r.w0, &u, 150.0, 0.01);
-    let amp_at = |t0: f64| {
-        let ws = (0..tr.len())
-            .filter(|&k| tr.t[k] >= t0 && tr.t[k] < t0 + r.period)
-            .map(|k| tr.sample(k)[W]);
-        let (lo, hi) = ws.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
-        0.5 * (hi - lo)
-    };
-    let (a0, a1) = (amp_at(10.0), amp_at(140.0));
-    let rate = (a1 / a0).ln() / 130.0;
+    let (a0, a1, rate) = kick_decay(&tr, r.period);
     let re = b.criticality.alpha_prime * (r.w0 - b.criticality.w0);
     assert!(a1 < a0 && rate < 0.0, "{a0} -> {a1}");
     assert!(

@@ -17,20 +17,25 @@ use std::f64::consts::PI;
 /// parabola through it and its two neighbours.
 fn extremes(y: &[f64]) -> (f64, f64) {
     let n = y.len();
-    let refine = |k: usize| {
-        let (a, b, c) = (y[(k + n - 1) % n], y[k], y[(k + 1) % n]);
-        let curv = a - 2.0 * b + c;
-        if curv == 0.0 {
-            b
-        } else {
-            b - (c - a) * (c - a) / (8.0 * curv)
-        }
-    };
+    let refine = |k: usize| vertex(y, k).1;
     let arg = |better: fn(f64, f64) -> bool| {
         (0..n).fold(0, |k, j| if better(y[j], y[k]) { j } else { k })
     };
     let (hi, lo) = (refine(arg(|a, b| a > b)), refine(arg(|a, b| a < b)));
     (0.5 * (hi - lo), lo)
+}
+
+/// The vertex of the parabola through the samples `k - 1, k, k + 1` of the periodic
+/// sequence `y`: its offset from `k` (in samples) and its value (`(0, y[k])` on a line).
+pub(super) fn vertex(y: &[f64], k: usize) -> (f64, f64) {
+    let n = y.len();
+    let (a, b, c) = (y[(k + n - 1) % n], y[k], y[(k + 1) % n]);
+    let curv = a - 2.0 * b + c;
+    if curv == 0.0 {
+        (0.0, b)
+    } else {
+        (0.5 * (a - c) / curv, b - (c - a) * (c - a) / (8.0 * curv))
+    }
 }
 
 /// A test function along the branch: its sign changes at a special point.

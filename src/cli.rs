@@ -344,8 +344,10 @@ pub struct SimulateArgs {
         allow_hyphen_values = true
     )]
     pub rtol: f64,
-    /// The Runge-Kutta pair: dop853 (Dormand-Prince 8(5,3), 7th-order dense output) or
-    /// dopri5 (5(4), 4th-order dense output).
+    /// The integrator: dop853 (Dormand-Prince 8(5,3), 7th-order dense output), dopri5
+    /// (5(4), 4th-order dense output) or expo (exponential collocation in the angle clock:
+    /// steps bounded by the mechanics, not by the fastest surface mode; dop853 near and
+    /// in the stick phase).
     #[arg(long, default_value = SimOptions::default().method.as_str(), value_name = "METHOD")]
     pub method: Method,
     /// The step budget: the run ends with termination `max_steps` after this many

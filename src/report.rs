@@ -321,7 +321,7 @@ pub struct SimulateReport {
     pub rtol: f64,
     /// Absolute tolerance relative to the state scales (-).
     pub atol: f64,
-    /// The Runge-Kutta pair: `dop853` or `dopri5`.
+    /// The integrator: `dop853`, `dopri5` or `expo`.
     pub method: &'static str,
     /// `bounce_first`, `stick_first`, `none` or `failed`.
     pub outcome: &'static str,

@@ -37,6 +37,8 @@ fn sim_flag_error(e: SimError, a: &SimulateArgs) -> CliError {
         SimError::ModesMismatch { .. } | SimError::PhaseMismatch { .. } => {
             ("--modes", a.point.modes.to_string())
         }
+        // The modal basis of this N could not be built.
+        SimError::Expo(_) => ("--method", "expo".to_string()),
     };
     CliError::flag(flag, value, e.to_string())
 }

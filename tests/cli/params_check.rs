@@ -129,10 +129,12 @@ fn check_serves_every_shipped_spec() {
     for spec in [
         "bounce-frontier",
         "bounce-vs-stick",
+        "bounce-vs-stick-convergence",
         "ci-small",
         "convergence",
         "nw2013-boundary",
         "nw2013-lobes",
+        "regimes",
     ] {
         let path = root().join(format!("sweeps/{spec}.toml"));
         let o = bin()

@@ -37,8 +37,8 @@ const REFERENCE: [&str; 11] = [
 
 #[test]
 fn simulate_json_at_the_reference_point() {
-    // The default method (dop853) and the other one give the reference times.
-    for method in [None, Some("dop853"), Some("dopri5")] {
+    // The default method (dop853) and the others give the reference times.
+    for method in [None, Some("dop853"), Some("dopri5"), Some("expo")] {
         reference_point_json(method);
     }
 }
@@ -71,7 +71,15 @@ fn reference_point_json(method: Option<&str>) {
     let s = &j["stats"];
     assert_eq!(s["events"], 3);
     assert!(s["accepted"].as_u64().unwrap() > 100);
-    assert!(s["rhs_calls"].as_u64().unwrap() > 6 * s["accepted"].as_u64().unwrap());
+    if method == Some("expo") {
+        // Exponential steps up to the slow rotation before the stick, dop853 after.
+        assert!(s["expo_steps"].as_u64().unwrap() > 50, "{s}");
+        assert!(s["clock_switches"].as_u64().unwrap() >= 1, "{s}");
+        assert!(s["newton_iterations"].as_u64().unwrap() > s["expo_steps"].as_u64().unwrap());
+    } else {
+        assert!(s["rhs_calls"].as_u64().unwrap() > 6 * s["accepted"].as_u64().unwrap());
+        assert_eq!(s["expo_steps"], 0);
+    }
     assert!(s["rejected"].is_u64());
     assert_eq!(j["t_end"].as_f64(), Some(fs));
     // A stable point: nothing happens within the horizon; first times are null.

@@ -91,6 +91,44 @@ fn run_without_spec_writes_the_embedded_map() {
 }
 
 #[test]
+fn expo_sweep_is_the_same_bit_for_bit_for_1_and_2_threads() {
+    // Runs through bounce, re-contact, slow rotation and stick, on two N (each thread
+    // keeps one workspace per N, whose levels are shared by its runs).
+    let spec = r#"
+name = "expo-threads"
+[axes]
+w0 = { from = 10e3, to = 60e3, steps = 3 }
+omega0 = [4.0, 11.0]
+modes = [16, 32]
+[simulation]
+horizon = 3.0
+rtol = 1e-8
+method = "expo"
+perturbation = { dv = 0.01 }
+until = "horizon"
+[output]
+path = "e.parquet"
+"#;
+    let d = scratch("expo_threads");
+    std::fs::write(d.join("s.toml"), spec).unwrap();
+    let a = run_in(
+        &d,
+        &["run", "s.toml", "--threads", "1", "-q", "-o", "one.parquet"],
+    );
+    let b = run_in(
+        &d,
+        &["run", "s.toml", "--threads", "2", "-q", "-o", "two.parquet"],
+    );
+    assert!(a.status.success() && b.status.success(), "{}", stderr(&a));
+    let (x, y) = (
+        std::fs::read(d.join("one.parquet")).unwrap(),
+        std::fs::read(d.join("two.parquet")).unwrap(),
+    );
+    assert_eq!(x, y, "files differ between 1 and 2 threads");
+    assert!(stdout(&a).contains("12 points (12 ok"), "{}", stdout(&a));
+}
+
+#[test]
 fn same_rows_bit_for_bit_for_1_and_2_threads() {
     let d = scratch("threads");
     std::fs::write(d.join("s.toml"), SMALL).unwrap();

@@ -25,6 +25,7 @@ pub mod charmat;
 pub mod count;
 pub mod criticality;
 pub mod events;
+pub mod expo;
 pub mod galerkin;
 pub mod integrate;
 pub mod lobes;

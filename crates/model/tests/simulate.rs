@@ -113,10 +113,6 @@ impl Dde {
     }
 }
 
-fn reference_run(sim: &mut Simulator, m: &Model, rtol: f64) -> (SimResult, Vec<SimEvent>) {
-    reference_run_with(sim, m, rtol, Method::default())
-}
-
 fn reference_run_with(
     sim: &mut Simulator,
     m: &Model,
@@ -145,9 +141,15 @@ const REF_TIMES: [(EventKind, f64); 3] = [
 
 #[test]
 fn event_times_match_the_reference_values() {
+    for method in [Method::default(), Method::Expo] {
+        event_times_match_the_reference_values_with(method);
+    }
+}
+
+fn event_times_match_the_reference_values_with(method: Method) {
     let m = model(30e3, 4.0, 16);
     let mut sim = Simulator::new(16);
-    let (r, ev) = reference_run(&mut sim, &m, 1e-10);
+    let (r, ev) = reference_run_with(&mut sim, &m, 1e-10, method);
     assert_eq!(ev.len(), 3, "{ev:?}");
     for (e, &(kind, t)) in ev.iter().zip(&REF_TIMES) {
         assert_eq!(e.kind, kind);
@@ -174,7 +176,14 @@ fn event_times_match_the_reference_values() {
 fn event_times_converge_as_rtol_tightens() {
     // Each method with the slope of its step count: rtol^(-1/5) for 5(4), rtol^(-1/8)
     // for 8(5,3).
-    for (method, slopes) in [(Method::Dopri5, 0.15..=0.25), (Method::Dop853, 0.09..=0.16)] {
+    // The exponential method: its steps (in both clocks) grow like rtol^(-0.075) here:
+    // rtol^(-1/5) from its step doubling, and a part that does not grow (the steps that
+    // approach the events, the time clock near the stick).
+    for (method, slopes) in [
+        (Method::Dopri5, 0.15..=0.25),
+        (Method::Dop853, 0.09..=0.16),
+        (Method::Expo, 0.05..=0.2),
+    ] {
         println!("-- {}", method.as_str());
         event_times_converge(method, slopes);
     }
@@ -239,6 +248,10 @@ fn event_times_converge(method: Method, step_slopes: std::ops::RangeInclusive<f6
 /// ones). Returns the largest error relative to the running envelope
 /// `max(|x|, a |theta|)`, and the self-error of the delay-equation solution (m vs 2m).
 fn dde_gap(w0: f64, omega0: f64, n: usize, t_end: f64) -> (f64, f64, f64) {
+    dde_gap_with(Method::default(), w0, omega0, n, t_end)
+}
+
+fn dde_gap_with(method: Method, w0: f64, omega0: f64, n: usize, t_end: f64) -> (f64, f64, f64) {
     let m = model(w0, omega0, n);
     let d = m.derived;
     let a = m.params.a;
@@ -253,6 +266,7 @@ fn dde_gap(w0: f64, omega0: f64, n: usize, t_end: f64) -> (f64, f64, f64) {
         horizon: t_end,
         sample_dt: Some(h * stride as f64),
         until: Until::FirstStick,
+        method,
         ..SimOptions::default()
     };
     let mut sim = Simulator::new(n);
@@ -343,6 +357,26 @@ fn galerkin_matches_delay_equation_until_contact_loss() {
         "N = 32: relative error {f32:.3e} up to {tf}"
     );
     assert!(f16 / f32 > 3.0, "N=16 {f16:.3e}, N=32 {f32:.3e}");
+}
+
+#[test]
+fn expo_matches_delay_equation_at_n32() {
+    // The delay-equation check of the Galerkin model with the exponential integrator:
+    // the same bounds as with dop853.
+    let (e32, s32, t32) = dde_gap_with(Method::Expo, 30e3, 4.0, 32, 3.0);
+    let (d32, _, _) = dde_gap(30e3, 4.0, 32, 3.0);
+    println!("30 kN, 4 rad/s, N = 32: expo {e32:.2e}, dop853 {d32:.2e} up to t = {t32:.3} s");
+    assert!(s32 < 1e-6 && t32 > 2.0);
+    assert!(e32 < 1e-2, "N = 32: relative error {e32:.3e}");
+    assert!(
+        (e32 - d32).abs() < 1e-3 * d32,
+        "expo {e32:e} vs dop853 {d32:e}"
+    );
+    let (f32, _, tf) = dde_gap_with(Method::Expo, 30e3, 9.425, 32, 6.0);
+    assert!(
+        tf > 5.99 && f32 < 1e-3,
+        "N = 32: relative error {f32:.3e} up to {tf}"
+    );
 }
 
 #[test]

@@ -66,3 +66,39 @@ fn runs_without_trajectory_do_not_allocate() {
     assert!(events > 0);
     assert_eq!(n, 0, "{n} allocations in 10 warm runs");
 }
+
+#[test]
+fn expo_runs_without_trajectory_do_not_allocate_once_their_levels_exist() {
+    use drillsweep_model::integrate::Method;
+    let m = Model::with_modes(
+        Params {
+            w0: 30e3,
+            omega0: 4.0,
+            ..Params::default()
+        },
+        16,
+    )
+    .unwrap();
+    let mut sim = Simulator::new(16);
+    // Through bounce, re-contact, the time clock near the stick, stick and slip.
+    let o = SimOptions {
+        horizon: 3.0,
+        until: Until::Horizon,
+        method: Method::Expo,
+        ..SimOptions::default()
+    };
+    let p = Perturbation::speeds(0.01, 0.0);
+    // Warm-up: the modal bases and the levels of this run.
+    sim.run(&m, &p, &o, None).unwrap();
+    COUNTED.with(|c| c.set(true));
+    let before = ALLOCS.load(Ordering::Relaxed);
+    let mut events = 0;
+    for _ in 0..3 {
+        let r = sim.run(&m, &p, &o, None).unwrap();
+        events += r.stats.events;
+    }
+    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    COUNTED.with(|c| c.set(false));
+    assert!(events > 0);
+    assert_eq!(n, 0, "{n} allocations in 3 warm runs");
+}

@@ -242,7 +242,7 @@ pub(super) struct EventsChart {
 
 pub(super) struct ConvergenceChart {
     pub(super) series: Vec<(String, Vec<(f64, f64)>)>,
-    pub(super) quantity: &'static str,
+    pub(super) quantity: String,
 }
 
 pub(super) enum ChartData {
@@ -618,6 +618,63 @@ pub fn convergence_series(rows: &[ConvergenceRow]) -> (Vec<ConvergenceSeries>, &
     (diffs, "|rightmost_re(N) - rightmost_re(N_max)| (1/s)")
 }
 
+/// A first-event row for the class convergence: W0 (N), Omega0 (rad/s), N, and the
+/// outcome (`bounce_first`, `stick_first`, `none`; failed runs are `None`).
+pub type ClassRow = (f64, f64, u32, Option<String>);
+
+/// The class convergence of a first-event map over several N: per N below the largest,
+/// the fraction (-) of (W0, Omega0) cells, among those with an outcome at both, whose
+/// outcome differs from the largest N's; one series over all cells and one over those
+/// with Omega0 below the median Omega0 of the grid (where bit-bounce and stick are
+/// closest). Zero fractions are left out (log axes).
+pub fn class_series(rows: &[ClassRow]) -> Vec<(String, Vec<(f64, f64)>)> {
+    let nmax = rows.iter().map(|r| r.2).max().unwrap_or(0);
+    let mut finest: BTreeMap<(u64, u64), &str> = BTreeMap::new();
+    let mut oms: Vec<f64> = Vec::new();
+    for (w0, om, n, o) in rows {
+        if *n == nmax {
+            if let Some(o) = o {
+                finest.insert((w0.to_bits(), om.to_bits()), o);
+            }
+            oms.push(*om);
+        }
+    }
+    oms.sort_by(f64::total_cmp);
+    oms.dedup();
+    let median = oms.get(oms.len() / 2).copied().unwrap_or(f64::INFINITY);
+    let mut count: BTreeMap<u32, [(u64, u64); 2]> = BTreeMap::new();
+    for (w0, om, n, o) in rows {
+        let (Some(o), Some(f)) = (o, finest.get(&(w0.to_bits(), om.to_bits()))) else {
+            continue;
+        };
+        if *n == nmax {
+            continue;
+        }
+        let c = count.entry(*n).or_default();
+        let differs = u64::from(o != f);
+        c[0].0 += differs;
+        c[0].1 += 1;
+        if *om < median {
+            c[1].0 += differs;
+            c[1].1 += 1;
+        }
+    }
+    let series = |k: usize| -> Vec<(f64, f64)> {
+        count
+            .iter()
+            .filter(|(_, c)| c[k].1 > 0 && c[k].0 > 0)
+            .map(|(&n, c)| (n as f64, c[k].0 as f64 / c[k].1 as f64))
+            .collect()
+    };
+    vec![
+        ("all cells".to_string(), series(0)),
+        (format!("Ω0 < {} rad/s", short(median)), series(1)),
+    ]
+    .into_iter()
+    .filter(|s| !s.1.is_empty())
+    .collect()
+}
+
 pub(super) fn convergence_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, String)> {
     if a.modes.is_some() {
         return Err(Error::Option {
@@ -644,6 +701,40 @@ pub(super) fn convergence_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData
     let modes = t.modes()?;
     let om = t.f64s_required("omega0")?;
     let w0 = t.f64s_required("w0")?;
+    let list = all
+        .iter()
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    if !t.has("rightmost_re") && t.has("outcome") {
+        // A first-event map: how its classes converge.
+        let outcome = t.strs("outcome")?;
+        let status = t.strs("status")?;
+        let rows: Vec<ClassRow> = (0..om.len())
+            .map(|i| {
+                let ok = status[i].as_deref() == Some("ok");
+                (w0[i], om[i], modes[i], outcome[i].clone().filter(|_| ok))
+            })
+            .collect();
+        let series = class_series(&rows);
+        if series.is_empty() {
+            return Err(drillsweep_sweep::Error::damaged(
+                &t.path,
+                "every cell has the first event of the largest N at every N: nothing to draw on log axes",
+            )
+            .into());
+        }
+        let nmax = all.iter().max().copied().unwrap_or(0);
+        let title = format!(
+            "First-event classes in N: {}, N = {list}",
+            t.parameter_set()
+        );
+        let quantity = format!("fraction of cells whose first event differs from N = {nmax}");
+        return Ok((
+            ChartData::Convergence(ConvergenceChart { series, quantity }),
+            title,
+        ));
+    }
     let re = t.f64s("rightmost_re")?;
     let err = t.f64s("rightmost_error")?;
     let rows: Vec<_> = (0..om.len())
@@ -666,14 +757,12 @@ pub(super) fn convergence_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData
             )
         })
         .collect();
-    let list = all
-        .iter()
-        .map(|n| n.to_string())
-        .collect::<Vec<_>>()
-        .join(", ");
     let title = format!("Convergence in N: {}, N = {list}", t.parameter_set());
     Ok((
-        ChartData::Convergence(ConvergenceChart { series, quantity }),
+        ChartData::Convergence(ConvergenceChart {
+            series,
+            quantity: quantity.to_string(),
+        }),
         title,
     ))
 }
@@ -703,6 +792,36 @@ mod tests {
         // N = 4, 8, 16 against N_max = 32.
         assert_eq!(s[0].1.len(), 3);
         assert!((s[0].1[0].1 - (1.0 / 16.0 - 1.0 / 1024.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn class_convergence_counts_cells_that_differ_from_the_finest_n() {
+        // 4 cells (2 W0 x 2 Omega0); at N = 8 two differ (one at the low Omega0), at
+        // N = 16 none; a failed run (None) is left out of the count.
+        let o = |s: &str| Some(s.to_string());
+        let mut rows: Vec<ClassRow> = Vec::new();
+        for (w0, om, fine) in [
+            (1.0, 2.0, "stick_first"),
+            (2.0, 2.0, "bounce_first"),
+            (1.0, 9.0, "none"),
+            (2.0, 9.0, "none"),
+        ] {
+            rows.push((w0, om, 32, o(fine)));
+            rows.push((w0, om, 16, o(fine)));
+            let coarse = match (w0, om) {
+                (1.0, 2.0) => o("bounce_first"),
+                (2.0, 9.0) => o("bounce_first"),
+                (2.0, 2.0) => None,
+                _ => o(fine),
+            };
+            rows.push((w0, om, 8, coarse));
+        }
+        let s = class_series(&rows);
+        assert_eq!(s.len(), 2, "{s:?}");
+        assert_eq!(s[0].0, "all cells");
+        assert_eq!(s[0].1, vec![(8.0, 2.0 / 3.0)]);
+        // The median Omega0 is 9: the low cells are those at 2, one of which counts.
+        assert_eq!(s[1].1, vec![(8.0, 1.0)]);
     }
 
     #[test]

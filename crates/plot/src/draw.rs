@@ -600,7 +600,7 @@ where
     chart
         .configure_mesh()
         .x_desc("N, Galerkin modes (log scale)")
-        .y_desc(c.quantity)
+        .y_desc(c.quantity.as_str())
         .x_labels(((l1 - l0 + 0.6) * 2.0).ceil() as usize + 1)
         .y_labels(((m1 - m0) * 2.0).ceil() as usize + 1)
         .x_label_formatter(&x_fmt)

@@ -12,6 +12,8 @@
 //!   top when given as [`PlotOptions::frontier`];
 //! - `convergence`: the rightmost root's error (1/s) against the number of Galerkin
 //!   modes N on log-log axes, one line per (W0, Omega0) point, with an N^-2 reference;
+//!   for a first-event map over several N (`--kind convergence` on a file with
+//!   `outcome`), the fraction of cells whose first event differs from the largest N's;
 //! - `lobes`: a `drillsweep lobes` file alone, W0* (kN) against Omega0 (rad/s),
 //!   coloured by direction, double Hopf points marked.
 //!
@@ -419,6 +421,14 @@ fn check_options(a: &PlotOptions) -> Result<(PathBuf, Format)> {
 fn choose_kind(t: &Table, a: &PlotOptions) -> Result<Kind> {
     let names = t.names();
     match (a.kind, detect_kind(&names, t.distinct_modes()?.len())) {
+        // A first-event map over several N makes a class convergence plot.
+        (Some(Kind::Convergence), _)
+            if ["omega0", "w0", "modes", "status", "outcome"]
+                .iter()
+                .all(|c| t.has(c)) =>
+        {
+            Ok(Kind::Convergence)
+        }
         (Some(k), _) => match required(k).iter().find(|c| !t.has(c)) {
             Some(c) => Err(bad(
                 PlotOption::Kind,

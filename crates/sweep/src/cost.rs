@@ -70,11 +70,29 @@ pub fn stability_seconds(o: &StabilityOptions, n: usize) -> f64 {
     }
 }
 
+/// A first-event run at N = 64 with the exponential method, per simulated second (us on
+/// one core): the mean over the bounce-vs-stick map (10^4 runs, 113 s on 2 cores); it
+/// grows about like N^0.3 (the step count does not depend on N, the O(N) parts of a step
+/// do).
+pub const EXPO_US_PER_SECOND: f64 = 226.0;
+
+/// A run to the horizon at N = 64 with the exponential method, per simulated second (us
+/// on one core): the mean over a 20 x 20 regime map (120 s runs; most of it is dop853 in
+/// the time clock near and in the stick phases).
+pub const EXPO_US_PER_SECOND_HORIZON: f64 = 1740.0;
+
 /// A simulation (s on one core).
 pub fn simulation_seconds(s: &SimulationPlan, n: usize) -> f64 {
     let method = match s.options.method {
         Method::Dop853 => 1.0,
         Method::Dopri5 => DOPRI5_FACTOR,
+        Method::Expo => {
+            let per_second = match s.options.until {
+                Until::FirstStick => EXPO_US_PER_SECOND,
+                Until::Horizon => EXPO_US_PER_SECOND_HORIZON,
+            };
+            return per_second * 1e-6 * s.options.horizon * (n as f64 / 64.0).powf(0.3);
+        }
     };
     let per_second = match s.options.until {
         Until::FirstStick => SIM_US_PER_SECOND,

@@ -390,7 +390,7 @@ pub struct SimulationInput {
     pub horizon: Option<f64>,
     /// Relative tolerance (-).
     pub rtol: Option<f64>,
-    /// The Runge-Kutta pair.
+    /// The integrator (`dop853`, `dopri5` or `expo`).
     pub method: Option<Method>,
     /// Trajectory sampling interval (s), for a run that records its trajectory.
     pub sample_dt: Option<f64>,

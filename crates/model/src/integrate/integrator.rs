@@ -21,6 +21,10 @@ pub struct SolveRequest<'a> {
     pub events: &'a mut Vec<Event>,
     /// Sample spacing (s, > 0) for `observer`, or `None` for no samples.
     pub sample_dt: Option<f64>,
+    /// The origin of the sample grid (s): samples fall at `sample_origin + k sample_dt`
+    /// within `[t0, t_end]` (`t0` itself included only when it is on the grid). Runs
+    /// that start their own grid pass `t0`.
+    pub sample_origin: f64,
     /// Called as `observer(t_k, y(t_k))` at the sample times (see
     /// [`Integrator::solve`]); never called when `sample_dt` is `None`.
     pub observer: &'a mut dyn FnMut(f64, &[f64]),
@@ -104,7 +108,9 @@ impl Integrator {
         let core = &mut self.core;
         match req.opts.method {
             Method::Dopri5 => step_loop::solve_with(&mut self.dopri5, core, sys, req),
-            Method::Dop853 => step_loop::solve_with(&mut self.dop853, core, sys, req),
+            Method::Dop853 | Method::Expo => {
+                step_loop::solve_with(&mut self.dop853, core, sys, req)
+            }
         }
     }
 }

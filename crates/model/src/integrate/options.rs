@@ -37,7 +37,8 @@ pub struct Options {
     pub lazy_dense: bool,
 }
 
-/// The embedded explicit Runge-Kutta pair of an [`Integrator`].
+/// The integration method: an embedded explicit Runge-Kutta pair of an [`Integrator`], or
+/// the exponential method of a simulation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
@@ -48,6 +49,11 @@ pub enum Method {
     /// along the imaginary axis pays off on the weakly damped surface modes.
     #[default]
     Dop853,
+    /// Exponential collocation in the angle clock ([`crate::expo`]) while the bit turns,
+    /// dop853 for the stick phase and slow rotation: steps bounded by the mechanics, not
+    /// by the fastest surface mode. A simulation method: [`super::Integrator`] itself
+    /// runs dop853 for it (the time-clock stretches).
+    Expo,
 }
 
 impl Method {
@@ -56,6 +62,7 @@ impl Method {
         match self {
             Method::Dopri5 => "dopri5",
             Method::Dop853 => "dop853",
+            Method::Expo => "expo",
         }
     }
 }
@@ -63,13 +70,14 @@ impl Method {
 impl std::str::FromStr for Method {
     type Err = String;
 
-    /// Parses `dop853` or `dopri5`; the error states the rule.
+    /// Parses `dop853`, `dopri5` or `expo`; the error states the rule.
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "dop853" => Ok(Method::Dop853),
             "dopri5" => Ok(Method::Dopri5),
+            "expo" => Ok(Method::Expo),
             _ => Err(
-                "use \"dop853\" (Dormand-Prince 8(5,3), the default) or \"dopri5\" (5(4))"
+                "use \"dop853\" (Dormand-Prince 8(5,3), the default), \"dopri5\" (5(4)) or \"expo\" (exponential collocation in the angle clock)"
                     .to_string(),
             ),
         }

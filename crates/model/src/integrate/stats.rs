@@ -23,6 +23,16 @@ pub struct Stats {
     /// Accepted steps on which some switching function was not cleared by the cheap
     /// bound, so that the Bernstein search ran (see [`crate::events`]).
     pub searched_steps: u64,
+    /// Of `accepted`, the exponential method's steps in the angle clock (0 for the
+    /// Runge-Kutta methods).
+    #[serde(default)]
+    pub expo_steps: u64,
+    /// Newton iterations of the exponential steps.
+    #[serde(default)]
+    pub newton_iterations: u64,
+    /// Hand-overs between the angle clock and the time clock.
+    #[serde(default)]
+    pub clock_switches: u64,
 }
 
 /// Why a run ended. Numerical failures are reported here, never by panicking.

@@ -220,14 +220,22 @@ impl Run<'_> {
     }
 }
 
-/// The sampler of a run from `t0` to `t_end` (s) with samples every `dt` (s).
-fn sampler(t0: f64, dt: f64, t_end: f64) -> Sampler {
+/// The sampler of a run from `t0` to `t_end` (s) with samples every `dt` (s) on the
+/// grid `origin + k dt`: `k` starts at the first grid point at or after `t0`.
+fn sampler(origin: f64, t0: f64, dt: f64, t_end: f64) -> Sampler {
     assert!(dt > 0.0 && dt.is_finite(), "sample_dt must be positive");
     let limit = t_end + 4.0 * f64::EPSILON * t_end.abs().max(1.0);
+    let mut k = ((t0 - origin) / dt).ceil().max(0.0) as u64;
+    while k > 0 && origin + (k - 1) as f64 * dt >= t0 {
+        k -= 1;
+    }
+    while origin + k as f64 * dt < t0 {
+        k += 1;
+    }
     Sampler {
-        t0,
+        t0: origin,
         dt,
-        k: 0,
+        k,
         t_end,
         limit,
     }
@@ -250,6 +258,7 @@ pub(in crate::integrate) fn solve_with<M: Scheme, S: System>(
         opts,
         events,
         sample_dt,
+        sample_origin,
         observer,
     } = req;
     assert!(
@@ -270,7 +279,7 @@ pub(in crate::integrate) fn solve_with<M: Scheme, S: System>(
         y,
         opts,
         events,
-        sampler: sample_dt.map(|dt| sampler(t0, dt, t_end)),
+        sampler: sample_dt.map(|dt| sampler(sample_origin, t0, dt, t_end)),
         observer,
         stats: Stats::default(),
     };
@@ -309,8 +318,11 @@ fn begin<S: System>(
         return Some(Termination::NonFinite { t: t0 });
     }
     if let Some(s) = run.sampler.as_mut() {
-        (run.observer)(t0, run.y);
-        s.k = 1;
+        // The start is a sample when it is on the grid (always for a run's own grid).
+        if s.t0 + s.k as f64 * s.dt == t0 {
+            (run.observer)(t0, run.y);
+            s.k += 1;
+        }
     }
     sys.rhs(t0, run.y, &mut c.k1);
     run.stats.rhs_calls += 1;

@@ -100,6 +100,7 @@ fn run<S: System>(
         opts: o,
         events: &mut ev,
         sample_dt: dt,
+        sample_origin: 0.0,
         observer: &mut observer,
     };
     let r = s.solve(sys, req);
@@ -174,7 +175,7 @@ fn exponential_decay_and_dense_samples() {
         // three for the dense output (on every step: the sampler reads it).
         let want = match method {
             Method::Dopri5 => 2 + 6 * (st.accepted + st.rejected),
-            Method::Dop853 => 2 + 11 * (st.accepted + st.rejected) + 4 * st.accepted,
+            Method::Dop853 | Method::Expo => 2 + 11 * (st.accepted + st.rejected) + 4 * st.accepted,
         };
         assert_eq!(st.rhs_calls, want);
     }
@@ -194,7 +195,7 @@ fn one_step(method: Method, h: f64) -> (Dense, f64) {
             s.dopri5.finish_accepted(c, &sys, h);
             s.dopri5.build_dense(c, &sys, 0.0, h, h, &y0);
         }
-        Method::Dop853 => {
+        Method::Dop853 | Method::Expo => {
             s.dop853.attempt(c, &sys, 0.0, h, &y0, &opts);
             s.dop853.finish_accepted(c, &sys, h);
             s.dop853.build_dense(c, &sys, 0.0, h, h, &y0);
@@ -254,7 +255,7 @@ fn fixed_step_orders() {
                     Method::Dopri5 => {
                         s.dopri5.attempt(c, &sys, t, h, &y, &opts);
                     }
-                    Method::Dop853 => {
+                    Method::Dop853 | Method::Expo => {
                         s.dop853.attempt(c, &sys, t, h, &y, &opts);
                     }
                 }
@@ -650,6 +651,7 @@ fn atol_scale_is_per_component() {
                 opts: &o,
                 events: &mut ev,
                 sample_dt: None,
+                sample_origin: 0.0,
                 observer: &mut obs,
             };
             let r = s.solve(&mut sys(), req);

@@ -399,6 +399,7 @@ fn run_flow(
             opts,
             events: &mut Vec::new(),
             sample_dt,
+            sample_origin: 0.0,
             observer,
         },
     );
@@ -485,6 +486,7 @@ pub(super) fn variational(
             opts,
             events: &mut Vec::new(),
             sample_dt: None,
+            sample_origin: 0.0,
             observer: &mut |_, _| {},
         },
     );

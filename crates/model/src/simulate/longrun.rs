@@ -122,6 +122,14 @@ impl Window {
         }
     }
 
+    /// One reading of the bit speed (rad/s) at `t` (s), counted if `t` lies in the
+    /// window (the exponential method's steps read it from their dense output).
+    pub(super) fn on_speed(&mut self, t: f64, speed: f64) {
+        if t >= self.start {
+            self.speed_at(t, speed);
+        }
+    }
+
     fn speed_at(&mut self, t: f64, speed: f64) {
         let half = if t < self.mid { 1 } else { 2 };
         for k in [0, half] {

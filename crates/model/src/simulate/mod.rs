@@ -39,6 +39,7 @@
 //! state, the Jacobian and the eigenvalues use; its cost is what makes it fast (see
 //! there).
 
+mod hybrid;
 mod longrun;
 mod options;
 mod result;
@@ -99,6 +100,9 @@ pub struct Simulator {
     ev_im: Vec<f64>,
     phase: Phase,
     scratch: Vec<f64>,
+    /// The exponential method's workspace and its time-clock integrator (one more
+    /// switching function), made at the first run with [`Method::Expo`].
+    expo: Option<Box<hybrid::ExpoParts>>,
 }
 
 impl std::fmt::Debug for Simulator {
@@ -131,6 +135,7 @@ impl Simulator {
             ev_re: vec![0.0; dim],
             ev_im: vec![0.0; dim],
             phase: Phase::Cutting,
+            expo: None,
         }
     }
 
@@ -234,6 +239,7 @@ impl Simulator {
         trajectory: Option<&mut Trajectory>,
     ) -> Result<SimResult, SimError> {
         opts.validate()?;
+        self.prepare_expo(model, opts)?;
         if trajectory.is_some() && opts.sample_dt.is_none() {
             return Err(SimError::Option {
                 field: "sample_dt",
@@ -260,6 +266,7 @@ impl Simulator {
         sink: &mut dyn SampleSink,
     ) -> Result<SimResult, SimError> {
         opts.validate()?;
+        self.prepare_expo(model, opts)?;
         if opts.sample_dt.is_none() {
             return Err(SimError::Option {
                 field: "sample_dt",
@@ -285,6 +292,13 @@ impl Simulator {
         on_step: StepObserver<'_>,
     ) -> Result<SimResult, SimError> {
         opts.validate()?;
+        if opts.method == crate::integrate::Method::Expo {
+            return Err(SimError::Option {
+                field: "method",
+                value: f64::NAN,
+                rule: "must be a Runge-Kutta pair (dop853 or dopri5) for observed steps",
+            });
+        }
         let mut y = std::mem::take(&mut self.y);
         let init = self.initial_state(model, pert, &mut y);
         self.y = y;
@@ -306,6 +320,7 @@ impl Simulator {
         trajectory: Option<&mut Trajectory>,
     ) -> Result<SimResult, SimError> {
         opts.validate()?;
+        self.prepare_expo(model, opts)?;
         self.check_modes(model)?;
         if u0.len() != self.y.len() {
             return Err(SimError::ModesMismatch {
@@ -362,6 +377,9 @@ impl Simulator {
         on_step: Option<StepObserver<'_>>,
         start: Phase,
     ) -> SimResult {
+        if opts.method == crate::integrate::Method::Expo {
+            return self.run_hybrid(model, opts, trajectory, start);
+        }
         state_scales(model, &mut self.scale);
         self.integrator.set_atol_scale(Some(&self.scale));
         self.events.clear();
@@ -381,6 +399,8 @@ impl Simulator {
             scratch: &mut self.scratch,
             reversed: false,
             batch: (f64::NAN, phase.get()),
+            clock_back: None,
+            handed_back: false,
         };
         let omega0 = model.params.omega0;
         let outcome = match trajectory {
@@ -396,6 +416,7 @@ impl Simulator {
                     opts: &io,
                     events: &mut self.raw_events,
                     sample_dt: opts.sample_dt,
+                    sample_origin: 0.0,
                     observer: &mut obs,
                 };
                 self.integrator.solve(&mut sys, req)
@@ -408,6 +429,7 @@ impl Simulator {
                     opts: &io,
                     events: &mut self.raw_events,
                     sample_dt: None,
+                    sample_origin: 0.0,
                     observer: &mut |_, _| {},
                 };
                 self.integrator.solve(&mut sys, req)

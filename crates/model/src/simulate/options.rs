@@ -135,7 +135,8 @@ pub struct SimOptions {
     /// the regenerative delay. The stability limit of the surface modes is usually
     /// smaller; it is not at small N and high Omega0.
     pub h_max_tau0: Option<f64>,
-    /// The Runge-Kutta pair: `dop853` (the default) or `dopri5`.
+    /// The integrator: `dop853` (the default), `dopri5` or `expo` (the exponential
+    /// method of [`crate::expo`], see [`crate::simulate`]).
     pub method: Method,
     /// For `dop853`: the 7th-order continuous extension of the switching inputs from the
     /// observables chain on every step, the full one (three more right-hand sides) only
@@ -256,7 +257,7 @@ impl SimOptions {
 pub fn default_h_max_tau0(method: Method) -> f64 {
     match method {
         Method::Dopri5 => 0.25,
-        Method::Dop853 => 1.0,
+        Method::Dop853 | Method::Expo => 1.0,
     }
 }
 
@@ -264,6 +265,9 @@ pub fn default_h_max_tau0(method: Method) -> f64 {
 /// errors: they are [`Outcome::Failed`] with their [`SimTermination`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
+    /// The exponential method's modal basis could not be built.
+    #[error("method `expo`: {0}")]
+    Expo(crate::expo::ExpoError),
     /// A field of [`SimOptions`] is out of range.
     #[error("simulation option `{field}` = {value} {rule}")]
     Option {

@@ -43,7 +43,16 @@ pub(super) struct Switched<'a, 'b> {
     /// The time and the phase before the events of the latest event time (simultaneous
     /// events are classified by the phase they interrupted).
     pub(super) batch: (f64, Phase),
+    /// With the exponential method: the bit speed (rad/s) above which the time clock
+    /// hands back to the angle clock, watched as one more switching function
+    /// (`threshold - (Omega0 + w)` falling through 0, outside the stick phase).
+    pub(super) clock_back: Option<f64>,
+    /// Whether the run stopped to hand back to the angle clock.
+    pub(super) handed_back: bool,
 }
+
+/// Index of the clock switching function (with [`Switched::clock_back`]).
+pub(super) const EV_CLOCK: usize = N_EVENTS;
 
 /// Phase-oriented forms, so that every event is a fall through zero and after a
 /// switch the new form is provably positive at the restart state:
@@ -111,11 +120,17 @@ impl System for Switched<'_, '_> {
     }
 
     fn n_events(&self) -> usize {
-        N_EVENTS
+        N_EVENTS + usize::from(self.clock_back.is_some())
     }
 
     fn switching(&self, i: usize) -> Affine {
-        form(self.model, self.phase.get(), i)
+        match (i, self.clock_back) {
+            (EV_CLOCK, Some(threshold)) => match self.phase.get() {
+                Phase::Stick => Affine::inactive(),
+                _ => Affine::new(threshold - self.omega0, &[(W, -1.0)]),
+            },
+            _ => form(self.model, self.phase.get(), i),
+        }
     }
 
     fn event_direction(&self, _i: usize) -> i8 {
@@ -141,6 +156,11 @@ impl System for Switched<'_, '_> {
     }
 
     fn on_event(&mut self, i: usize, _dir: i8, t: f64, y: &mut [f64]) -> EventAction {
+        if i == EV_CLOCK {
+            // Not an event of the model: the angle clock takes over from here.
+            self.handed_back = true;
+            return EventAction::Stop;
+        }
         let phase = self.phase.get();
         if t != self.batch.0 {
             self.batch = (t, phase);

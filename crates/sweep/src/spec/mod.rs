@@ -578,6 +578,7 @@ tolerance = 1e-9
         assert_eq!(plan(""), Method::Dop853);
         assert_eq!(plan("method = \"dopri5\"\n"), Method::Dopri5);
         assert_eq!(plan("method = \"dop853\"\n"), Method::Dop853);
+        assert_eq!(plan("method = \"expo\"\n"), Method::Expo);
     }
 
     #[test]

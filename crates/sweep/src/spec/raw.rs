@@ -109,7 +109,7 @@ pub struct RawSimulation {
     pub horizon: Option<Spanned<f64>>,
     /// Relative tolerance of the integrator.
     pub rtol: Option<Spanned<f64>>,
-    /// The Runge-Kutta pair: `"dop853"` (default) or `"dopri5"`.
+    /// The integrator: `"dop853"` (default), `"dopri5"` or `"expo"`.
     pub method: Option<Spanned<String>>,
     /// The step budget of each run (attempted steps, >= 1; default 10^7).
     pub max_steps: Option<Spanned<i64>>,

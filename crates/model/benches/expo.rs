@@ -7,20 +7,9 @@
 use drillsweep_model::expo::{Expo, ExpoOptions};
 use drillsweep_model::simulate::{Perturbation, SimOptions, Simulator, Until};
 use drillsweep_model::{Model, Params, Phase};
-use std::time::Instant;
+mod common;
 
-/// Median of `reps` timings of one call, in milliseconds.
-fn time_ms(reps: usize, mut f: impl FnMut()) -> f64 {
-    let mut v: Vec<f64> = (0..reps)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    v.sort_by(f64::total_cmp);
-    v[reps / 2]
-}
+use common::time_ms;
 
 fn main() {
     let rtols: Vec<f64> = std::env::var("EXPO_BENCH_RTOL")

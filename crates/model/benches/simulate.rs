@@ -8,20 +8,9 @@ use drillsweep_model::integrate::Method;
 use drillsweep_model::simulate::{Perturbation, SimOptions, Simulator, Until};
 use drillsweep_model::{Model, Params, Phase};
 use faer::Mat;
-use std::time::Instant;
+mod common;
 
-/// Median of `reps` timings of one call, in milliseconds.
-fn time_ms(reps: usize, mut f: impl FnMut()) -> f64 {
-    let mut v: Vec<f64> = (0..reps)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    v.sort_by(f64::total_cmp);
-    v[reps / 2]
-}
+use common::time_ms;
 
 /// Largest |eigenvalue| (1/s) of the cutting-phase Jacobian at the steady state.
 fn spectral_radius(m: &Model) -> f64 {

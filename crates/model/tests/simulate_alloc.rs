@@ -28,9 +28,9 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-#[test]
-fn runs_without_trajectory_do_not_allocate() {
-    let m = Model::with_modes(
+/// The reference point: W0 = 30 kN, Omega0 = 4 rad/s, N = 16 (bounce, stick, slip).
+fn reference_model() -> Model {
+    Model::with_modes(
         Params {
             w0: 30e3,
             omega0: 4.0,
@@ -38,7 +38,12 @@ fn runs_without_trajectory_do_not_allocate() {
         },
         16,
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn runs_without_trajectory_do_not_allocate() {
+    let m = reference_model();
     let mut sim = Simulator::new(16);
     let o = SimOptions {
         horizon: 5.0,
@@ -70,15 +75,7 @@ fn runs_without_trajectory_do_not_allocate() {
 #[test]
 fn expo_runs_without_trajectory_do_not_allocate_once_their_levels_exist() {
     use drillsweep_model::integrate::Method;
-    let m = Model::with_modes(
-        Params {
-            w0: 30e3,
-            omega0: 4.0,
-            ..Params::default()
-        },
-        16,
-    )
-    .unwrap();
+    let m = reference_model();
     let mut sim = Simulator::new(16);
     // Through bounce, re-contact, the time clock near the stick, stick and slip.
     let o = SimOptions {

@@ -142,8 +142,6 @@ pub struct Solved {
     pub nodes: [[f64; MECH]; NODES],
     /// The node data.
     pub data: [NodeData; NODES],
-    /// Newton iterations used.
-    pub iterations: u32,
 }
 
 /// The per-step "free" sums: `Re sum_k r_k W_k c_k` for every target and basis function.
@@ -355,17 +353,9 @@ impl StepInput<'_> {
     }
 
     /// The converged step's node data.
-    pub fn finish(
-        &self,
-        nodes: [[f64; MECH]; NODES],
-        iterations: u32,
-    ) -> Result<Solved, StepFailure> {
+    pub fn finish(&self, nodes: [[f64; MECH]; NODES]) -> Result<Solved, StepFailure> {
         let data = node_data(self.mech, &nodes)?;
-        Ok(Solved {
-            nodes,
-            data,
-            iterations,
-        })
+        Ok(Solved { nodes, data })
     }
 }
 

@@ -198,6 +198,9 @@ pub struct Expo {
     /// The contact function of the pending second half, when its bit-speed floor was
     /// proved (it is the one [`Expo::commit`] needs).
     pub(super) contact2: StepFunction,
+    /// The bit speed of the step whose contact function is `contact` (and `contact2`).
+    pub(super) speed: Speed,
+    pub(super) speed2: Speed,
     /// The dense output's workspace.
     pub(super) ints: ModeIntegrals,
     /// The state scales (N + 4).
@@ -239,6 +242,8 @@ impl Expo {
             q: vec![0.0; n],
             contact: StepFunction::new(),
             contact2: StepFunction::new(),
+            speed: Speed::default(),
+            speed2: Speed::default(),
             ints: ModeIntegrals::new(1, NODES),
             scale: vec![0.0; n + 4],
             stats: ExpoStats::default(),

@@ -545,7 +545,7 @@ fn split_half(b: &[f64; DEG + 1], d: usize) -> ([f64; DEG + 1], [f64; DEG + 1]) 
 /// The bit speed of a step split like its contact function: `Omega0 + w(z)` (rad/s) is
 /// the polynomial `q` (monomial coefficients in `z`) plus a transient part whose size is
 /// at most `bound`.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Speed {
     /// Polynomial part.
     pub q: [f64; DEG + 1],

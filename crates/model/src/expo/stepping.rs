@@ -60,9 +60,16 @@ impl Expo {
         Ok(solved)
     }
 
-    /// The lower bound of the bit speed over a solved step from `m0` and `c0` (rad/s),
-    /// with the step's contact function left in `self.contact`.
-    fn floor_of(&mut self, mech: &Mech, h: f64, m0: &[f64; MECH], c0: &[C64], s: &Solved) -> f64 {
+    /// The split form of the solved step `s` from `m0` and `c0`: its contact function
+    /// into `self.contact`, and its bit speed.
+    fn split_step(
+        &mut self,
+        mech: &Mech,
+        h: f64,
+        m0: &[f64; MECH],
+        c0: &[C64],
+        s: &Solved,
+    ) -> Speed {
         let sign = if self.phase == Phase::Interrupted {
             -1.0
         } else {
@@ -71,7 +78,9 @@ impl Expo {
         let level = &self.cache[&(self.phase, h.to_bits())].level;
         self.contact
             .set_contact(&self.rule, &level.split, h, m0[0], c0, &s.data, sign);
-        let speed = Speed::new(
+        // The speed reads the contact function's `a1` part; while interrupted the speed
+        // has no surface term (`beta = 0`), so the sign does not matter.
+        Speed::new(
             &self.rule,
             h,
             self.omega0,
@@ -80,8 +89,7 @@ impl Expo {
             mech.beta[3],
             &s.data,
             &self.contact,
-        );
-        speed.floor()
+        )
     }
 
     /// One accepted step toward `t_end` (s), with as many rejected attempts as it takes.
@@ -97,6 +105,7 @@ impl Expo {
             let m0 = self.m;
             if ready {
                 std::mem::swap(&mut self.contact, &mut self.contact2);
+                std::mem::swap(&mut self.speed, &mut self.speed2);
             }
             return self.commit(&mech, (h, m0, solved), t_end, ready);
         }
@@ -226,7 +235,7 @@ impl Expo {
     }
 
     /// Whether both steps of a pair prove the bit speed above half the floor; their
-    /// contact functions are left in `contact` and `contact2`.
+    /// split forms are left in `contact`, `speed` and `contact2`, `speed2`.
     fn floors_hold(
         &mut self,
         mech: &Mech,
@@ -236,19 +245,21 @@ impl Expo {
         bufs: &Bufs,
     ) -> bool {
         let m = self.m;
-        let mut floor = self.floor_of(mech, h, &m, &bufs.start, first);
+        self.speed = self.split_step(mech, h, &m, &bufs.start, first);
+        let mut floor = self.speed.floor();
         if let Some(s) = second {
             let m1 = first.nodes[NODES - 1];
             std::mem::swap(&mut self.contact, &mut self.contact2);
-            floor = floor.min(self.floor_of(mech, h, &m1, &bufs.half, s));
+            self.speed2 = self.split_step(mech, h, &m1, &bufs.half, s);
+            floor = floor.min(self.speed2.floor());
             std::mem::swap(&mut self.contact, &mut self.contact2);
         }
         floor >= 0.5 * self.opts.min_speed
     }
 
     /// Takes the solved step `(h, m, s)` from the current state: the contact search on
-    /// its dense output, the horizon, and the new state. With `ready` the step's contact
-    /// function is already in `self.contact`.
+    /// its dense output, the horizon, and the new state. With `ready` the step's split
+    /// form is already in `self.contact` and `self.speed`.
     fn commit(
         &mut self,
         mech: &Mech,
@@ -256,16 +267,14 @@ impl Expo {
         t_end: f64,
         ready: bool,
     ) -> Result<StepEnd, ExpoError> {
-        if !ready {
-            let sign = if self.phase == Phase::Interrupted {
-                -1.0
-            } else {
-                1.0
-            };
-            let split = &self.cache[&(self.phase, h.to_bits())].level.split;
-            self.contact
-                .set_contact(&self.rule, split, h, m[0], &self.c, &s.data, sign);
-        }
+        let speed = if ready {
+            self.speed
+        } else {
+            let c = std::mem::take(&mut self.c);
+            let speed = self.split_step(mech, h, &m, &c, &s);
+            self.c = c;
+            speed
+        };
         let Some((z_end, result)) = self.locate(h, &m, &s, t_end) else {
             // Not decided within the budget: shorter steps from here.
             self.stats.rejected += 1;
@@ -316,18 +325,6 @@ impl Expo {
             self.m = s.nodes[NODES - 1];
             self.prev = Some((s.nodes, h));
         }
-        // The speed polynomial reads the contact function's `a1` part; while interrupted
-        // the speed has no surface term (`beta = 0`), so the sign does not matter.
-        let speed = Speed::new(
-            &self.rule,
-            h,
-            self.omega0,
-            m[0],
-            m[3],
-            mech.beta[3],
-            &s.data,
-            &self.contact,
-        );
         self.last = Some(Last {
             h,
             m0: m,
@@ -466,7 +463,7 @@ fn solve(
     }
     stats.newton_iterations += its as u64;
     result?;
-    input.finish(*nodes, its)
+    input.finish(*nodes)
 }
 
 /// Newton matrices formed anew per step at most.

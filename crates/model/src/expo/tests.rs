@@ -154,6 +154,33 @@ fn sim(
     (r, s.events().to_vec(), s.state().to_vec())
 }
 
+/// The first `count` events of `a` and `b` have the same kinds and times within `tol`
+/// (s).
+fn assert_same_events(
+    a: &[crate::simulate::SimEvent],
+    b: &[crate::simulate::SimEvent],
+    count: usize,
+    tol: f64,
+    label: &str,
+) {
+    assert!(
+        a.len() >= count && b.len() >= count,
+        "{label}: {} and {} events",
+        a.len(),
+        b.len()
+    );
+    for (x, y) in a.iter().zip(b).take(count) {
+        assert_eq!(x.kind, y.kind, "{label}");
+        assert!(
+            (x.t - y.t).abs() < tol,
+            "{label}: {:?} {} vs {}",
+            x.kind,
+            x.t,
+            y.t
+        );
+    }
+}
+
 #[test]
 fn expo_method_gives_the_reference_event_times() {
     use crate::integrate::Method;
@@ -218,16 +245,7 @@ fn event_times_converge_in_rtol_with_no_floor_above_1e_11() {
         };
         let (_, ev, _) = sim(&m, 0.01, &opts);
         assert_eq!(ev.len(), reference.len());
-        for (a, b) in ev.iter().zip(&reference) {
-            assert_eq!(a.kind, b.kind);
-            assert!(
-                (a.t - b.t).abs() < bound,
-                "rtol {rtol:e}: {:?} {} vs {}",
-                a.kind,
-                a.t,
-                b.t
-            );
-        }
+        assert_same_events(&ev, &reference, ev.len(), bound, &format!("rtol {rtol:e}"));
     }
 }
 
@@ -305,10 +323,7 @@ fn bit_bounce_sequence_matches_dop853_at_n64() {
     );
     assert_eq!(ev.len(), reference.len(), "{ev:?}");
     assert_eq!(ev.len(), 24);
-    for (a, b) in ev.iter().zip(&reference) {
-        assert_eq!(a.kind, b.kind);
-        assert!((a.t - b.t).abs() < 1e-8, "{:?} {} vs {}", a.kind, a.t, b.t);
-    }
+    assert_same_events(&ev, &reference, 24, 1e-8, "N = 64");
 }
 
 #[test]
@@ -364,11 +379,7 @@ fn stick_slip_through_both_clocks_matches_dop853() {
     assert!(re.stats.clock_switches >= 4, "{:?}", re.stats);
     // The dynamics amplify event-time differences from cycle to cycle: compare the
     // first 12 events, which cover two stick-slip cycles.
-    assert!(ev.len() >= 12 && reference.len() >= 12);
-    for (a, b) in ev.iter().zip(&reference).take(12) {
-        assert_eq!(a.kind, b.kind);
-        assert!((a.t - b.t).abs() < 1e-7, "{:?} {} vs {}", a.kind, a.t, b.t);
-    }
+    assert_same_events(&ev, &reference, 12, 1e-7, "two clocks");
     assert_eq!(re.long_run.map(|l| l.regime), rd.long_run.map(|l| l.regime));
 }
 

@@ -63,16 +63,16 @@ impl ExpoParts {
 struct Samples<'s> {
     sink: Option<&'s mut dyn SampleSink>,
     dt: Option<f64>,
-    last: Cell<f64>,
+    last: f64,
 }
 
 impl Samples<'_> {
     /// One sample of the state `y` at `t` in `phase`, unless `t` was emitted already.
     fn push(&mut self, t: f64, y: &[f64], phase: Phase, omega0: f64) {
         if let Some(s) = self.sink.as_mut() {
-            if t > self.last.get() {
+            if t > self.last {
                 s.push(t, y, phase, Model::contact(y).max(0.0), omega0 + y[W]);
-                self.last.set(t);
+                self.last = t;
             }
         }
     }
@@ -88,7 +88,7 @@ impl Samples<'_> {
         let Some(dt) = self.dt.filter(|_| self.sink.is_some()) else {
             return;
         };
-        let after = after.max(self.last.get());
+        let after = after.max(self.last);
         let mut k = (after / dt).floor().max(0.0) as u64;
         while k as f64 * dt <= after {
             k += 1;
@@ -217,29 +217,16 @@ fn time_segment(
     sys.clock_back = Some(threshold);
     sys.handed_back = false;
     let phase = sys.phase;
+    let dt = samples.dt;
     let out = {
-        let last = &samples.last;
-        let mut obs = |ts: f64, ys: &[f64]| {
-            if let Some(s) = samples.sink.as_mut() {
-                if ts > last.get() {
-                    s.push(
-                        ts,
-                        ys,
-                        phase.get(),
-                        Model::contact(ys).max(0.0),
-                        omega0 + ys[W],
-                    );
-                    last.set(ts);
-                }
-            }
-        };
+        let mut obs = |ts: f64, ys: &[f64]| samples.push(ts, ys, phase.get(), omega0);
         let req = SolveRequest {
             t0: clock.t,
             y,
             t_end: clock.horizon,
             opts: io,
             events: raw,
-            sample_dt: samples.dt,
+            sample_dt: dt,
             sample_origin: 0.0,
             observer: &mut obs,
         };
@@ -330,7 +317,7 @@ impl Simulator {
         let mut samples = Samples {
             sink,
             dt: opts.sample_dt,
-            last: Cell::new(f64::NEG_INFINITY),
+            last: f64::NEG_INFINITY,
         };
         if let Some(s) = samples.sink.as_mut() {
             s.start(dim);

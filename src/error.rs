@@ -87,6 +87,8 @@ fn sweep_is_bad_input(e: &drillsweep_sweep::Error) -> bool {
         | E::Checkpoints { .. }
         | E::Shards { .. }
         | E::Target { .. }
+        | E::Replace { .. }
+        | E::NoValidPoint { .. }
         | E::Locked { .. }
         | E::Compare { .. }
         | E::Input { .. }
@@ -127,7 +129,17 @@ fn sweep_message(e: &drillsweep_sweep::Error, f: &mut fmt::Formatter<'_>) -> fmt
         E::Checkpoints { dir, problem } => {
             let dir = dir.display().to_string();
             match problem {
-                CheckpointProblem::Leftover { chunks } => write!(
+                CheckpointProblem::Leftover {
+                    chunks,
+                    resume: Some(cmd),
+                } => write!(
+                    f,
+                    "--resume {dir:?}: an interrupted run left {chunks} finished chunk(s) there: complete it with `{cmd}`, or delete the directory to start over"
+                ),
+                CheckpointProblem::Leftover {
+                    chunks,
+                    resume: None,
+                } => write!(
                     f,
                     "--resume {dir:?}: an interrupted run left {chunks} finished chunk(s) there: pass --resume to complete it, or delete the directory to start over"
                 ),
@@ -191,7 +203,10 @@ mod tests {
         assert_eq!(e.exit_code(), EXIT_USAGE);
         let e = CliError::Sweep(drillsweep_sweep::Error::Checkpoints {
             dir: ".x.parquet.parts".into(),
-            problem: CheckpointProblem::Leftover { chunks: 3 },
+            problem: CheckpointProblem::Leftover {
+                chunks: 3,
+                resume: None,
+            },
         });
         assert!(e
             .to_string()

@@ -1,19 +1,25 @@
-//! Ctrl-C (SIGINT) and SIGTERM (what `scancel` and a SLURM time limit send) while a
-//! command writes its output: the progress line is cleared, the unfinished temporary
-//! file removed, finished checkpoint chunks kept, and stderr says how to resume; the
-//! exit code is 128 + the signal (130 for Ctrl-C, 143 for SIGTERM).
+//! Ctrl-C (SIGINT) and SIGTERM (what `scancel`, a SLURM time limit and GNU `timeout`
+//! send) while a command writes its output: the progress line is cleared, every
+//! temporary and lock file removed (also those other threads are writing: the sweep
+//! library's [`guard::interrupt`] forbids new files first), finished checkpoint chunks
+//! kept, and stderr says how to resume; the exit code is 128 + the signal (130 for
+//! Ctrl-C, 143 for SIGTERM).
 //!
-//! std has no signal API: a two-line `signal()` binding installs a handler that only
-//! stores the signal number (all a handler may safely do), and a watcher thread does
-//! the rest. A second signal during the cleanup ends the process at once.
+//! std has no signal API: a small `signal()` binding installs a handler that only
+//! stores the first signal and writes a byte to a pipe (all a handler may safely do);
+//! a watcher thread, woken by the pipe at once, does the rest. Further signals (GNU
+//! `timeout` signals the process and then its group, so two arrive within
+//! microseconds) change nothing: the cleanup that the first one started always runs
+//! to its end before the process exits.
 
+use drillsweep_sweep::io::guard;
 use drillsweep_sweep::io::{lock_path, parts_dir, tmp_path, Checkpoints};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicI32, Ordering};
 use std::sync::{Mutex, Once};
 
-/// The signal received (0: none yet).
+/// The first signal received (0: none yet).
 static SIGNAL: AtomicI32 = AtomicI32::new(0);
 
 /// What is being written, for the cleanup and the message.
@@ -28,31 +34,36 @@ pub struct Writing {
     pub resume: Option<String>,
 }
 
-/// Installs the handlers (once) and records what is being written.
-pub fn guard(writing: Writing) {
-    *WRITING.lock().unwrap_or_else(|p| p.into_inner()) = Some(writing);
+/// Installs the handlers and the watcher (once): called first thing in `main`, so that
+/// no file is made before a signal would clean it up.
+pub fn install() {
     static INSTALL: Once = Once::new();
     INSTALL.call_once(|| {
-        imp::install();
+        let Some(wake) = imp::install() else {
+            return;
+        };
         // If the thread cannot start, the signals keep their default action.
-        let _ = std::thread::Builder::new()
+        let started = std::thread::Builder::new()
             .name("drillsweep-signals".into())
-            .spawn(watch);
+            .spawn(move || {
+                imp::wait(wake);
+                finish(SIGNAL.load(Ordering::SeqCst))
+            });
+        if started.is_err() {
+            imp::restore();
+        }
     });
 }
 
-fn watch() {
-    loop {
-        let sig = SIGNAL.load(Ordering::SeqCst);
-        if sig != 0 {
-            finish(sig);
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+/// Records what is being written, for the cleanup.
+pub fn guard(writing: Writing) {
+    *WRITING.lock().unwrap_or_else(|p| p.into_inner()) = Some(writing);
 }
 
 /// Cleans up, says what is left and how to resume, and exits with 128 + `sig`.
 fn finish(sig: i32) -> ! {
+    // First: no thread may create a file any more, and none that is being made stays.
+    guard::interrupt();
     let writing = WRITING.lock().unwrap_or_else(|p| p.into_inner()).clone();
     // Holding stderr stops the progress bar from drawing again before the exit.
     let err = std::io::stderr();
@@ -69,6 +80,7 @@ fn finish(sig: i32) -> ! {
         Some(w) => clean(&w),
         None => String::new(),
     };
+    guard::tidy();
     let _ = writeln!(err, "drillsweep: interrupted ({name}){msg}");
     let _ = err.flush();
     std::process::exit(128 + sig)
@@ -76,6 +88,8 @@ fn finish(sig: i32) -> ! {
 
 /// Removes what an interrupted write leaves that is of no use; says what is kept.
 fn clean(w: &Writing) -> String {
+    // The guard removed every file this process was making; these are belt and braces
+    // for the files of the output.
     let _ = std::fs::remove_file(tmp_path(&w.output));
     let parts = parts_dir(&w.output);
     let chunks = Checkpoints::count(&parts);
@@ -94,8 +108,14 @@ fn clean(w: &Writing) -> String {
     }
 }
 
-/// The command line that resumes `drillsweep run`: its spec, output and shard as given.
-pub fn resume_command(spec: Option<&Path>, output: Option<&Path>, shard: Option<&str>) -> String {
+/// The command line that resumes `drillsweep run`: its spec, output, shard and the
+/// rig and `--set` flags (`overrides`) as given.
+pub fn resume_command(
+    spec: Option<&Path>,
+    output: Option<&Path>,
+    shard: Option<&str>,
+    overrides: &[String],
+) -> String {
     let quote = |s: String| {
         if s.chars()
             .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,".contains(c))
@@ -118,6 +138,10 @@ pub fn resume_command(spec: Option<&Path>, output: Option<&Path>, shard: Option<
         cmd.push_str(" --shard ");
         cmd.push_str(&quote(s.to_string()));
     }
+    for f in overrides {
+        cmd.push(' ');
+        cmd.push_str(&quote(f.clone()));
+    }
     cmd.push_str(" --resume");
     cmd
 }
@@ -125,29 +149,72 @@ pub fn resume_command(spec: Option<&Path>, output: Option<&Path>, shard: Option<
 #[cfg(unix)]
 mod imp {
     use super::SIGNAL;
-    use std::sync::atomic::Ordering;
+    use std::sync::atomic::{AtomicI32, Ordering};
 
     pub const SIGINT: i32 = 2;
     pub const SIGTERM: i32 = 15;
+    /// `SIG_DFL`: the default action.
+    const SIG_DFL: usize = 0;
 
     extern "C" {
-        fn signal(signum: i32, handler: extern "C" fn(i32)) -> usize;
-        fn _exit(status: i32) -> !;
+        fn signal(signum: i32, handler: usize) -> usize;
+        fn pipe(fds: *mut i32) -> i32;
+        fn read(fd: i32, buf: *mut u8, count: usize) -> isize;
+        fn write(fd: i32, buf: *const u8, count: usize) -> isize;
     }
 
+    /// The pipe's write end, for the handler (-1: none).
+    static WAKE: AtomicI32 = AtomicI32::new(-1);
+
     extern "C" fn on_signal(sig: i32) {
-        // A second signal: the user insists.
-        if SIGNAL.swap(sig, Ordering::SeqCst) != 0 {
-            // SAFETY: _exit is async-signal-safe.
-            unsafe { _exit(128 + sig) }
+        // Only the first signal counts; the watcher does the rest.
+        let _ = SIGNAL.compare_exchange(0, sig, Ordering::SeqCst, Ordering::SeqCst);
+        let fd = WAKE.load(Ordering::SeqCst);
+        if fd >= 0 {
+            let b = 1u8;
+            // SAFETY: write is async-signal-safe; a full pipe is fine (one byte wakes).
+            unsafe {
+                write(fd, &b, 1);
+            }
         }
     }
 
-    pub fn install() {
+    /// Installs the handlers; returns the pipe's read end to wait on.
+    pub fn install() -> Option<i32> {
+        let mut fds = [-1i32; 2];
+        // SAFETY: `fds` has room for the two descriptors.
+        if unsafe { pipe(fds.as_mut_ptr()) } != 0 {
+            return None;
+        }
+        WAKE.store(fds[1], Ordering::SeqCst);
         for sig in [SIGINT, SIGTERM] {
-            // SAFETY: the handler only touches an atomic (or calls _exit).
+            // SAFETY: the handler only touches atomics and calls write.
             unsafe {
-                signal(sig, on_signal);
+                signal(sig, on_signal as extern "C" fn(i32) as usize);
+            }
+        }
+        Some(fds[0])
+    }
+
+    /// The default actions again (when the watcher cannot run).
+    pub fn restore() {
+        for sig in [SIGINT, SIGTERM] {
+            // SAFETY: restoring the default action.
+            unsafe {
+                signal(sig, SIG_DFL);
+            }
+        }
+    }
+
+    /// Blocks until a signal has arrived.
+    pub fn wait(fd: i32) {
+        let mut b = 0u8;
+        while SIGNAL.load(Ordering::SeqCst) == 0 {
+            // SAFETY: one byte into `b`.
+            let n = unsafe { read(fd, &mut b, 1) };
+            if n < 1 {
+                // An error (EINTR) or a closed pipe: poll instead.
+                std::thread::sleep(std::time::Duration::from_millis(5));
             }
         }
     }
@@ -156,7 +223,11 @@ mod imp {
 #[cfg(not(unix))]
 mod imp {
     pub const SIGTERM: i32 = 15;
-    pub fn install() {}
+    pub fn install() -> Option<i32> {
+        None
+    }
+    pub fn restore() {}
+    pub fn wait(_fd: i32) {}
 }
 
 #[cfg(test)]
@@ -166,17 +237,21 @@ mod tests {
     #[test]
     fn the_resume_command_repeats_the_run_as_given() {
         assert_eq!(
-            resume_command(Some(Path::new("s.toml")), None, None),
+            resume_command(Some(Path::new("s.toml")), None, None, &[]),
             "drillsweep run s.toml --resume"
         );
         assert_eq!(
             resume_command(
                 Some(Path::new("my spec.toml")),
                 Some(Path::new("out/x.parquet")),
-                Some("1/4")
+                Some("1/4"),
+                &["--rig".into(), "rigs/deep rig.toml".into(), "--set".into(), "xi=0.05".into()]
             ),
-            "drillsweep run 'my spec.toml' -o out/x.parquet --shard 1/4 --resume"
+            "drillsweep run 'my spec.toml' -o out/x.parquet --shard 1/4 --rig 'rigs/deep rig.toml' --set xi=0.05 --resume"
         );
-        assert_eq!(resume_command(None, None, None), "drillsweep run --resume");
+        assert_eq!(
+            resume_command(None, None, None, &[]),
+            "drillsweep run --resume"
+        );
     }
 }

@@ -27,6 +27,8 @@ fn main() -> ExitCode {
             .unwrap_or_default();
         eprintln!("drillsweep: internal error: {msg} (please report)");
     }));
+    // Before any file is made: a signal from now on cleans up what this process makes.
+    interrupt::install();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => return usage_error(e),

@@ -172,7 +172,7 @@ impl StabilityReport {
             n_unstable_exact: s.n_unstable_exact,
             certified: s.certified,
             complete_right_of: s.certified.then_some(s.complete_right_of),
-            message: drillsweep_sweep::point::stability_message(s),
+            message: drillsweep_sweep::point::stability_message(s, &model.params),
             spectral_abscissa: s.spectral_abscissa,
             tolerance: s.tolerance,
             rightmost: s.rightmost.map(|r| Rightmost {

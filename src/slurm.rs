@@ -42,6 +42,8 @@ pub struct Job {
     pub points: u64,
     /// The scheduling choices.
     pub options: SlurmOptions,
+    /// The rig and `--set` flags every task runs with (a rig's path absolute).
+    pub flags: Vec<String>,
 }
 
 /// The two scripts and where they go.
@@ -154,8 +156,8 @@ fn directive_path(j: &Job, p: &Path, pattern: &str) -> Result<String> {
     Ok(s + pattern)
 }
 
-/// Builds the job from a plan: `spec` and the plan's relative output path are made
-/// absolute against `cwd`.
+/// Builds the job from a plan: `spec`, the plan's relative output path and its rig are
+/// made absolute against `cwd`.
 pub fn job(
     plan: &Study,
     spec: &Path,
@@ -164,6 +166,10 @@ pub fn job(
     options: SlurmOptions,
 ) -> Result<Job> {
     validate(&options, plan.grid.len())?;
+    let mut o = plan.overrides.clone();
+    if let Some(r) = o.rig.as_mut() {
+        r.path = cwd.join(&r.path);
+    }
     Ok(Job {
         exe: cwd.join(exe),
         spec: cwd.join(spec),
@@ -171,6 +177,7 @@ pub fn job(
         output: cwd.join(&plan.output),
         points: plan.grid.len(),
         options,
+        flags: o.flags(),
     })
 }
 
@@ -279,9 +286,13 @@ fn array_script(j: &Job, p: &Places) -> Result<Vec<String>> {
         "set -euo pipefail".to_string(),
         format!("cd {}", sh_path(&j.workdir)),
         format!(
-            "exec {} run {} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" --threads \"$SLURM_CPUS_PER_TASK\" --quiet --resume",
+            "exec {} run {}{} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" --threads \"$SLURM_CPUS_PER_TASK\" --quiet --resume",
             sh_path(&j.exe),
-            sh_path(&j.spec)
+            sh_path(&j.spec),
+            j.flags
+                .iter()
+                .map(|f| format!(" {}", sh_quote(f)))
+                .collect::<String>()
         ),
     ]);
     Ok(a)

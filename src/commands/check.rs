@@ -1,9 +1,10 @@
 //! `drillsweep check SPEC`: the validation of `run`, `lobes`, `frontier` and `orbits`, and the
 //! plan it gives, printed without computing anything or writing any file.
 
-use super::{load, write_report};
+use super::{load_with, write_report};
 use crate::cli::CheckArgs;
 use crate::error::Result;
+use drillsweep_model::params::fmt_num;
 use drillsweep_model::simulate::Perturbation;
 use drillsweep_sweep::cost::{self, Cost};
 use drillsweep_sweep::plan::SimulationPlan;
@@ -44,10 +45,14 @@ struct StabilityReport {
 #[derive(Debug, Serialize)]
 struct CommandReport {
     command: &'static str,
-    /// Points, simulations or Omega0 values counted by the estimate.
+    /// The file it writes.
+    output: String,
+    /// Points, simulations, Hopf points or orbits counted by the estimate.
     units: u64,
     core_seconds: f64,
     wall_seconds: f64,
+    /// The parts of the estimate: what is counted, how many, seconds of one core each.
+    parts: Vec<drillsweep_sweep::cost::Part>,
 }
 
 /// The `[orbits]` part of a check.
@@ -76,6 +81,8 @@ struct CheckReport {
     simulation: Option<SimulationReport>,
     lobes_omega0: Option<usize>,
     lobes_w0: Option<(f64, f64)>,
+    lobes_resolution: Option<f64>,
+    lobes_criticality: Option<&'static str>,
     frontier_tolerance: Option<f64>,
     orbits: Option<OrbitsReport>,
     output: String,
@@ -86,11 +93,16 @@ struct CheckReport {
 }
 
 fn perturbation(p: &Perturbation) -> String {
-    match p {
-        Perturbation::Offsets { dx, dv, dw } => {
-            format!("dx = {dx} m, dv = {dv} m/s, dw = {dw} rad/s")
+    match *p {
+        Perturbation::Offsets { dx, dv, dw } => format!(
+            "dx = {} m, dv = {} m/s, dw = {} rad/s",
+            fmt_num(dx),
+            fmt_num(dv),
+            fmt_num(dw)
+        ),
+        Perturbation::Eigenvector { amplitude } => {
+            format!("eigenvector, amplitude {}", fmt_num(amplitude))
         }
-        Perturbation::Eigenvector { amplitude } => format!("eigenvector, amplitude {amplitude}"),
     }
 }
 
@@ -109,27 +121,33 @@ fn simulation(s: &SimulationPlan) -> SimulationReport {
 /// The plans of the commands the spec serves, each checked as that command checks it.
 fn commands(spec: &Spec, threads: usize) -> std::result::Result<Vec<CommandReport>, SpecError> {
     let mut out = Vec::new();
-    let mut add = |command, c: Cost| {
+    let mut add = |command, output: &std::path::Path, c: Cost| {
         out.push(CommandReport {
             command,
+            output: output.display().to_string(),
             units: c.units,
             core_seconds: c.core_seconds,
             wall_seconds: c.wall_seconds(threads),
+            parts: c.parts,
         })
     };
     if spec.stability.is_some() || spec.simulation.is_some() {
-        add("run", cost::sweep(&spec.clone().sweep()?));
+        let p = spec.clone().sweep()?;
+        add("run", &p.study.output, cost::sweep(&p));
     }
     if spec.lobes.is_some() {
-        add("lobes", cost::lobes(&spec.clone().lobes()?));
+        let p = spec.clone().lobes()?;
+        add("lobes", &p.study.output, cost::lobes(&p));
     }
     // A [frontier] table says the spec is meant for `drillsweep frontier`: its
     // requirements are errors here, as they are there.
     if spec.frontier.is_some() {
-        add("frontier", cost::frontier(&spec.clone().frontier()?));
+        let p = spec.clone().frontier()?;
+        add("frontier", &p.study.output, cost::frontier(&p));
     }
     if spec.orbits.is_some() {
-        add("orbits", cost::orbits(&spec.clone().orbits()?));
+        let p = spec.clone().orbits()?;
+        add("orbits", &p.study.output, cost::orbits(&p));
     }
     Ok(out)
 }
@@ -164,6 +182,8 @@ fn report(path: &str, spec: &Spec, threads: usize) -> std::result::Result<CheckR
         simulation: spec.simulation.as_ref().map(simulation),
         lobes_omega0: spec.lobes.as_ref().map(|l| l.omega0.len()),
         lobes_w0: spec.lobes.as_ref().map(|l| l.w0_range),
+        lobes_resolution: spec.lobes.as_ref().map(|l| l.resolution),
+        lobes_criticality: spec.lobes.as_ref().map(|l| l.criticality.as_str()),
         frontier_tolerance: spec.frontier,
         orbits: spec.orbits.as_ref().map(|o| OrbitsReport {
             omega0: o.omega0.len(),
@@ -174,7 +194,7 @@ fn report(path: &str, spec: &Spec, threads: usize) -> std::result::Result<CheckR
             through_switches: o.branch.through_switches,
             stop_after: o.branch.stop_after.as_str(),
         }),
-        output: s.output.display().to_string(),
+        output: spec.outputs.of(spec.outputs.own).display().to_string(),
         row_group: s.row_group,
         chunks: points.div_ceil(s.row_group as u64),
         max_shards: points,
@@ -182,64 +202,89 @@ fn report(path: &str, spec: &Spec, threads: usize) -> std::result::Result<CheckR
     })
 }
 
-/// Seconds in words: `0.42 s`, `3.1 min`, `2.5 h`.
+/// Seconds in words: `0.42 s`, `3.1 min`, `2.5 h`, `41 days`.
 fn duration(s: f64) -> String {
     if s < 120.0 {
         format!("{s:.2} s")
     } else if s < 7200.0 {
         format!("{:.1} min", s / 60.0)
-    } else {
+    } else if s < 3.0 * 86400.0 {
         format!("{:.1} h", s / 3600.0)
+    } else {
+        format!("{} days", fmt_num((s / 86400.0).round()))
     }
 }
 
 fn table(r: &CheckReport) -> String {
     let mut t = format!("{}: valid spec {:?}\n", r.spec, r.name);
-    let modes: Vec<String> = r.modes.iter().map(usize::to_string).collect();
-    t.push_str(&format!(
-        "  grid      {} points: modes [{}]",
-        r.points,
-        modes.join(", ")
-    ));
-    for a in &r.axes {
+    // The grid is what `run` and `frontier` compute; `lobes` and `orbits` have their own
+    // window.
+    let grid = r
+        .commands
+        .iter()
+        .any(|c| c.command == "run" || c.command == "frontier");
+    if grid {
+        let modes: Vec<String> = r.modes.iter().map(usize::to_string).collect();
         t.push_str(&format!(
-            " x {} {} values {}..{}",
-            a.name, a.values, a.min, a.max
+            "  grid      {} points: modes [{}]",
+            r.points,
+            modes.join(", ")
         ));
+        for a in &r.axes {
+            t.push_str(&format!(
+                " x {} {} values {}..{}",
+                a.name,
+                a.values,
+                fmt_num(a.min),
+                fmt_num(a.max)
+            ));
+        }
+        t.push('\n');
     }
-    t.push('\n');
     if let Some(s) = &r.stability {
         t.push_str(&format!(
-            "  stability method {}, tolerance {:e} 1/s, verify_radius {}\n",
-            s.method, s.tolerance, s.verify_radius
+            "  stability method {}, tolerance {} 1/s, verify_radius {}\n",
+            s.method,
+            fmt_num(s.tolerance),
+            fmt_num(s.verify_radius)
         ));
     }
     if let Some(s) = &r.simulation {
         t.push_str(&format!(
-            "  simulation horizon {} s, rtol {:e}, method {}, max_steps {}, until {}, window {}, perturbation {}\n",
-            s.horizon, s.rtol, s.method, s.max_steps, s.until, s.window, s.perturbation
+            "  simulation horizon {} s, rtol {}, method {}, max_steps {}, until {}, window {}, perturbation {}\n",
+            fmt_num(s.horizon), fmt_num(s.rtol), s.method, s.max_steps, s.until, fmt_num(s.window), s.perturbation
         ));
     }
     if let (Some(k), Some((a, b))) = (r.lobes_omega0, r.lobes_w0) {
         t.push_str(&format!(
-            "  lobes     {k} Omega0 values, W0 window {a}..{b} N\n"
+            "  lobes     {k} Omega0 values, W0 window {}..{} N, resolution {}, criticality {}\n",
+            fmt_num(a),
+            fmt_num(b),
+            fmt_num(r.lobes_resolution.unwrap_or_default()),
+            r.lobes_criticality.unwrap_or_default()
         ));
     }
     if let Some(f) = r.frontier_tolerance {
-        t.push_str(&format!("  frontier  tolerance {f} N\n"));
+        t.push_str(&format!("  frontier  tolerance {} N\n", fmt_num(f)));
     }
     if let Some(o) = &r.orbits {
         t.push_str(&format!(
             "  orbits    {} Omega0 values, W0 window {}..{} N, N = {}, Hopf points: {}, at most {} rows per branch, {}, stop after: {}\n",
-            o.omega0, o.w0.0, o.w0.1, o.modes, o.hopf, o.max_points,
+            o.omega0, fmt_num(o.w0.0), fmt_num(o.w0.1), o.modes, o.hopf, o.max_points,
             if o.through_switches { "through grazing and stick" } else { "ending at the first grazing or stick touch" },
             o.stop_after
         ));
     }
-    t.push_str(&format!(
-        "  output    {} (row_group {}: {} chunk(s); --shard K/N with N up to {})\n",
-        r.output, r.row_group, r.chunks, r.max_shards
-    ));
+    for c in &r.commands {
+        t.push_str(&format!("  {:<9} writes {}", c.command, c.output));
+        if c.command == "run" {
+            t.push_str(&format!(
+                " (row_group {}: {} chunk(s); --shard K/N with N up to {})",
+                r.row_group, r.chunks, r.max_shards
+            ));
+        }
+        t.push('\n');
+    }
     for c in &r.commands {
         t.push_str(&format!(
             "  {:<9} estimated {} on one core, {} on {} thread(s) ({} computations)\n",
@@ -249,6 +294,15 @@ fn table(r: &CheckReport) -> String {
             r.threads,
             c.units
         ));
+        for p in &c.parts {
+            t.push_str(&format!(
+                "  {:<9}   {} {} x {} s\n",
+                "",
+                fmt_num(p.count),
+                p.what,
+                fmt_num(p.seconds)
+            ));
+        }
     }
     t
 }
@@ -257,6 +311,9 @@ fn table(r: &CheckReport) -> String {
 pub fn check(a: &CheckArgs, out: &mut dyn Write) -> Result<()> {
     let threads = drillsweep_sweep::settings::threads(None)?;
     let path = a.spec.display().to_string();
-    let r = load(Some(&a.spec), |spec| report(&path, &spec, threads))?;
+    let overrides = a.study.overrides()?;
+    let r = load_with(Some(&a.spec), &overrides, |spec| {
+        report(&path, &spec, threads)
+    })?;
     write_report(out, a.json, &r, table(&r))
 }

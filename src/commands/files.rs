@@ -2,26 +2,26 @@
 //! `orbits`, `merge` and `slurm`. Each runs the library on the progress bar's observer, writes
 //! through a Parquet sink and says in one paragraph what it wrote.
 
-use super::{claim, load, load_with, write_out};
+use super::{claim, load_with, write_out};
 use crate::cli::{MergeArgs, RunArgs, SlurmArgs, SpecArgs};
 use crate::error::Result;
 use crate::progress::Progress;
 use drillsweep_sweep::exec::Executor;
+use drillsweep_sweep::overrides::Overrides;
+use drillsweep_sweep::plan::Study;
 use drillsweep_sweep::shard::{shard_output, Shard};
 use drillsweep_sweep::sink::ParquetSink;
-use drillsweep_sweep::spec::Spec;
+use drillsweep_sweep::spec::{Spec, SpecError};
 use drillsweep_sweep::{frontier, lobes, orbits, settings, sweep, Error as SweepError};
 use std::io::Write;
+use std::path::PathBuf;
 
 /// `drillsweep run`: a whole sweep (or one shard of it) to one Parquet file.
 pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     settings::threads(a.threads)?;
-    let overrides = a
-        .set
-        .iter()
-        .map(|s| crate::cli::parse_assignment(s))
-        .collect::<Result<Vec<_>>>()?;
+    let overrides = a.study.overrides()?;
     let plan = load_with(a.spec.as_deref(), &overrides, Spec::sweep)?;
+    plan.study.check_points()?;
     let shard = a
         .shard
         .as_deref()
@@ -37,14 +37,16 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
         a.spec.as_deref(),
         a.output.as_deref(),
         a.shard.as_deref(),
+        &overrides.flags(),
     );
-    let _lock = claim(&output, Some(resume))?;
+    let _lock = claim(&output, Some(resume.clone()), &plan.study.owner(), a.force)?;
     let sharded = shard.is_some();
     let shard = shard.unwrap_or(Shard::WHOLE);
     let progress = Progress::new(!a.quiet);
     let exec = Executor::new(a.threads, &progress)?;
     let mut sink = ParquetSink::with_checkpoints(&output, plan.run_hash(shard), a.resume)
-        .also_accepting(plan.legacy_run_hash(shard));
+        .also_accepting(plan.legacy_run_hash(shard))
+        .resumed_by(resume);
     let s = sweep::run(&plan, shard, &exec, &mut sink)?;
     let mut msg = format!(
         "{}: {} points ({} ok, {} invalid_params, {} failed",
@@ -81,30 +83,79 @@ pub fn run_sweep(a: &RunArgs, out: &mut dyn Write) -> Result<()> {
     write_out(out, &msg)
 }
 
-/// The checked threads, the plan, the output (`--output` or the spec's) and its lock
-/// of a `lobes` or `frontier` run: everything before the work.
+/// The `[axes]` that `drillsweep lobes` and `orbits` do not use (their plane is their
+/// own window), said once on stderr so that nothing is ignored silently.
+fn note_unused_axes(spec: &Spec, command: &str) {
+    let unused: Vec<&str> = spec
+        .study
+        .grid
+        .axes
+        .iter()
+        .map(|a| a.name)
+        .filter(|n| matches!(*n, "w0" | "omega0"))
+        .collect();
+    // N of the grid against that of the command's table.
+    let own = match command {
+        "lobes" => spec.lobes.as_ref().map(|l| l.modes),
+        _ => spec.orbits.as_ref().map(|o| o.modes),
+    };
+    let grid = &spec.study.grid.modes;
+    let modes = grid.len() > 1
+        || own.is_some_and(|n| grid[..] != [n] && grid[..] != [settings::DEFAULT_MODES]);
+    if !unused.is_empty() || modes {
+        let mut names: Vec<String> = unused.iter().map(|n| format!("axes.{n}")).collect();
+        if modes {
+            names.push("axes.modes".into());
+        }
+        eprintln!(
+            "drillsweep: note: {} are the grid of `drillsweep run`; `drillsweep {command}` uses the window and N of its [{command}] table",
+            names.join(", ")
+        );
+    }
+}
+
+/// The checked threads, the plan, the output (`--output` or the spec's file of this
+/// command) and its lock of a `lobes`, `frontier` or `orbits` run: everything before
+/// the work.
 fn claim_spec<P>(
     a: &SpecArgs,
-    plan_of: impl FnOnce(Spec) -> std::result::Result<P, drillsweep_sweep::spec::SpecError>,
-    study: impl Fn(&P) -> &drillsweep_sweep::plan::Study,
-) -> Result<(P, std::path::PathBuf, drillsweep_sweep::io::OutputLock)> {
+    plan_of: impl FnOnce(Spec) -> std::result::Result<P, SpecError>,
+    study: impl Fn(&P) -> &Study,
+) -> Result<(P, PathBuf, drillsweep_sweep::io::OutputLock)> {
     settings::threads(a.threads)?;
-    let plan = load(Some(&a.spec), plan_of)?;
+    let overrides: Overrides = a.study.overrides()?;
+    let plan = load_with(Some(&a.spec), &overrides, plan_of)?;
     let output = a
         .output
         .clone()
         .unwrap_or_else(|| study(&plan).output.clone());
-    let lock = claim(&output, None)?;
+    let lock = claim(&output, None, &study(&plan).owner(), a.force)?;
     Ok((plan, output, lock))
 }
 
 /// `drillsweep lobes`: the stability boundary to Parquet.
 pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
-    let (plan, output, _lock) = claim_spec(a, Spec::lobes, |p| &p.study)?;
+    let (plan, output, _lock) = claim_spec(
+        a,
+        |spec| {
+            note_unused_axes(&spec, "lobes");
+            spec.lobes()
+        },
+        |p| &p.study,
+    )?;
     let progress = Progress::new(!a.quiet);
     let exec = Executor::new(a.threads, &progress)?;
     let s = lobes::run(&plan, &exec, &mut ParquetSink::new(&output))?;
     let [sub, sup, degenerate] = s.boundary_criticality;
+    let criticality = match plan.lobes.criticality {
+        settings::CriticalityScope::None => {
+            "criticality not computed ([lobes] criticality = \"none\")".to_string()
+        }
+        _ => format!(
+            "{sub} subcritical, {sup} supercritical, {degenerate} degenerate at N = {}",
+            plan.lobes.modes
+        ),
+    };
     let failed = match s.criticality_failed {
         0 => String::new(),
         k => {
@@ -114,12 +165,11 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
     write_out(
         out,
         &format!(
-            "{}: {} Hopf points on {} lobes ({} on the stability boundary: {sub} subcritical, {sup} supercritical, {degenerate} degenerate at N = {}) and {} double Hopf points, Omega0 {}-{} rad/s, in {:.2} s{failed}\n",
+            "{}: {} Hopf points on {} lobes ({} on the stability boundary: {criticality}) and {} double Hopf points, Omega0 {}-{} rad/s, in {:.2} s{failed}\n",
             output.display(),
             s.hopf,
             s.lobes,
             s.on_boundary,
-            plan.lobes.modes,
             s.double_hopf,
             s.omega0_range.0,
             s.omega0_range.1,
@@ -131,7 +181,14 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
 /// `drillsweep orbits`: the branches of periodic orbits to Parquet, with what came
 /// first on each branch and the bistable ranges.
 pub fn orbits(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
-    let (plan, output, _lock) = claim_spec(a, Spec::orbits, |p| &p.study)?;
+    let (plan, output, _lock) = claim_spec(
+        a,
+        |spec| {
+            note_unused_axes(&spec, "orbits");
+            spec.orbits()
+        },
+        |p| &p.study,
+    )?;
     let progress = Progress::new(!a.quiet);
     let exec = Executor::new(a.threads, &progress)?;
     let s = orbits::run(&plan, &exec, &mut ParquetSink::new(&output))?;
@@ -163,17 +220,29 @@ pub fn orbits(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
 
 /// `drillsweep frontier`: the first-event frontier to Parquet.
 pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
-    let (plan, output, _lock) = claim_spec(a, Spec::frontier, |p| &p.study)?;
+    settings::threads(a.threads)?;
+    let overrides = a.study.overrides()?;
+    let plan = load_with(Some(&a.spec), &overrides, Spec::frontier)?;
+    plan.study.check_points()?;
+    let output = a
+        .output
+        .clone()
+        .unwrap_or_else(|| plan.study.output.clone());
+    let _lock = claim(&output, None, &plan.study.owner(), a.force)?;
     let progress = Progress::new(!a.quiet);
     let exec = Executor::new(a.threads, &progress)?;
     let s = frontier::run(&plan, &exec, &mut ParquetSink::new(&output))?;
     write_out(
         out,
         &format!(
-            "{}: {} frontier points from {} grid points in {:.2} s\n",
+            "{}: {} frontier points from {} grid points ({} ok, {} invalid_params, {} failed) and {} bisection runs in {:.2} s\n",
             output.display(),
             s.points,
             s.grid_points,
+            s.ok,
+            s.invalid,
+            s.failed,
+            s.bisections,
             s.seconds
         ),
     )
@@ -182,12 +251,13 @@ pub fn frontier(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
 /// `drillsweep merge`: a directory of shard files into one file, identical to a
 /// single-process run's.
 pub fn merge(a: &MergeArgs, out: &mut dyn Write) -> Result<()> {
-    let output = match &a.output {
-        Some(o) => o.clone(),
-        None => drillsweep_sweep::merge::default_output(&a.dir)?,
-    };
-    let _lock = claim(&output, None)?;
-    let s = drillsweep_sweep::merge::merge(&a.dir, Some(&output))?;
+    // The output first: a merge that could not write its file refuses before reading.
+    if let Some(o) = &a.output {
+        drillsweep_sweep::io::check_target(o)?;
+    }
+    let m = drillsweep_sweep::merge::plan(&a.dir, a.output.as_deref())?;
+    let _lock = claim(m.output(), None, &m.owner(), a.force)?;
+    let s = drillsweep_sweep::merge::write(&m)?;
     write_out(
         out,
         &format!(
@@ -202,9 +272,13 @@ pub fn merge(a: &MergeArgs, out: &mut dyn Write) -> Result<()> {
     )
 }
 
-/// `drillsweep slurm`: the sbatch scripts of a sharded run (and, with --submit, the jobs).
+/// `drillsweep slurm`: the sbatch scripts of a sharded run (and, with --submit, the
+/// jobs). The spec must have something for `drillsweep run` to compute, checked before
+/// anything is written.
 pub fn slurm(a: &SlurmArgs, out: &mut dyn Write) -> Result<()> {
-    let study = load(Some(&a.spec), |s| Ok(s.study))?;
+    let overrides = a.study.overrides()?;
+    let plan = load_with(Some(&a.spec), &overrides, Spec::sweep)?;
+    plan.study.check_points()?;
     let options = crate::slurm::SlurmOptions {
         shards: a.shards,
         partition: a.partition.clone(),
@@ -213,7 +287,7 @@ pub fn slurm(a: &SlurmArgs, out: &mut dyn Write) -> Result<()> {
     };
     let cwd = std::env::current_dir().map_err(|e| SweepError::io(".", e))?;
     let exe = std::env::current_exe().map_err(|e| SweepError::io("<current executable>", e))?;
-    let job = crate::slurm::job(&study, &a.spec, &exe, &cwd, options)?;
+    let job = crate::slurm::job(&plan.study, &a.spec, &exe, &cwd, options)?;
     let scripts = crate::slurm::scripts(&job)?;
     crate::slurm::write(&scripts)?;
     let mut msg = format!(

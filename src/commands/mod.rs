@@ -12,7 +12,8 @@ mod point;
 use crate::cli::{Cli, Command};
 use crate::error::{CliError, Result};
 use crate::interrupt::{self, Writing};
-use drillsweep_sweep::io::{check_target, OutputLock};
+use drillsweep_sweep::io::{check_replace, check_target, OutputLock, Owner};
+use drillsweep_sweep::overrides::Overrides;
 use drillsweep_sweep::spec::{Spec, SpecError, DEFAULT_SPEC, DEFAULT_SPEC_PATH};
 use serde::Serialize;
 use std::io::Write;
@@ -60,19 +61,11 @@ pub(super) fn write_report(
     }
 }
 
-/// Reads and validates a spec file (or the embedded default), and takes the plan of a
-/// command from it.
-fn load<T>(
-    path: Option<&Path>,
-    plan: impl FnOnce(Spec) -> std::result::Result<T, SpecError>,
-) -> Result<T> {
-    load_with(path, &[], plan)
-}
-
-/// [`load`] with `[model]` overrides (`run --set`).
+/// Reads and validates a spec file (or the embedded default) with the command line's
+/// rig and `--set` values, and takes the plan of a command from it.
 fn load_with<T>(
     path: Option<&Path>,
-    overrides: &[(&str, f64)],
+    overrides: &Overrides,
     plan: impl FnOnce(Spec) -> std::result::Result<T, SpecError>,
 ) -> Result<T> {
     let (name, text) = match path {
@@ -87,12 +80,16 @@ fn load_with<T>(
         .map_err(|e| drillsweep_sweep::Error::spec(name, e))?)
 }
 
-/// Before any work: checks that `output` can be written, locks it against other runs,
+/// Before any work: checks that `output` can be written and that it replaces nothing
+/// but an earlier output of `owner` (unless `force`), locks it against other runs,
 /// and arranges for Ctrl-C to clean up (with `resume`, the command that resumes it).
 /// The lock is held until the returned value is dropped.
-fn claim(output: &Path, resume: Option<String>) -> Result<OutputLock> {
+fn claim(output: &Path, resume: Option<String>, owner: &Owner, force: bool) -> Result<OutputLock> {
     check_target(output)?;
     let lock = OutputLock::acquire(output)?;
+    if !force {
+        check_replace(output, owner)?;
+    }
     if !lock.is_held() {
         eprintln!(
             "drillsweep: note: {}: this file system has no file locks; make sure no other run writes this output",

@@ -4,17 +4,18 @@ use super::{claim, write_report};
 use crate::cli::{SimulateArgs, StabilityArgs};
 use crate::error::{CliError, Result};
 use crate::report::{SimulateReport, StabilityReport};
+use drillsweep_model::params::fmt_num;
 use drillsweep_model::simulate::{Perturbation, SimError, Simulator};
 use drillsweep_model::stability::Workspace;
 use drillsweep_model::Model;
 use drillsweep_sweep::io::trajectory::{self, TrajectoryWriter};
-use drillsweep_sweep::io::TrajectoryRun;
+use drillsweep_sweep::io::{Owner, TrajectoryRun};
 use drillsweep_sweep::settings::InvalidSetting;
 use std::io::Write;
 
 /// `drillsweep stability`: one point's verified spectrum.
 pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<()> {
-    let (params, n) = a.point.resolve()?;
+    let (params, n, _) = a.point.resolve()?;
     let opts = a.input().options()?;
     let model = Model::with_modes(params, n)?;
     let mut ws = Workspace::new(n);
@@ -29,14 +30,21 @@ fn sim_flag_error(e: SimError, a: &SimulateArgs) -> CliError {
         SimError::Option { .. } | SimError::Perturbation { .. } => {
             return InvalidSetting::of_simulation(&e).into()
         }
-        SimError::NoInitialRotation { .. } => ("--dw", a.dw.unwrap_or(0.0).to_string()),
+        // The initial bit speed comes from the eigenvector when one is given.
+        SimError::NoInitialRotation { .. } => match a.eigenvector {
+            Some(amp) => ("--eigenvector", fmt_num(amp)),
+            None => ("--dw", fmt_num(a.dw.unwrap_or(0.0))),
+        },
         SimError::NoLeadingEigenvector { .. } => {
-            ("--eigenvector", a.eigenvector.unwrap_or(0.0).to_string())
+            ("--eigenvector", fmt_num(a.eigenvector.unwrap_or(0.0)))
         }
         // `simulate` starts from the steady state, so neither can happen from its flags.
-        SimError::ModesMismatch { .. } | SimError::PhaseMismatch { .. } => {
-            ("--modes", a.point.modes.to_string())
-        }
+        SimError::ModesMismatch { .. } | SimError::PhaseMismatch { .. } => (
+            "--modes",
+            a.point
+                .modes
+                .map_or_else(|| "default".into(), |m| m.to_string()),
+        ),
         // The modal basis of this N could not be built.
         SimError::Expo(_) => ("--method", "expo".to_string()),
     };
@@ -45,7 +53,7 @@ fn sim_flag_error(e: SimError, a: &SimulateArgs) -> CliError {
 
 /// `drillsweep simulate`: one run from a perturbed steady state.
 pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
-    let (params, n) = a.point.resolve()?;
+    let (params, n, overrides) = a.point.resolve()?;
     let opts = a.input()?.options()?;
     let pert = a.perturbation().resolve(Perturbation::Offsets {
         dx: 0.0,
@@ -58,7 +66,7 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
     let mut writer = match (&a.trajectory, opts.sample_dt) {
         (Some(path), Some(dt)) => {
             trajectory::check_size(opts.horizon, dt, n)?;
-            let lock = claim(path, None)?;
+            let lock = claim(path, None, &Owner::trajectory(), a.force)?;
             Some((TrajectoryWriter::create(path, n)?, lock, path))
         }
         _ => None,
@@ -79,6 +87,7 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
             outcome: report.outcome,
             termination: report.termination,
             events: sim.events(),
+            overrides: &overrides,
         }
         .metadata();
         report.samples = w.finish(&meta)? as usize;

@@ -45,7 +45,7 @@ perturbation = { dv = 0.01 }
 [frontier]
 tolerance = 500.0
 [output]
-path = "events.parquet"
+run = "events.parquet"
 "#;
 
 const CONVERGENCE: &str = r#"

@@ -325,11 +325,11 @@ fn missing_duplicate_foreign_and_unreadable_shards_are_named() {
         "{e}"
     );
 
-    // Empty and absent directories.
+    // Empty and absent directories: input that is not there is bad input (exit 2).
     std::fs::create_dir_all(d.join("empty")).unwrap();
     let e = one_line_error(&run_in(&d, &["merge", "empty"]), 2);
     assert!(e.contains("holds no shard files"), "{e}");
-    let e = one_line_error(&run_in(&d, &["merge", "absent"]), 1);
+    let e = one_line_error(&run_in(&d, &["merge", "absent"]), 2);
     assert!(e.contains("absent"), "{e}");
 
     // And after all that, the directory merges.

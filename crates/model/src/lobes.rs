@@ -184,6 +184,16 @@ impl LobeModel {
             .collect()
     }
 
+    /// The lobes [`LobeModel::trace`] examines for a window starting at `omega0_lo`
+    /// (rad/s): every lobe index of every family up to the last that can enter it. The
+    /// work of a trace grows with it (and with the inverse of the resolution).
+    pub fn candidate_lobes(&self, omega0_lo: f64) -> f64 {
+        self.families()
+            .iter()
+            .map(|fam| (fam.hi / (self.base.blades * omega0_lo)).ceil() + 2.0)
+            .sum()
+    }
+
     /// Every lobe that enters `win`, sampled (module docs), plus the exact points where
     /// each lobe meets `Omega0 = v` for every `v` of `slices` inside the window (the
     /// sample's `omega0` is then `v` itself). A window of zero width holds the slice

@@ -38,8 +38,8 @@ pub struct Params {
     pub xi: f64,
     /// Torsional damping ratio `kappa` (-).
     pub kappa: f64,
-    /// Number of blades `n` (-), a whole number >= 1 (stored as `f64` so that it can be
-    /// set and swept by name like every other parameter).
+    /// Number of blades `n` (-), a whole number in 1..=[`MAX_BLADES`] (stored as `f64`
+    /// so that it can be set and swept by name like every other parameter).
     pub blades: f64,
     /// Bit geometry number `gamma` (-), > 1.
     pub gamma: f64,
@@ -72,6 +72,10 @@ impl Default for Params {
     }
 }
 
+/// Largest number of blades accepted: far more than any drag bit has, and the exact
+/// count's delay (`tau0 = 2 pi / (n Omega0)`) stays in the range it certifies.
+pub const MAX_BLADES: f64 = 1000.0;
+
 /// Largest number of Galerkin modes accepted; beyond it the surface modes are far
 /// stiffer than any use of the model needs, and the dense eigenproblem is slow.
 pub const MAX_MODES: usize = 512;
@@ -102,8 +106,8 @@ pub enum ParamError {
         /// Value given.
         value: f64,
     },
-    /// `blades` is not a whole number >= 1.
-    #[error("parameter `blades` = {} must be a whole number >= 1", Num(*value))]
+    /// `blades` is not a whole number in 1..=[`MAX_BLADES`].
+    #[error("parameter `blades` = {} must be a whole number in 1..=1000 (drag bits have up to a few dozen blades)", Num(*value))]
     BladesNotWhole {
         /// Value given.
         value: f64,
@@ -127,6 +131,24 @@ pub enum ParamError {
         w0: f64,
         /// Friction force `F_f = sigma a l` (N).
         f_f: f64,
+    },
+    /// The steady cut per revolution is at least the bit radius: far outside the cutting
+    /// law, which is that of a cut much shallower than the bit.
+    #[error(
+        "the steady depth of cut per revolution d0 = {} m (at `w0` = {} N) must be below the \
+         bit radius `a` = {} m: a deeper cut is outside the cutting law; lower `w0`, or check \
+         `eps`, `zeta` and `a`",
+        Num(*d0),
+        Num(*w0),
+        Num(*a)
+    )]
+    CutTooDeep {
+        /// The steady depth of cut per revolution (m).
+        d0: f64,
+        /// The bit radius (m).
+        a: f64,
+        /// The weight on bit (N).
+        w0: f64,
     },
     /// The number of Galerkin modes is out of range.
     #[error("`modes` = {} must be a whole number in 1..={max}", Num(*value), max = MAX_MODES)]
@@ -168,6 +190,11 @@ impl ParamError {
             ParamError::BladesNotWhole { .. } => vec!["blades"],
             ParamError::GammaNotAboveOne { .. } => vec!["gamma"],
             ParamError::NoCuttingSteadyState { .. } => vec!["w0", "sigma", "a", "l"],
+            ParamError::CutTooDeep { .. } => {
+                vec![
+                    "w0", "a", "eps", "zeta", "sigma", "l", "xi", "ka", "mass", "omega0",
+                ]
+            }
             ParamError::DerivedOutOfRange { inputs, .. } => {
                 inputs.iter().map(|(n, _)| *n).collect()
             }
@@ -278,9 +305,11 @@ impl Params {
     }
 
     /// Checks the rules of docs/model.md section 1: every parameter finite and > 0, `blades`
-    /// whole, `gamma > 1` and `W0 > F_f`; and every derived quantity finite with a
-    /// magnitude in [[`MIN_DERIVED_MAGNITUDE`], [`MAX_DERIVED_MAGNITUDE`]]
-    /// ([`ParamError::DerivedOutOfRange`]). The first violation found is returned.
+    /// whole, `gamma > 1` and `W0 > F_f`; every derived quantity finite with a magnitude
+    /// in [[`MIN_DERIVED_MAGNITUDE`], [`MAX_DERIVED_MAGNITUDE`]]
+    /// ([`ParamError::DerivedOutOfRange`]); and a steady cut per revolution shallower
+    /// than the bit radius, `d0 < a` ([`ParamError::CutTooDeep`]). The first violation
+    /// found is returned.
     pub fn validate(&self) -> Result<(), ParamError> {
         for (field, value) in self.entries() {
             Self::validate_field(field, value)?;
@@ -289,7 +318,16 @@ impl Params {
         if self.w0 <= f_f {
             return Err(ParamError::NoCuttingSteadyState { w0: self.w0, f_f });
         }
-        self.derived().check(self)
+        let d = self.derived();
+        d.check(self)?;
+        if d.d0 >= self.a {
+            return Err(ParamError::CutTooDeep {
+                d0: d.d0,
+                a: self.a,
+                w0: self.w0,
+            });
+        }
+        Ok(())
     }
 
     /// The rule of one parameter on its own (`field` one of [`Params::NAMES`]):
@@ -303,7 +341,7 @@ impl Params {
         if value <= 0.0 {
             return Err(ParamError::NotPositive { field, value });
         }
-        if field == "blades" && (value.fract() != 0.0 || value < 1.0) {
+        if field == "blades" && (value.fract() != 0.0 || !(1.0..=MAX_BLADES).contains(&value)) {
             return Err(ParamError::BladesNotWhole { value });
         }
         if field == "gamma" && value <= 1.0 {
@@ -561,6 +599,30 @@ mod tests {
         };
         assert!(p.validate().is_ok());
         assert!(p.derived().d0 < 1e-10);
+    }
+
+    #[test]
+    fn a_cut_as_deep_as_the_bit_radius_is_refused() {
+        // d0 = (W0 - F_f) / (zeta a eps + C_a Omega0 / 2 pi): 0.1 m at about 207 kN.
+        let at = |w0: f64| Params {
+            w0,
+            ..Params::default()
+        };
+        assert!(at(200e3).validate().is_ok());
+        let e = at(250e3).validate().unwrap_err();
+        assert!(matches!(e, ParamError::CutTooDeep { .. }), "{e}");
+        let text = e.to_string();
+        assert!(
+            text.contains("d0 = 0.121") && text.contains("`a` = 0.1 m"),
+            "{text}"
+        );
+        assert!(e.fields().contains(&"w0"));
+        // A wider bit takes the same weight.
+        let wide = Params {
+            a: 0.2,
+            ..at(250e3)
+        };
+        assert!(wide.validate().is_ok());
     }
 
     #[test]

@@ -515,6 +515,9 @@ mod tests {
                     }
                 },
             )
+            // Only parameter sets with a cutting steady state (the draws with a cut
+            // deeper than the bit are not inputs of the model).
+            .prop_filter("a valid parameter set", |p| p.validate().is_ok())
     }
 
     /// The surface part of [`Model::rhs`] against an independent evaluation from the raw

@@ -199,7 +199,9 @@ proptest::proptest! {
         // error of the run, which is not monotone in the kick; what must hold is that
         // every step agrees with its own dense output.)
         proptest::prop_assert!(scan.failures.is_empty(), "{:?}", scan.failures);
-        proptest::prop_assert!(scan.steps > 10 && r.termination.t() > 0.0);
+        // A run that ends within a few steps has too little dense output to compare:
+        // the property is about the steps there are, not that there are many.
+        proptest::prop_assume!(scan.steps > 10 && r.termination.t() > 0.0);
     }
 
     /// The same for the bit speed: runs near the edge where the bit first sticks, at low
@@ -213,33 +215,61 @@ proptest::proptest! {
         past in -10.0f64..-1.0,
         before in proptest::bool::ANY,
     ) {
-        let m = model(w0, omega0, 16);
-        // The stick appears as the bit-speed kick dw grows more negative.
-        let mut sim = Simulator::new(16);
-        let o = SimOptions {
-            horizon: 3.0,
-            until: Until::FirstStick,
-            ..SimOptions::default()
+        let Some((r, scan)) = stick_graze(w0, omega0, past, before) else {
+            // No stick within reach of the kick at this point: nothing to test.
+            return Err(proptest::test_runner::TestCaseError::reject("no stick edge"));
         };
-        let stuck = |sim: &mut Simulator, dw: f64| {
-            sim.run(&m, &Perturbation::speeds(0.0, -dw), &o, None).unwrap();
-            sim.events().iter().any(|e| e.kind == EventKind::Stick)
-        };
-        let (mut lo, mut hi) = (0.0, 0.99 * omega0);
-        proptest::prop_assume!(!stuck(&mut sim, lo) && stuck(&mut sim, hi));
-        loop {
-            let mid = 0.5 * (lo + hi);
-            if mid <= lo || mid >= hi {
-                break;
-            }
-            if stuck(&mut sim, mid) { hi = mid } else { lo = mid }
-        }
-        let s = if before { -1.0 } else { 1.0 };
-        let dw = -lo * (1.0 + s * 10f64.powf(past));
-        let (r, scan) = scanned_run(&m, &Perturbation::speeds(0.0, dw), &o);
         proptest::prop_assert!(scan.failures.is_empty(), "{:?}", scan.failures);
-        proptest::prop_assert!(scan.steps > 10 && r.termination.t() > 0.0);
+        // A run that sticks within a few steps has too little dense output to compare:
+        // the property is about the steps there are.
+        proptest::prop_assume!(scan.steps > 10 && r.termination.t() > 0.0);
     }
+}
+
+/// A run at (`w0`, `omega0`) whose bit-speed kick is `10^past` (relative) past the edge
+/// where the bit first sticks (or before it), with the brute-force scan of its dense
+/// output; `None` when no kick up to 0.99 Omega0 makes it stick.
+fn stick_graze(w0: f64, omega0: f64, past: f64, before: bool) -> Option<(SimResult, Scan)> {
+    let m = model(w0, omega0, 16);
+    // The stick appears as the bit-speed kick dw grows more negative.
+    let mut sim = Simulator::new(16);
+    let o = SimOptions {
+        horizon: 3.0,
+        until: Until::FirstStick,
+        ..SimOptions::default()
+    };
+    let stuck = |sim: &mut Simulator, dw: f64| {
+        sim.run(&m, &Perturbation::speeds(0.0, -dw), &o, None)
+            .unwrap();
+        sim.events().iter().any(|e| e.kind == EventKind::Stick)
+    };
+    let (mut lo, mut hi) = (0.0, 0.99 * omega0);
+    if stuck(&mut sim, lo) || !stuck(&mut sim, hi) {
+        return None;
+    }
+    loop {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if stuck(&mut sim, mid) {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    let s = if before { -1.0 } else { 1.0 };
+    let dw = -lo * (1.0 + s * 10f64.powf(past));
+    Some(scanned_run(&m, &Perturbation::speeds(0.0, dw), &o))
+}
+
+/// The case the random exploration once drew: the kick 10 % past the stick edge sticks
+/// after 4 steps. The events still agree with the scan of the dense output.
+#[test]
+fn a_stick_within_four_steps_agrees_with_the_scan_of_its_dense_output() {
+    let (r, scan) = stick_graze(53_931.64, 1.8790, -1.0, false).expect("a stick edge");
+    assert!(scan.failures.is_empty(), "{:?}", scan.failures);
+    assert!(r.first_stick.is_some(), "{r:?}");
 }
 
 /// xorshift64*, for reproducible random points.

@@ -12,17 +12,13 @@ pub(super) struct Table {
 impl Table {
     pub(super) fn read(path: &Path) -> Result<Table> {
         let rb = read_file(path)?;
+        // From the file's schema: a file without rows still has its columns.
         let columns = rb
-            .batches
-            .first()
-            .map(|b| {
-                b.schema()
-                    .fields()
-                    .iter()
-                    .map(|f| f.name().clone())
-                    .collect()
-            })
-            .unwrap_or_default();
+            .schema
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect();
         Ok(Table {
             path: path.to_path_buf(),
             rb,

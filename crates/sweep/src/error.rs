@@ -87,6 +87,24 @@ pub enum Error {
         /// Why it cannot be written.
         problem: crate::io::target::TargetProblem,
     },
+    /// No point of a grid has valid parameters: every row would be `invalid_params`.
+    #[error("none of the {points} grid points has valid parameters, so there is nothing to compute; {first}: {source}")]
+    NoValidPoint {
+        /// Points in the grid.
+        points: u64,
+        /// The first point, with its axis values.
+        first: String,
+        /// Why its parameters are refused.
+        source: ParamError,
+    },
+    /// An existing file that this output may not replace (see [`crate::io::kind`]).
+    #[error("{}: {problem}", path.display())]
+    Replace {
+        /// The existing file.
+        path: PathBuf,
+        /// What it holds.
+        problem: crate::io::kind::ReplaceProblem,
+    },
     /// Another process is writing the same output.
     #[error("{}: another run is writing this output: {holder} holds the lock {}; wait for it to finish (a lock is released when its process ends)", output.display(), lock.display())]
     Locked {
@@ -121,21 +139,32 @@ pub enum Error {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum CheckpointProblem {
     /// They are there, and this run was not asked to resume.
-    #[error("an interrupted run left {chunks} finished chunk(s) there: resume it, or delete the directory to start over")]
+    #[error("an interrupted run left {chunks} finished chunk(s) there: {}", match resume {
+        Some(cmd) => format!("resume it with `{cmd}`, or delete the directory to start over"),
+        None => "resume it, or delete the directory to start over".into(),
+    })]
     Leftover {
         /// Finished chunks found.
         chunks: usize,
+        /// How their run resumes, as it stored it.
+        resume: Option<String>,
     },
-    /// They are from another spec or shard.
+    /// They are from another spec, overrides or shard.
     #[error(
-        "the finished chunks there are from another spec or shard (their hash {}, this run's {hash}): delete the directory to start over",
-        if found.is_empty() { "missing" } else { found.as_str() }
+        "the finished chunks there are from another spec, rig, --set or shard (their hash {}, this run's {hash}): {}",
+        if found.is_empty() { "missing" } else { found.as_str() },
+        match resume {
+            Some(cmd) => format!("they resume with `{cmd}`; or delete the directory to start over"),
+            None => "delete the directory to start over".into(),
+        }
     )]
     OtherRun {
         /// The hash in their manifest.
         found: String,
         /// This run's hash.
         hash: String,
+        /// How their run resumes, as it stored it.
+        resume: Option<String>,
     },
 }
 
@@ -200,6 +229,8 @@ impl Error {
                 | Error::Checkpoints { .. }
                 | Error::Shards { .. }
                 | Error::Target { .. }
+                | Error::Replace { .. }
+                | Error::NoValidPoint { .. }
                 | Error::Locked { .. }
                 | Error::Compare { .. }
         )
@@ -218,6 +249,7 @@ mod tests {
         let p = CheckpointProblem::OtherRun {
             found: String::new(),
             hash: "abc".into(),
+            resume: None,
         };
         let text = p.to_string();
         assert!(

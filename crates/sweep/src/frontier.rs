@@ -44,6 +44,14 @@ pub struct FrontierPoint {
 pub struct FrontierSummary {
     /// Grid points simulated.
     pub grid_points: u64,
+    /// Grid points whose run gave an outcome.
+    pub ok: u64,
+    /// Grid points whose parameters are invalid (no run).
+    pub invalid: u64,
+    /// Grid points whose run could not start.
+    pub failed: u64,
+    /// Simulations spent on bisection, over all brackets.
+    pub bisections: u64,
     /// Frontier points found.
     pub points: usize,
     /// Wall time (s).
@@ -91,6 +99,10 @@ impl Ctx<'_> {
         let mut n = 0;
         while (wh - wl).abs() > self.plan.tolerance && n < MAX_BISECTIONS {
             let wm = 0.5 * (wl + wh);
+            if wm <= wl.min(wh) || wm >= wl.max(wh) {
+                // Neighbouring doubles: no narrower bracket exists.
+                break;
+            }
             let om = self.outcome(
                 buf,
                 lo.modes,
@@ -149,9 +161,14 @@ fn brackets(plan: &FrontierPlan, outcomes: &[&'static str]) -> Vec<(u64, u64)> {
         .collect()
 }
 
+/// The outcome of every grid point, in point order (`invalid_params` and `error` for
+/// the points without a run).
+pub type Outcomes = Vec<&'static str>;
+
 /// Every frontier point of the plan, sorted by N, the other swept parameters (in grid
-/// order), `omega0`, then `w0_low`: each curve of the frontier in Omega0 order.
-pub fn points(plan: &FrontierPlan, exec: &Executor) -> Vec<FrontierPoint> {
+/// order), `omega0`, then `w0_low`: each curve of the frontier in Omega0 order; and the
+/// outcome of every grid point.
+pub fn points(plan: &FrontierPlan, exec: &Executor) -> (Vec<FrontierPoint>, Outcomes) {
     let study = &plan.study;
     let cx = Ctx {
         plan,
@@ -186,7 +203,7 @@ pub fn points(plan: &FrontierPlan, exec: &Executor) -> Vec<FrontierPoint> {
             .find(|o| o.is_ne())
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    points
+    (points, outcomes)
 }
 
 /// The swept parameters of a frontier file besides `w0` and `omega0`.
@@ -261,12 +278,18 @@ pub fn run(plan: &FrontierPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<
     let meta = plan.study.metadata(Shard::WHOLE);
     let schema = schema(plan, &meta);
     sink.open(&schema, &meta)?;
-    let pts = points(plan, exec);
+    let (pts, outcomes) = points(plan, exec);
     let b = batch(plan, &pts, schema).map_err(|e| Error::arrow(&plan.study.output, e))?;
     sink.write(0, &b, false)?;
     sink.finish()?;
+    let count = |o: &str| outcomes.iter().filter(|x| **x == o).count() as u64;
+    let (invalid, failed) = (count("invalid_params"), count("error"));
     Ok(FrontierSummary {
         grid_points: plan.study.grid.len(),
+        ok: outcomes.len() as u64 - invalid - failed,
+        invalid,
+        failed,
+        bisections: pts.iter().map(|p| p.simulations as u64).sum(),
         points: pts.len(),
         seconds: t.elapsed().as_secs_f64(),
     })

@@ -133,18 +133,26 @@ fn double_hopf_point(model: &LobeModel, tolerance: f64, c: &LobeCrossing) -> (Bo
     (p, st.evaluations)
 }
 
-/// The diagram of `plan`: its rows in Omega0 order (then W0, then omega), and the
-/// evaluations of `det Delta` the counts took.
-pub fn diagram(plan: &LobesPlan, exec: &Executor) -> (Vec<LobeRow>, u64) {
+/// The closed form of `plan`'s parameter set, its window, and its lobes traced in it
+/// (cheap: no count, no criticality).
+pub fn traced(plan: &LobesPlan) -> (LobeModel, LobeWindow, Vec<drillsweep_model::lobes::Lobe>) {
     let l = &plan.lobes;
-    let (lo, hi) = omega0_range(plan);
     let win = LobeWindow {
-        omega0: (lo, hi),
+        omega0: omega0_range(plan),
         w0: l.w0_range,
         resolution: l.resolution,
     };
     let model = LobeModel::new(&plan.study.base);
     let lobes = model.trace(&win, &l.omega0);
+    (model, win, lobes)
+}
+
+/// The diagram of `plan`: its rows in Omega0 order (then W0, then omega), and the
+/// evaluations of `det Delta` the counts took.
+pub fn diagram(plan: &LobesPlan, exec: &Executor) -> (Vec<LobeRow>, u64) {
+    let l = &plan.lobes;
+    let (lo, hi) = omega0_range(plan);
+    let (model, win, lobes) = traced(plan);
     let samples: Vec<(u32, LobeSample)> = lobes
         .iter()
         .flat_map(|lobe| lobe.samples.iter().map(move |s| (lobe.id, *s)))

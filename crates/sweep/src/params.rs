@@ -55,13 +55,15 @@ fn unit_and_description(name: &str) -> (&'static str, &'static str) {
 /// The rule of a parameter of [`Params::NAMES`], as [`Params::validate`] applies it.
 fn rule(name: &str) -> String {
     match name {
-        "blades" => "a whole number >= 1".into(),
+        "blades" => "a whole number in 1..=1000".into(),
         "gamma" => "finite and > 1".into(),
         "w0" => {
             let d = Params::default();
             format!(
                 "finite and > F_f = sigma*a*l (the wear-flat friction force, {} N with \
-                 the default sigma, a, l): otherwise there is no cutting steady state",
+                 the default sigma, a, l): otherwise there is no cutting steady state; and \
+                 with a steady cut per revolution d0 below the bit radius a (W0 below \
+                 about 2.1e5 N at the defaults)",
                 d.sigma * d.a * d.l
             )
         }
@@ -135,7 +137,7 @@ mod tests {
             let refused: &[f64] = match r.rule.as_str() {
                 "finite and > 0" => &[0.0, -1.0, f64::NAN, f64::INFINITY],
                 "finite and > 1" => &[1.0, 0.5, f64::NAN],
-                "a whole number >= 1" => &[0.0, 2.5, f64::NAN],
+                "a whole number in 1..=1000" => &[0.0, 2.5, 1001.0, f64::NAN],
                 _ if r.name == "w0" => &[7000.0, 6999.0, 0.0, f64::NAN],
                 _ => &[0.0, 1.5, (MAX_MODES + 1) as f64],
             };
@@ -155,10 +157,16 @@ mod tests {
                 "modes" => MAX_MODES as f64,
                 _ => 1e-3,
             };
-            let ok = if r.name == "modes" {
-                validate_modes(inside).is_ok()
-            } else {
-                with(r.name, inside).validate().is_ok()
+            // (Its own rule: a value near 0 of `a` or `eps` keeps it, but makes the cut
+            // of the default W0 deeper than the bit, which the rule of `w0` words.)
+            let ok = match r.name {
+                "modes" => validate_modes(inside).is_ok(),
+                "w0" => with(r.name, inside).validate().is_ok(),
+                name => Params::validate_field(
+                    Params::NAMES.iter().copied().find(|n| *n == name).unwrap(),
+                    inside,
+                )
+                .is_ok(),
             };
             assert!(ok, "{} = {inside} keeps the rule {:?}", r.name, r.rule);
         }

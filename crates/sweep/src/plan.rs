@@ -6,13 +6,15 @@
 
 use crate::grid::Grid;
 use crate::io::metadata::{self, RunInfo};
-use crate::io::Metadata;
+use crate::io::{Metadata, OutputKind, Owner};
+use crate::overrides::Overrides;
 use crate::settings::LobesSettings;
 use crate::shard::Shard;
+use drillsweep_model::params::fmt_num;
 use drillsweep_model::simulate::{Perturbation, SimOptions};
 use drillsweep_model::stability::StabilityOptions;
 use drillsweep_model::Params;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// What every plan of a spec shares: its name, base parameters, grid, output and text.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,8 +29,13 @@ pub struct Study {
     pub output: PathBuf,
     /// Rows per row group and per resume checkpoint (`[output] row_group`).
     pub row_group: usize,
-    /// The spec's TOML text, stored in the output's metadata.
+    /// The spec's TOML text, stored in the output's metadata (with the overrides'
+    /// comment lines after it).
     pub source: String,
+    /// What the plan's output holds (`drillsweep.kind`).
+    pub kind: OutputKind,
+    /// The rig and `--set` values the spec was read with.
+    pub overrides: Overrides,
 }
 
 impl Study {
@@ -49,7 +56,93 @@ impl Study {
             version,
             revision,
             shard,
+            kind: self.kind,
+            overrides: &self.overrides,
         })
+    }
+
+    /// Checks, before any work, that at least one point of the grid has valid
+    /// parameters (the joint rules of [`Params::validate`]: `W0 > F_f`, the derived
+    /// quantities); a grid of invalid points only is refused, naming the first point
+    /// and its rule. Stops at the first valid point.
+    pub fn check_points(&self) -> crate::error::Result<()> {
+        let mut first = None;
+        for id in 0..self.grid.len() {
+            let p = self.grid.point(id, &self.base);
+            match p.params.validate() {
+                Ok(()) => return Ok(()),
+                Err(e) if first.is_none() => first = Some((p, e)),
+                Err(_) => {}
+            }
+        }
+        let Some((p, source)) = first else {
+            return Ok(());
+        };
+        let at = self
+            .grid
+            .axes
+            .iter()
+            .map(|a| {
+                format!(
+                    "`axes.{}` = {}",
+                    a.name,
+                    fmt_num(p.params.get(a.name).unwrap_or(f64::NAN))
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        Err(crate::error::Error::NoValidPoint {
+            points: self.grid.len(),
+            first: if at.is_empty() {
+                format!("point {}", p.id)
+            } else {
+                format!("point {} ({at})", p.id)
+            },
+            source,
+        })
+    }
+
+    /// Who the output belongs to, for the check before replacing a file.
+    pub fn owner(&self) -> Owner {
+        Owner::of_study(self.kind, &self.name, &self.source)
+    }
+}
+
+/// The file each command of a spec writes (`[output]`; see the README).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outputs {
+    /// The spec's own command, whose file `[output] path` is.
+    pub own: OutputKind,
+    /// `drillsweep run`.
+    pub run: PathBuf,
+    /// `drillsweep lobes`.
+    pub lobes: PathBuf,
+    /// `drillsweep frontier`.
+    pub frontier: PathBuf,
+    /// `drillsweep orbits`.
+    pub orbits: PathBuf,
+}
+
+impl Outputs {
+    /// The file of the command that writes `kind`.
+    pub fn of(&self, kind: OutputKind) -> &Path {
+        match kind {
+            OutputKind::Lobes => &self.lobes,
+            OutputKind::Frontier => &self.frontier,
+            OutputKind::Orbits => &self.orbits,
+            OutputKind::Sweep | OutputKind::Trajectory => &self.run,
+        }
+    }
+
+    /// Every file with the label of `overrides` ([`Overrides::labelled`]).
+    pub fn labelled(self, overrides: &Overrides) -> Outputs {
+        Outputs {
+            own: self.own,
+            run: overrides.labelled(&self.run),
+            lobes: overrides.labelled(&self.lobes),
+            frontier: overrides.labelled(&self.frontier),
+            orbits: overrides.labelled(&self.orbits),
+        }
     }
 }
 
@@ -116,7 +209,8 @@ pub struct SweepPlan {
 /// `drillsweep lobes`: the exact lobe diagram of a `[lobes]` table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LobesPlan {
-    /// The spec's shared part (its grid only counts its points for the metadata).
+    /// The spec's shared part, for one parameter set (its grid has no axes: the
+    /// diagram's plane is the window of `lobes`).
     pub study: Study,
     /// The diagram's window and settings.
     pub lobes: LobesSettings,

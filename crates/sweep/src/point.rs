@@ -4,9 +4,10 @@
 
 use crate::plan::{SimulationPlan, SweepPlan};
 use crate::row::{Row, SimulationCols, StabilityCols, Status};
+use drillsweep_model::params::fmt_num;
 use drillsweep_model::simulate::{EventKind, Outcome, Simulator};
 use drillsweep_model::stability::{Stability, StabilityOptions, StabilityStatus, Workspace};
-use drillsweep_model::{Galerkin, Model};
+use drillsweep_model::{Galerkin, Model, Params};
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -39,7 +40,7 @@ impl Buffers {
 
 /// Why a stability analysis has no verdict, and what would give one (`None` with a
 /// verdict).
-pub fn stability_message(s: &Stability) -> Option<String> {
+pub fn stability_message(s: &Stability, p: &Params) -> Option<String> {
     match s.status {
         StabilityStatus::Converged => None,
         StabilityStatus::Uncertified => {
@@ -55,9 +56,10 @@ pub fn stability_message(s: &Stability) -> Option<String> {
                     )
                 },
             );
-            let fix = match s.suggested_modes {
-                Some(n) => format!("N >= {n} (--modes) or --method exact may resolve them"),
-                None => format!(
+            let fix = match (s.suggested_modes, delay_out_of_range(p)) {
+                (_, Some(delay)) => delay,
+                (Some(n), None) => format!("N >= {n} (--modes) or --method exact may resolve them"),
+                (None, None) => format!(
                     "a root lies on the line Re = {:e} to round-off: a slightly different tolerance decides",
                     s.tolerance
                 ),
@@ -66,6 +68,33 @@ pub fn stability_message(s: &Stability) -> Option<String> {
         }
         other => Some(format!("no verdict: {}", other.as_str())),
     }
+}
+
+/// The delay numbers where the exact count is known to certify (measured at the
+/// defaults, docs/model.md section 4): the blade-passing delay `tau0` spans between
+/// 1e-6 and 30 periods of the fastest mechanical mode.
+pub const CERTIFIED_DELAY: (f64, f64) = (1e-6, 30.0);
+
+/// Why the count may fail at `p`, when its delay is outside [`CERTIFIED_DELAY`]: the
+/// parameters that set it, named.
+fn delay_out_of_range(p: &Params) -> Option<String> {
+    let d = p.derived();
+    let fastest = (p.ka / p.mass).sqrt().max((p.kt / p.inertia).sqrt());
+    let periods = d.tau0 * fastest / std::f64::consts::TAU;
+    let (lo, hi) = CERTIFIED_DELAY;
+    (!(lo..=hi).contains(&periods)).then(|| {
+        format!(
+            "at these parameters the blade-passing delay tau0 = 2 pi / (blades omega0) = {} s \
+             (omega0 = {} rad/s, blades = {}) spans {} periods of the fastest mechanical mode, \
+             outside [{}, {}] where the count is known to certify: change omega0 or blades",
+            fmt_num(d.tau0),
+            fmt_num(p.omega0),
+            fmt_num(p.blades),
+            fmt_num(periods),
+            fmt_num(lo),
+            fmt_num(hi)
+        )
+    })
 }
 
 /// Appends `m` to a row's message (`; ` between reasons).
@@ -134,7 +163,7 @@ fn stability(model: &Model, opts: &StabilityOptions, buf: &mut Buffers, row: &mu
     });
     if !verdict {
         row.status = Status::Failed;
-        let why = stability_message(&s).unwrap_or_default();
+        let why = stability_message(&s, &model.params).unwrap_or_default();
         row.message = Some(format!("stability: {}: {why}", s.status.as_str()));
     }
 }

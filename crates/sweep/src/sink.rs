@@ -37,6 +37,8 @@ pub struct ParquetSink {
     target: PathBuf,
     /// The run's hashes (this run's first, then older forms of it) and `resume`.
     checkpoints: Option<(Vec<String>, bool)>,
+    /// How this run resumes, stored with its checkpoints for the messages of others.
+    note: Option<String>,
     open: Option<OpenFile>,
 }
 
@@ -52,6 +54,7 @@ impl ParquetSink {
         ParquetSink {
             target: target.into(),
             checkpoints: None,
+            note: None,
             open: None,
         }
     }
@@ -63,8 +66,16 @@ impl ParquetSink {
         ParquetSink {
             target: target.into(),
             checkpoints: Some((vec![hash], resume)),
+            note: None,
             open: None,
         }
+    }
+
+    /// Stores `note` (how this run resumes, e.g. its command line) with the
+    /// checkpoints, so that a run that finds them can say how to complete them.
+    pub fn resumed_by(mut self, note: impl Into<String>) -> Self {
+        self.note = Some(note.into());
+        self
     }
 
     /// Also reuses checkpoints whose manifest holds `hash`: an older form of the same
@@ -95,7 +106,12 @@ impl Sink for ParquetSink {
         let file =
             ParquetFile::create(&self.target, schema.clone(), metadata, RowGroups::PerWrite)?;
         let checkpoints = match &self.checkpoints {
-            Some((hashes, resume)) => Some(Checkpoints::open(&self.target, hashes, *resume)?),
+            Some((hashes, resume)) => Some(Checkpoints::open(
+                &self.target,
+                hashes,
+                *resume,
+                self.note.as_deref(),
+            )?),
             None => None,
         };
         self.open = Some(OpenFile {

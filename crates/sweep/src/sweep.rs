@@ -334,7 +334,8 @@ row_group = 4
         };
         let hash = plan.run_hash(Shard::WHOLE);
         let parts = crate::io::parts_dir(&path);
-        let cp = crate::io::Checkpoints::open(&path, std::slice::from_ref(&hash), false).unwrap();
+        let cp =
+            crate::io::Checkpoints::open(&path, std::slice::from_ref(&hash), false, None).unwrap();
         let mut mem = MemorySink::new();
         run(&plan, Shard::WHOLE, &exec, &mut mem).unwrap();
         cp.store(0, &mem.batches()[0]).unwrap();
@@ -374,7 +375,9 @@ row_group = 4
         let path = dir.join("t.parquet");
         let hash = plan.run_hash(Shard::WHOLE);
         // What a kill before the first chunk leaves: a manifest, no chunk, a temporary.
-        drop(crate::io::Checkpoints::open(&path, std::slice::from_ref(&hash), false).unwrap());
+        drop(
+            crate::io::Checkpoints::open(&path, std::slice::from_ref(&hash), false, None).unwrap(),
+        );
         std::fs::write(crate::io::tmp_path(&path), b"half").unwrap();
         let exec = Executor::new(Some(1), &NoProgress).unwrap();
         let mut sink = ParquetSink::with_checkpoints(&path, hash, false);

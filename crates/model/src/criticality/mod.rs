@@ -151,7 +151,7 @@ pub enum CriticalityError {
     #[error("Hopf point parameters: {0}")]
     Params(#[from] ParamError),
     /// The Hopf point itself is not finite and positive.
-    #[error("Hopf point `{field}` = {value} must be finite and > 0")]
+    #[error("Hopf point `{field}` = {} must be finite and > 0", crate::params::Num(*value))]
     Point {
         /// `w0` or `omega`.
         field: &'static str,
@@ -159,7 +159,7 @@ pub enum CriticalityError {
         value: f64,
     },
     /// An option is out of range.
-    #[error("criticality option `{field}` = {value} {rule}")]
+    #[error("criticality option `{field}` = {} {rule}", crate::params::Num(*value))]
     Option {
         /// Option name.
         field: &'static str,

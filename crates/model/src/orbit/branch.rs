@@ -147,7 +147,7 @@ impl Default for BranchOptions {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OrbitError {
     /// A setting breaks its rule.
-    #[error("orbit setting `{field}` = {value} {rule}")]
+    #[error("orbit setting `{field}` = {} {rule}", crate::params::Num(*value))]
     Setting {
         /// The setting.
         field: &'static str,

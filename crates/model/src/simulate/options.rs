@@ -112,10 +112,20 @@ impl Until {
     }
 }
 
+/// Shortest run accepted (s): far below any mechanical period of the model (30 ms at
+/// the defaults), so a shorter one is a mistake.
+pub const MIN_HORIZON: f64 = 1e-6;
+/// Longest run accepted (s): events are located to 1e-10 s or better (docs/model.md
+/// section 5), and a time `t` is itself resolved to its round-off, 1.5e-11 s at 1e5 s.
+pub const MAX_HORIZON: f64 = 1e5;
+/// Largest step budget of a run: 1e9 steps are about an hour of one core at N = 64.
+pub const MAX_STEPS: u64 = 1_000_000_000;
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
-    /// End time of the run (s), > 0; the run starts at t = 0.
+    /// End time of the run (s), in [[`MIN_HORIZON`], [`MAX_HORIZON`]]; the run starts at
+    /// t = 0.
     pub horizon: f64,
     /// Relative tolerance of the integrator (-), in `[1e-14, 1e-2]`.
     pub rtol: f64,
@@ -125,7 +135,7 @@ pub struct SimOptions {
     /// Trajectory sampling interval (s) from the dense output; used when a trajectory
     /// is requested, and required then.
     pub sample_dt: Option<f64>,
-    /// Maximum number of attempted (accepted + rejected) steps, >= 1.
+    /// Maximum number of attempted (accepted + rejected) steps, in 1..=[`MAX_STEPS`].
     pub max_steps: u64,
     /// Width of the final root bracket of an event (s), in `(0, 1e-6]`.
     pub event_tol: f64,
@@ -193,8 +203,13 @@ impl SimOptions {
         let bad = |field: &'static str, value: f64, rule: &'static str| {
             Err(SimError::Option { field, value, rule })
         };
-        if !(self.horizon.is_finite() && self.horizon > 0.0) {
-            return bad("horizon", self.horizon, "must be finite and > 0 (s)");
+        if !(self.horizon.is_finite() && (MIN_HORIZON..=MAX_HORIZON).contains(&self.horizon)) {
+            return bad(
+                "horizon",
+                self.horizon,
+                "must be in [1e-6, 1e5] (s): events are located to 1e-10 s, which the time \
+                 t itself resolves only below 1e5 s (its round-off there is 1.5e-11 s)",
+            );
         }
         if !(self.rtol.is_finite() && (1e-14..=1e-2).contains(&self.rtol)) {
             return bad("rtol", self.rtol, "must be in [1e-14, 1e-2]");
@@ -220,8 +235,12 @@ impl SimOptions {
                 );
             }
         }
-        if self.max_steps == 0 {
-            return bad("max_steps", 0.0, "must be >= 1");
+        if self.max_steps == 0 || self.max_steps > MAX_STEPS {
+            return bad(
+                "max_steps",
+                self.max_steps as f64,
+                "must be in 1..=1e9 (1e9 steps are about an hour of one core at N = 64)",
+            );
         }
         if !(self.event_tol.is_finite() && self.event_tol > 0.0 && self.event_tol <= 1e-6) {
             return bad("event_tol", self.event_tol, "must be in (0, 1e-6] (s)");
@@ -269,7 +288,7 @@ pub enum SimError {
     #[error("method `expo`: {0}")]
     Expo(crate::expo::ExpoError),
     /// A field of [`SimOptions`] is out of range.
-    #[error("simulation option `{field}` = {value} {rule}")]
+    #[error("simulation option `{field}` = {} {rule}", crate::params::Num(*value))]
     Option {
         /// The field.
         field: &'static str,
@@ -279,7 +298,7 @@ pub enum SimError {
         rule: &'static str,
     },
     /// The perturbation is invalid.
-    #[error("perturbation `{field}` = {value} {rule}")]
+    #[error("perturbation `{field}` = {} {rule}", crate::params::Num(*value))]
     Perturbation {
         /// `dx`, `dv`, `dw` or `eigenvector`.
         field: &'static str,
@@ -289,7 +308,7 @@ pub enum SimError {
         rule: &'static str,
     },
     /// The perturbed state has no positive bit speed (`Omega0 + w <= 0`): a stick at t = 0.
-    #[error("perturbation `dw`: the initial bit speed Omega0 + w = {bit_speed} rad/s must be > 0")]
+    #[error("the perturbed initial bit speed Omega0 + w = {} rad/s must be > 0 (the kick would start the run stuck)", crate::params::Num(*bit_speed))]
     NoInitialRotation {
         /// Initial bit speed (rad/s).
         bit_speed: f64,
@@ -301,7 +320,7 @@ pub enum SimError {
         status: &'static str,
     },
     /// A run from a given state in a phase that does not hold there.
-    #[error("the state does not belong to the {phase} phase (contact a1 + x = {contact} m, bit speed {bit_speed} rad/s)")]
+    #[error("the state does not belong to the {phase} phase (contact a1 + x = {} m, bit speed {} rad/s)", crate::params::Num(*contact), crate::params::Num(*bit_speed))]
     PhaseMismatch {
         /// The phase asked for.
         phase: &'static str,

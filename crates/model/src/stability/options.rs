@@ -76,7 +76,7 @@ impl StabilityOptions {
         if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
             return Err(format!(
                 "`tolerance` = {} must be finite and >= 0",
-                self.tolerance
+                crate::params::Num(self.tolerance)
             ));
         }
         if !(self.verify_radius.is_finite()
@@ -85,13 +85,13 @@ impl StabilityOptions {
         {
             return Err(format!(
                 "`verify_radius` = {} must be in (0, 1]",
-                self.verify_radius
+                crate::params::Num(self.verify_radius)
             ));
         }
         if !(self.newton_tol.is_finite() && self.newton_tol > 0.0) {
             return Err(format!(
                 "`newton_tol` = {} must be finite and > 0",
-                self.newton_tol
+                crate::params::Num(self.newton_tol)
             ));
         }
         if self.newton_max_iter == 0 {

@@ -1,7 +1,8 @@
 //! The one atomic writer: a file is written beside its target as `.<name>.tmp`,
 //! synced, and renamed over the target when complete, so that a target path only ever
 //! holds a finished file. An unfinished file (an error, a panic) is removed when it is
-//! dropped; a killed process leaves at most the hidden temporary file.
+//! dropped, and by [`super::guard::interrupt`] when the process is interrupted; a
+//! killed process leaves at most the hidden temporary file.
 
 use crate::error::{Error, Result};
 use std::fs::File;
@@ -21,7 +22,7 @@ pub fn tmp_path(target: &Path) -> PathBuf {
 /// Creates the parent directory of `target` if it has one and it is missing.
 pub fn create_parent(target: &Path) -> Result<()> {
     match target.parent().filter(|d| !d.as_os_str().is_empty()) {
-        Some(dir) => std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e)),
+        Some(dir) => super::guard::create_dir(dir),
         None => Ok(()),
     }
 }
@@ -40,9 +41,8 @@ impl AtomicFile {
     /// it can be written ([`super::target::check`]).
     pub fn create(target: &Path) -> Result<Self> {
         super::target::check(target)?;
-        create_parent(target)?;
         let tmp = tmp_path(target);
-        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let file = super::guard::create_file(&tmp, |p| File::create(p))?;
         Ok(AtomicFile {
             file,
             tmp,
@@ -73,7 +73,9 @@ impl AtomicFile {
     /// Syncs the file and renames it to its target.
     pub fn commit(mut self) -> Result<()> {
         self.file.sync_all().map_err(|e| Error::io(&self.tmp, e))?;
-        std::fs::rename(&self.tmp, &self.target).map_err(|e| Error::io(&self.target, e))?;
+        super::guard::finish_file(&self.tmp, || {
+            std::fs::rename(&self.tmp, &self.target).map_err(|e| Error::io(&self.target, e))
+        })?;
         self.committed = true;
         Ok(())
     }
@@ -92,7 +94,7 @@ impl Write for AtomicFile {
 impl Drop for AtomicFile {
     fn drop(&mut self) {
         if !self.committed {
-            let _ = std::fs::remove_file(&self.tmp);
+            super::guard::remove_file(&self.tmp);
         }
     }
 }

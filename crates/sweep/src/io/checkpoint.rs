@@ -31,6 +31,9 @@ pub fn parts_dir(output: &Path) -> PathBuf {
 /// The name of the file in a checkpoint directory that identifies its run.
 const MANIFEST: &str = "manifest.txt";
 
+/// The start of the manifest's second line: how the run that made the chunks resumes.
+const NOTE: &str = "resume: ";
+
 /// `drillsweep.run_hash`: the key of a chunk file's metadata that names its run.
 pub const RUN_HASH: &str = "drillsweep.run_hash";
 
@@ -60,9 +63,16 @@ impl Checkpoints {
     /// Opens (or creates) the checkpoints of `output` for a run whose hash is
     /// `hashes[0]`; a manifest holding any of `hashes` (older forms of the same run's
     /// hash) matches. Existing checkpoints are reused only with `resume`, and only if
-    /// they are from the same run; otherwise the error says what to do, and nothing is
-    /// deleted. A directory without a finished chunk is cleared and reused.
-    pub fn open(output: &Path, hashes: &[String], resume: bool) -> Result<Self> {
+    /// they are from the same run; otherwise the error says what to do (with the
+    /// `note` their run stored: how to resume it), and nothing is deleted. A directory
+    /// without a finished chunk is cleared and reused. `note` is stored in a new
+    /// manifest after the hash.
+    pub fn open(
+        output: &Path,
+        hashes: &[String],
+        resume: bool,
+        note: Option<&str>,
+    ) -> Result<Self> {
         let dir = parts_dir(output);
         let manifest = dir.join(MANIFEST);
         let hash = hashes.first().cloned().unwrap_or_default();
@@ -71,16 +81,23 @@ impl Checkpoints {
             std::fs::remove_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         }
         if dir.exists() {
-            let found = std::fs::read_to_string(&manifest).unwrap_or_default();
-            let found = found.trim();
+            let text = std::fs::read_to_string(&manifest).unwrap_or_default();
+            let mut lines = text.lines();
+            let found = lines.next().unwrap_or_default().trim();
+            let stored_note = lines
+                .next()
+                .and_then(|l| l.strip_prefix(NOTE))
+                .map(str::to_string);
             let problem = if !resume {
                 Some(CheckpointProblem::Leftover {
                     chunks: Self::count(&dir),
+                    resume: stored_note,
                 })
             } else if !hashes.iter().any(|h| h == found) {
                 Some(CheckpointProblem::OtherRun {
                     found: found.to_string(),
                     hash: hash.clone(),
+                    resume: stored_note,
                 })
             } else {
                 None
@@ -91,9 +108,13 @@ impl Checkpoints {
             let legacy = found != hash;
             return Ok(Checkpoints { dir, hash, legacy });
         }
-        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        super::guard::create_dir(&dir)?;
         let mut f = AtomicFile::create(&manifest)?;
-        f.write_all(hash.as_bytes())
+        let mut text = hash.clone();
+        if let Some(n) = note {
+            text.push_str(&format!("\n{NOTE}{}", n.replace('\n', " ")));
+        }
+        f.write_all(text.as_bytes())
             .map_err(|e| Error::io(f.tmp(), e))?;
         f.commit()?;
         Ok(Checkpoints {

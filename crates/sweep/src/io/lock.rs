@@ -40,18 +40,21 @@ impl OutputLock {
     /// [`Error::Locked`] when another process holds the lock.
     pub fn acquire(output: &Path) -> Result<OutputLock> {
         let path = lock_path(output);
-        super::atomic::create_parent(&path)?;
         for _ in 0..ATTEMPTS {
-            let mut file = OpenOptions::new()
-                .read(true)
-                .write(true)
-                .create(true)
-                .truncate(false)
-                .open(&path)
-                .map_err(|e| Error::io(&path, e))?;
+            // Registered, so that an interrupt removes it with the temporary files.
+            let mut file = super::guard::create_file(&path, |p| {
+                OpenOptions::new()
+                    .read(true)
+                    .write(true)
+                    .create(true)
+                    .truncate(false)
+                    .open(p)
+            })?;
             match file.try_lock() {
                 Ok(()) => {}
                 Err(TryLockError::WouldBlock) => {
+                    // Another process's lock file: not ours to remove.
+                    super::guard::forget(&path);
                     let mut holder = String::new();
                     let _ = file.read_to_string(&mut holder);
                     return Err(Error::Locked {
@@ -62,13 +65,18 @@ impl OutputLock {
                 }
                 // No locks on this file system: go on without one.
                 Err(TryLockError::Error(e)) if e.kind() == std::io::ErrorKind::Unsupported => {
+                    super::guard::forget(&path);
                     return Ok(OutputLock { path, file: None });
                 }
-                Err(TryLockError::Error(e)) => return Err(Error::io(&path, e)),
+                Err(TryLockError::Error(e)) => {
+                    super::guard::forget(&path);
+                    return Err(Error::io(&path, e));
+                }
             }
             // The holder deletes the file before it unlocks: if ours was deleted (or
             // replaced) in between, the lock we hold guards nothing. Open it again.
             if !same_file(&file, &path) {
+                super::guard::forget(&path);
                 continue;
             }
             file.set_len(0).map_err(|e| Error::io(&path, e))?;
@@ -102,7 +110,7 @@ impl Drop for OutputLock {
     fn drop(&mut self) {
         // Deleted while still locked, so that no one can lock the old file after us.
         if self.file.is_some() {
-            let _ = std::fs::remove_file(&self.path);
+            super::guard::remove_file(&self.path);
         }
         self.file = None;
     }

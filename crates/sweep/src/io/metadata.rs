@@ -2,8 +2,9 @@
 //! writes, in the order they are written. The keys of a run's file are a contract
 //! (README, "Parquet schema"): `drillsweep.name`, `drillsweep.spec`,
 //! `drillsweep.spec_hash`, `drillsweep.params`, `drillsweep.version`,
-//! `drillsweep.points`, `drillsweep.git_revision` (when known) and, for a shard,
-//! `drillsweep.shard`.
+//! `drillsweep.points`, `drillsweep.git_revision` (when known), `drillsweep.kind` and,
+//! for a shard, `drillsweep.shard`; with a rig or `--set`, `drillsweep.overrides`, and
+//! with a rig `drillsweep.rig` and `drillsweep.rig_hash`.
 
 use crate::shard::Shard;
 use drillsweep_model::Params;
@@ -26,6 +27,17 @@ pub const POINTS: &str = "drillsweep.points";
 pub const GIT_REVISION: &str = "drillsweep.git_revision";
 /// `drillsweep.shard`: `"K/N"` in a shard's file.
 pub const SHARD: &str = "drillsweep.shard";
+
+/// `drillsweep.kind`: what the file holds (`sweep`, `lobes`, `frontier`, `orbits`,
+/// `trajectory`; see [`crate::io::OutputKind`]).
+pub const KIND: &str = "drillsweep.kind";
+/// `drillsweep.overrides`: the rig and `--set` values the study was run with (JSON,
+/// see [`crate::overrides::Overrides::to_json`]); absent without either.
+pub const OVERRIDES: &str = "drillsweep.overrides";
+/// `drillsweep.rig`: the text of the rig file the study was run with.
+pub const RIG: &str = "drillsweep.rig";
+/// `drillsweep.rig_hash`: [`fingerprint`] of the rig file's text.
+pub const RIG_HASH: &str = "drillsweep.rig_hash";
 
 /// The version of this build of drillsweep.
 pub const THIS_VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -129,6 +141,14 @@ impl Metadata {
         if let Some(rev) = run.revision {
             m.push(GIT_REVISION, rev);
         }
+        m.push(KIND, run.kind.as_str());
+        if !run.overrides.is_empty() {
+            m.push(OVERRIDES, run.overrides.to_json());
+        }
+        if let Some(r) = &run.overrides.rig {
+            m.push(RIG, r.text.clone());
+            m.push(RIG_HASH, r.hash.clone());
+        }
         if run.shard != Shard::WHOLE {
             m.push(SHARD, run.shard.to_string());
         }
@@ -153,6 +173,10 @@ pub struct RunInfo<'a> {
     pub revision: Option<&'a str>,
     /// The share of the grid the file holds.
     pub shard: Shard,
+    /// What the file holds.
+    pub kind: crate::io::OutputKind,
+    /// The rig and `--set` values of the study.
+    pub overrides: &'a crate::overrides::Overrides,
 }
 
 #[cfg(test)]

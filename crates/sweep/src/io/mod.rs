@@ -6,6 +6,8 @@
 
 pub mod atomic;
 pub mod checkpoint;
+pub mod guard;
+pub mod kind;
 pub mod lock;
 pub mod metadata;
 pub mod parquet;
@@ -14,6 +16,7 @@ pub mod trajectory;
 
 pub use atomic::{tmp_path, write_atomic, AtomicFile};
 pub use checkpoint::{parts_dir, Checkpoints};
+pub use kind::{check_replace, OutputKind, Owner};
 pub use lock::{lock_path, OutputLock};
 pub use metadata::{fingerprint, Metadata};
 pub use parquet::{read_file, read_metadata, write_file, ParquetFile, ReadBack, RowGroups};

@@ -5,9 +5,11 @@ use super::atomic::AtomicFile;
 use super::metadata::Metadata;
 use crate::error::{Error, Result};
 use arrow_array::RecordBatch;
+use arrow_schema::Schema;
 use arrow_schema::SchemaRef;
 use parquet::arrow::arrow_reader::{ArrowReaderBuilder, ParquetRecordBatchReaderBuilder};
-use parquet::arrow::ArrowWriter;
+use parquet::arrow::arrow_writer::ArrowWriterOptions;
+use parquet::arrow::{encode_arrow_schema, ArrowWriter, ARROW_SCHEMA_META_KEY};
 use parquet::basic::Compression;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
@@ -26,10 +28,17 @@ pub enum RowGroups {
 
 /// A Parquet file being written (Snappy-compressed, with file-level key-value
 /// metadata); it appears at its path only on [`ParquetFile::finish`].
+///
+/// Every key-value pair is in both places readers look: the Parquet footer, and the
+/// metadata of the Arrow schema stored in it (`ARROW:schema`, which is what
+/// `pyarrow.parquet.read_table(...).schema.metadata` shows). The stored schema is
+/// encoded at [`ParquetFile::finish`], so that it holds what is known only then.
 pub struct ParquetFile {
     writer: ArrowWriter<AtomicFile>,
     tmp: PathBuf,
     rows: RowGroups,
+    schema: SchemaRef,
+    metadata: Metadata,
 }
 
 impl ParquetFile {
@@ -54,9 +63,18 @@ impl ParquetFile {
         if rows == RowGroups::PerWrite {
             props = props.set_max_row_group_row_count(None);
         }
-        let writer = ArrowWriter::try_new(file, schema, Some(props.build()))
+        let options = ArrowWriterOptions::new()
+            .with_properties(props.build())
+            .with_skip_arrow_metadata(true);
+        let writer = ArrowWriter::try_new_with_options(file, schema.clone(), options)
             .map_err(|e| Error::parquet(&tmp, e))?;
-        Ok(ParquetFile { writer, tmp, rows })
+        Ok(ParquetFile {
+            writer,
+            tmp,
+            rows,
+            schema,
+            metadata: metadata.clone(),
+        })
     }
 
     /// Writes `batch` (one complete row group with [`RowGroups::PerWrite`]).
@@ -78,11 +96,19 @@ impl ParquetFile {
         for (k, v) in metadata.entries() {
             self.writer
                 .append_key_value_metadata(KeyValue::new(k.clone(), v.clone()));
+            self.metadata.push(k.clone(), v.clone());
         }
     }
 
-    /// Closes the file, syncs it and renames it to its target.
-    pub fn finish(self) -> Result<()> {
+    /// Closes the file (with the Arrow schema and all the metadata), syncs it and
+    /// renames it to its target.
+    pub fn finish(mut self) -> Result<()> {
+        let schema =
+            Schema::new_with_metadata(self.schema.fields().clone(), self.metadata.to_map());
+        self.writer.append_key_value_metadata(KeyValue::new(
+            ARROW_SCHEMA_META_KEY.to_string(),
+            encode_arrow_schema(&schema),
+        ));
         let file = self
             .writer
             .into_inner()
@@ -108,6 +134,8 @@ pub fn write_file(
 /// A Parquet file read back: its batches (one per row group) and file metadata.
 #[derive(Debug, Clone)]
 pub struct ReadBack {
+    /// The file's Arrow schema (also when it has no rows).
+    pub schema: SchemaRef,
     /// The row groups, in order.
     pub batches: Vec<RecordBatch>,
     /// The file-level key-value metadata.
@@ -142,6 +170,19 @@ pub fn read_metadata(path: &Path) -> Result<Metadata> {
     Ok(metadata_of(&builder(path)?))
 }
 
+/// The file-level key-value metadata and the column names of a Parquet file, without
+/// reading its data.
+pub fn read_metadata_and_columns(path: &Path) -> Result<(Metadata, Vec<String>)> {
+    let b = builder(path)?;
+    let columns = b
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
+    Ok((metadata_of(&b), columns))
+}
+
 /// Opens a Parquet file for reading, with its file-level metadata.
 pub fn open(path: &Path) -> Result<ParquetRecordBatchReaderBuilder<File>> {
     builder(path)
@@ -151,6 +192,7 @@ pub fn open(path: &Path) -> Result<ParquetRecordBatchReaderBuilder<File>> {
 pub fn read_file(path: &Path) -> Result<ReadBack> {
     let b = builder(path)?;
     let metadata = metadata_of(&b);
+    let schema = b.schema().clone();
     let sizes: Vec<usize> = b
         .metadata()
         .row_groups()
@@ -173,6 +215,7 @@ pub fn read_file(path: &Path) -> Result<ReadBack> {
         }
     }
     Ok(ReadBack {
+        schema,
         batches,
         metadata,
         rows,

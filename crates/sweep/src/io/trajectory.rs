@@ -76,6 +76,8 @@ pub struct TrajectoryRun<'a> {
     pub termination: &'a str,
     /// Every event of the run, in order.
     pub events: &'a [SimEvent],
+    /// The rig and `--set` values of the run.
+    pub overrides: &'a crate::overrides::Overrides,
 }
 
 impl TrajectoryRun<'_> {
@@ -83,8 +85,13 @@ impl TrajectoryRun<'_> {
     /// `.method`, `.horizon`, `.sample_dt`, `.outcome`, `.termination`, then
     /// `param.NAME` for every parameter, then `drillsweep.events` (JSON array of
     /// `{"kind", "t"}`, see [`events_json`]) and `drillsweep.units` (JSON object,
-    /// column name to unit, see [`units`]).
+    /// column name to unit, see [`units`]); then `drillsweep.until`, `.window`,
+    /// `.max_steps`, `.kind` (`trajectory`), `.version`, `.git_revision` (when known)
+    /// and, with a rig or `--set`, `.overrides`, `.rig` and `.rig_hash`.
     pub fn metadata(&self) -> Metadata {
+        use super::metadata::{
+            this_revision, GIT_REVISION, KIND, OVERRIDES, RIG, RIG_HASH, THIS_VERSION, VERSION,
+        };
         let o = self.options;
         let mut m = Metadata::new();
         m.push("drillsweep.params", params_json(self.params));
@@ -114,6 +121,21 @@ impl TrajectoryRun<'_> {
             "drillsweep.units",
             serde_json::Value::Object(units).to_string(),
         );
+        m.push("drillsweep.until", o.until.as_str());
+        m.push("drillsweep.window", o.window.to_string());
+        m.push("drillsweep.max_steps", o.max_steps.to_string());
+        m.push(KIND, super::OutputKind::Trajectory.as_str());
+        m.push(VERSION, THIS_VERSION);
+        if let Some(rev) = this_revision() {
+            m.push(GIT_REVISION, rev);
+        }
+        if !self.overrides.is_empty() {
+            m.push(OVERRIDES, self.overrides.to_json());
+        }
+        if let Some(r) = &self.overrides.rig {
+            m.push(RIG, r.text.clone());
+            m.push(RIG_HASH, r.hash.clone());
+        }
         m
     }
 }

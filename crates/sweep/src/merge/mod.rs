@@ -11,8 +11,9 @@
 mod select;
 
 use crate::error::{Error, Result};
-use crate::io::metadata::{GIT_REVISION, SHARD, SPEC, SPEC_HASH, VERSION};
+use crate::io::metadata::{GIT_REVISION, OVERRIDES, SHARD, SPEC, SPEC_HASH, VERSION};
 use crate::io::{fingerprint, Metadata, ParquetFile, RowGroups};
+use crate::overrides::Overrides;
 use crate::plan::SweepPlan;
 use crate::row::Layout;
 use crate::settings::{InvalidSetting, Setting};
@@ -218,7 +219,9 @@ fn check_ids(batch: &RecordBatch, lo: u64, shards: &[(Shard, Candidate)]) -> Res
     }
 }
 
-/// The plan the shards were computed from: their spec, checked against its hash.
+/// The plan the shards were computed from: their spec (checked against its hash) read
+/// again with the overrides it was run with (`drillsweep.overrides`), and checked to
+/// give the same spec text.
 fn plan_of(first: &Candidate) -> Result<SweepPlan> {
     let spec = first
         .get(SPEC)
@@ -230,20 +233,54 @@ fn plan_of(first: &Candidate) -> Result<SweepPlan> {
             format!("its drillsweep.spec does not hash to its drillsweep.spec_hash {hash}: the metadata is damaged"),
         ));
     }
-    Spec::parse(spec)
+    let overrides = match first.get(OVERRIDES) {
+        Some(json) => Overrides::from_json(json, &first.path)?,
+        None => Overrides::none(),
+    };
+    let lines = overrides.lines();
+    let original = spec.strip_suffix(lines.as_str()).ok_or_else(|| {
+        Error::damaged(
+            &first.path,
+            "its drillsweep.spec does not end with the lines of its drillsweep.overrides: the metadata is damaged",
+        )
+    })?;
+    let plan = Spec::parse_with(original, &overrides)
         .and_then(Spec::sweep)
-        .map_err(|e| Error::spec(format!("{} (drillsweep.spec)", first.path.display()), e))
+        .map_err(|e| Error::spec(format!("{} (drillsweep.spec)", first.path.display()), e))?;
+    if plan.study.source != spec {
+        return Err(Error::damaged(
+            &first.path,
+            "its drillsweep.spec is not what its spec and overrides give: the metadata is damaged",
+        ));
+    }
+    Ok(plan)
 }
 
-/// Merges the shard files of `dir` into `output` (default `<DIR>.parquet`): the file
-/// a single-process run of the same spec writes, byte for byte.
-pub fn merge(dir: &Path, output: Option<&Path>) -> Result<MergeSummary> {
-    let start = Instant::now();
+/// A merge, checked and ready to write: the shards of one run, its plan and the output.
+pub struct MergePlan {
+    shards: Vec<(Shard, Candidate)>,
+    plan: SweepPlan,
+    output: PathBuf,
+}
+
+impl MergePlan {
+    /// The merged file's path.
+    pub fn output(&self) -> &Path {
+        &self.output
+    }
+
+    /// Who the merged file belongs to: the run whose shards these are.
+    pub fn owner(&self) -> crate::io::Owner {
+        self.plan.study.owner()
+    }
+}
+
+/// Finds and checks the shard files of `dir`, and the merged file's path (`output`,
+/// default `<DIR>.parquet`); writes nothing.
+pub fn plan(dir: &Path, output: Option<&Path>) -> Result<MergePlan> {
     let (cands, interrupted) = scan(dir)?;
     let shards = select(dir, cands, &interrupted)?;
-    let first = &shards[0].1;
-    let plan = plan_of(first)?;
-    let total = plan.study.grid.len();
+    let plan = plan_of(&shards[0].1)?;
     let output = match output {
         Some(p) => p.to_path_buf(),
         None => default_output(dir)?,
@@ -256,13 +293,32 @@ pub fn merge(dir: &Path, output: Option<&Path>) -> Result<MergeSummary> {
         )
         .into());
     }
-    let meta = whole_metadata(&plan, first);
-    let layout = Layout::new(&plan, &meta);
+    Ok(MergePlan {
+        shards,
+        plan,
+        output,
+    })
+}
+
+/// Merges the shard files of `dir` into `output` (default `<DIR>.parquet`): the file
+/// a single-process run of the same spec writes, byte for byte.
+pub fn merge(dir: &Path, output: Option<&Path>) -> Result<MergeSummary> {
+    write(&plan(dir, output)?)
+}
+
+/// Writes the merged file of `m`.
+pub fn write(m: &MergePlan) -> Result<MergeSummary> {
+    let start = Instant::now();
+    let (shards, plan, output) = (&m.shards, &m.plan, &m.output);
+    let first = &shards[0].1;
+    let total = plan.study.grid.len();
+    let meta = whole_metadata(plan, first);
+    let layout = Layout::new(plan, &meta);
     let mut readers = shards
         .iter()
-        .map(|(s, c)| Reader::open(c, &plan, &layout, &meta, s.len(total)))
+        .map(|(s, c)| Reader::open(c, plan, &layout, &meta, s.len(total)))
         .collect::<Result<Vec<_>>>()?;
-    let mut file = ParquetFile::create(&output, layout.schema.clone(), &meta, RowGroups::PerWrite)?;
+    let mut file = ParquetFile::create(output, layout.schema.clone(), &meta, RowGroups::PerWrite)?;
     let rg = plan.study.row_group.max(1) as u64;
     let mut row_groups = 0;
     for lo in (0..total).step_by(rg as usize) {
@@ -274,16 +330,16 @@ pub fn merge(dir: &Path, output: Option<&Path>) -> Result<MergeSummary> {
                 arrow_select::interleave::interleave(&src, &idx)
             })
             .collect::<std::result::Result<Vec<_>, _>>()
-            .map_err(|e| Error::arrow(&output, e))?;
+            .map_err(|e| Error::arrow(output, e))?;
         let batch = RecordBatch::try_new(layout.schema.clone(), cols)
-            .map_err(|e| Error::arrow(&output, e))?;
-        check_ids(&batch, lo, &shards)?;
+            .map_err(|e| Error::arrow(output, e))?;
+        check_ids(&batch, lo, shards)?;
         file.write(&batch)?;
         row_groups += 1;
     }
     file.finish()?;
     Ok(MergeSummary {
-        output,
+        output: output.clone(),
         shards: shards.len() as u64,
         points: total,
         row_groups,

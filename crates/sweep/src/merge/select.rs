@@ -62,7 +62,7 @@ pub(super) fn dir_error(dir: &Path, problem: String) -> Error {
 pub(super) fn scan(dir: &Path) -> Result<(Vec<Candidate>, Vec<String>)> {
     let mut names = Vec::new();
     let mut interrupted = Vec::new();
-    for e in std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
+    for e in std::fs::read_dir(dir).map_err(|e| Error::input(dir, e))? {
         let e = e.map_err(|e| Error::io(dir, e))?;
         let name = e.file_name().to_string_lossy().into_owned();
         let is_dir = e

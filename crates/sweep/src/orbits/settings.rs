@@ -3,7 +3,10 @@
 //! ([`BranchOptions::validate`]); the window, the parameter, the modes and the choice of
 //! Hopf points are the sweep's.
 
-use crate::settings::{modes, InvalidSetting, Setting, DEFAULT_MODES};
+use crate::settings::{
+    at_most, modes, w0_window, InvalidSetting, Setting, DEFAULT_MODES, MAX_ORBITS_OMEGA0,
+    MAX_ORBIT_POINTS,
+};
 use drillsweep_model::orbit::{BranchOptions, OrbitError, StopAfter};
 use drillsweep_model::params::fmt_num;
 
@@ -131,20 +134,16 @@ impl OrbitsInput {
                 "must be finite and > 0 (rad/s)",
             ));
         }
+        at_most(
+            Setting::OrbitsOmega0Values,
+            self.omega0.len(),
+            MAX_ORBITS_OMEGA0,
+            "each starts a branch of up to max_points orbits",
+        )?;
         parameter(self.parameter.as_deref())?;
         let hopf = hopf(self.hopf.as_deref())?;
         let stop_after = stop_after(self.stop_after.as_deref())?;
-        let w0_range = match self.w0 {
-            (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => (a, b),
-            (a, b) => {
-                let text = |x: Option<f64>| x.map_or_else(|| "(missing)".to_string(), fmt_num);
-                return Err(InvalidSetting::new(
-                    Setting::OrbitsW0,
-                    format!("{{ from = {}, to = {} }}", text(a), text(b)),
-                    "must have finite from and to with 0 < from < to (N)",
-                ));
-            }
-        };
+        let w0_range = w0_window(Setting::OrbitsW0, self.w0)?;
         let modes = match self.modes {
             None => DEFAULT_MODES,
             Some(m) => modes(m as f64, Setting::OrbitsModes)?,
@@ -152,12 +151,12 @@ impl OrbitsInput {
         let d = BranchOptions::default();
         let max_points = match self.max_points {
             None => d.max_points,
-            Some(v) if (2..=1_000_000).contains(&v) => v as usize,
+            Some(v) if (2..=MAX_ORBIT_POINTS).contains(&v) => v as usize,
             Some(v) => {
                 return Err(InvalidSetting::new(
                     Setting::OrbitsMaxPoints,
                     v,
-                    "must be in 2..=1000000",
+                    "must be in 2..=100000 (at about 30 ms an orbit, 1e5 are an hour of one core per branch)",
                 ))
             }
         };

@@ -59,7 +59,8 @@ pub(super) fn axis_def(cx: &Ctx, key: &str, v: &Spanned<Value>) -> Result<AxisDe
         Value::Table(t) => range(key, t).map_err(err)?,
         other => {
             return Err(err(format!(
-                "`{key}` = {other} must be a list of numbers or a table {{ from, to, steps }}"
+                "`{key}` = {} must be a list of numbers or a table {{ from, to, steps }}",
+                super::value_text(other)
             )))
         }
     };
@@ -85,7 +86,14 @@ fn list(key: &str, items: &[Value]) -> Result<Vec<f64>, String> {
     }
     items
         .iter()
-        .map(|x| as_f64(x).ok_or_else(|| format!("`{key}`: list item {x} must be a number")))
+        .map(|x| {
+            as_f64(x).ok_or_else(|| {
+                format!(
+                    "`{key}`: list item {} must be a number",
+                    super::value_text(x)
+                )
+            })
+        })
         .collect()
 }
 
@@ -106,7 +114,12 @@ fn range(key: &str, t: &toml::Table) -> Result<AxisDef, String> {
     let (from, to) = (num("from")?, num("to")?);
     let steps = match t.get("steps") {
         Some(Value::Integer(s)) if *s >= 1 => *s as u64,
-        Some(s) => return Err(format!("`{key}.steps` = {s} must be a whole number >= 1")),
+        Some(s) => {
+            return Err(format!(
+                "`{key}.steps` = {} must be a whole number >= 1",
+                super::value_text(s)
+            ))
+        }
         None => return Err(format!("`{key}.steps` is missing")),
     };
     let log = match t.get("spacing") {
@@ -115,7 +128,8 @@ fn range(key: &str, t: &toml::Table) -> Result<AxisDef, String> {
         Some(Value::String(s)) if s == "log" => true,
         Some(s) => {
             return Err(format!(
-                "`{key}.spacing` = {s} must be \"linear\" or \"log\""
+                "`{key}.spacing` = {} must be \"linear\" or \"log\"",
+                super::value_text(s)
             ))
         }
     };

@@ -7,20 +7,27 @@
 //! the field, the value and the rule, with the line and column of the value.
 
 mod axes;
+mod plans;
 pub mod raw;
 mod tables;
+mod text;
 
 use crate::error::{Error, Result};
 use crate::grid::{Axis, Grid};
-use crate::orbits::{OrbitsPlan, OrbitsSettings};
-use crate::plan::{Analyses, FrontierPlan, LobesPlan, SimulationPlan, Study, SweepPlan};
+use crate::io::OutputKind;
+use crate::orbits::OrbitsSettings;
+use crate::overrides::Overrides;
+use crate::plan::{Outputs, SimulationPlan, Study};
 use crate::settings::{self, LobesSettings, Setting, DEFAULT_MODES};
 use axes::axis_def;
+use drillsweep_model::params::Num;
 use drillsweep_model::stability::StabilityOptions;
 use drillsweep_model::Params;
 use raw::RawSpec;
 use std::ops::Range;
 use std::path::Path;
+use text::serde_message;
+pub use text::{line_col, read_text, value_text};
 use toml::{Spanned, Value};
 
 /// The spec `drillsweep run` uses without a SPEC argument: the NW2013 stability map.
@@ -45,97 +52,6 @@ impl SpecError {
             location: None,
             message: message.to_string(),
         }
-    }
-}
-
-/// A TOML reader's message in the words of a spec: the key as written, and the kind of
-/// value expected instead of the Rust type (`expected i64`, `expected struct
-/// RawPerturbation`).
-fn serde_message(src: &str, span: Option<Range<usize>>, message: &str) -> String {
-    let mut m = message.trim().replace('\n', "; ");
-    for (rust, words) in [
-        ("expected i64", "expected a whole number"),
-        ("expected u64", "expected a whole number"),
-        ("expected f64", "expected a number"),
-        (
-            "expected struct RawPerturbation",
-            "expected a table such as { dv = 0.01 } or { eigenvector = 1e-4 }",
-        ),
-        ("expected struct RawLobes", "expected the table [lobes]"),
-        (
-            "expected struct RawFrontier",
-            "expected the table [frontier]",
-        ),
-        (
-            "expected struct RawStability",
-            "expected the table [stability]",
-        ),
-        (
-            "expected struct RawSimulation",
-            "expected the table [simulation]",
-        ),
-        ("expected struct RawOutput", "expected the table [output]"),
-        ("expected struct RawSpec", "expected a spec (TOML tables)"),
-        ("floating point `", "number `"),
-    ] {
-        m = m.replace(rust, words);
-    }
-    match span.and_then(|s| key_at(src, s.start)) {
-        Some(key) if m.starts_with("invalid type") || m.starts_with("invalid value") => {
-            format!("`{key}`: {m}")
-        }
-        _ => m,
-    }
-}
-
-/// The dotted key (`output.row_group`) whose value starts at byte `offset`, from the
-/// line's `key =` and the last `[table]` header above it.
-fn key_at(src: &str, offset: usize) -> Option<String> {
-    let before = src.get(..offset)?;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    let (key, _) = src.get(line_start..offset)?.split_once('=')?;
-    let key = key.trim();
-    if key.is_empty() || key.starts_with('[') {
-        return None;
-    }
-    let table = before[..line_start]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('[') && !l.starts_with("[["))
-        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
-    Some(match table {
-        Some(t) => format!("{t}.{key}"),
-        None => key.to_string(),
-    })
-}
-
-/// 1-based (line, column) of a byte offset.
-pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
-    let before = &src[..offset.min(src.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
-}
-
-/// The text of the spec file `path`: UTF-8, or a spec error placed at the first byte
-/// that is not (line, column and byte offset).
-pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::input(path, e))?;
-    String::from_utf8(bytes).map_err(|e| Error::spec(path.display(), not_utf8(&e)))
-}
-
-/// The spec error of text that is not UTF-8.
-fn not_utf8(e: &std::string::FromUtf8Error) -> SpecError {
-    let at = e.utf8_error().valid_up_to();
-    let bytes = e.as_bytes();
-    let valid = std::str::from_utf8(&bytes[..at]).unwrap_or_default();
-    SpecError {
-        location: Some(line_col(valid, at)),
-        message: format!(
-            "the spec is not UTF-8 text: byte {at} (0x{:02x}) is not valid UTF-8 (save the file as UTF-8)",
-            bytes[at]
-        ),
     }
 }
 
@@ -166,6 +82,8 @@ fn as_f64(v: &Value) -> Option<f64> {
 pub struct Spec {
     /// Name, base parameters, grid, output, text.
     pub study: Study,
+    /// The output of each command (`[output]`, with the overrides' label).
+    pub outputs: Outputs,
     /// `[stability]`, if present.
     pub stability: Option<StabilityOptions>,
     /// `[simulation]`, if present.
@@ -181,43 +99,45 @@ pub struct Spec {
 impl Spec {
     /// Parses and validates spec text (unknown keys rejected, every value checked).
     pub fn parse(src: &str) -> std::result::Result<Spec, SpecError> {
-        Spec::parse_with(src, &[])
+        Spec::parse_with(src, &Overrides::none())
     }
 
-    /// Parses and validates spec text with `overrides` of its `[model]` table (`drillsweep
-    /// run --set NAME=VALUE`), applied after `[model]` in order, each checked as a
-    /// `[model]` value is. A parameter swept in `[axes]` cannot be overridden. The
-    /// overrides are recorded in the spec text of the plan (and so in the output's
-    /// metadata and its resume hash) as a comment line each.
-    pub fn parse_with(
-        src: &str,
-        overrides: &[(&str, f64)],
-    ) -> std::result::Result<Spec, SpecError> {
+    /// Parses and validates spec text with the command line's `overrides` of its
+    /// `[model]` table (a rig file, then `--set NAME=VALUE`), applied after `[model]` in
+    /// that order, each checked as a `[model]` value is. A parameter swept in `[axes]`
+    /// cannot be overridden; the rig's `modes` replaces a single N of the spec
+    /// (`[axes] modes` with one value, `[lobes] modes`, `[orbits] modes`) and is refused
+    /// against several. The overrides are recorded in the spec text of the plan (and so
+    /// in the output's metadata and its resume hash) as comment lines, in the JSON of
+    /// `drillsweep.overrides`, and in the name of every default output
+    /// ([`Overrides::labelled`]).
+    pub fn parse_with(src: &str, overrides: &Overrides) -> std::result::Result<Spec, SpecError> {
         let mut raw = toml::from_str::<RawSpec>(src).map_err(|e| SpecError {
             location: e.span().map(|s| line_col(src, s.start)),
             message: serde_message(src, e.span(), e.message()),
         })?;
         if overrides.is_empty() {
-            return validate(&raw, src);
+            return validate(&raw, src, overrides);
         }
         let mut text = src.to_string();
         if !text.ends_with('\n') {
             text.push('\n');
         }
-        for &(name, value) in overrides {
-            if raw.axes.contains_key(name) {
+        for g in overrides.given() {
+            if raw.axes.contains_key(g.name) {
                 return Err(SpecError::whole(&format!(
-                    "the override `{name}` = {value} is of a swept parameter (`axes.{name}`): \
-                     remove it from [axes] to fix its value"
+                    "{} is of a swept parameter (`axes.{}`): remove it from [axes] to fix its value",
+                    overrides.describe(&g),
+                    g.name
                 )));
             }
             // Placed at the end of the text: an error in it has no line in the spec.
             let end = text.len()..text.len();
             raw.model
-                .insert(name.to_string(), Spanned::new(end, Value::Float(value)));
-            text.push_str(&format!("# override: model.{name} = {value:?}\n"));
+                .insert(g.name.to_string(), Spanned::new(end, Value::Float(g.value)));
         }
-        validate(&raw, &text).map_err(|e| match e.location {
+        text.push_str(&overrides.lines());
+        validate(&raw, &text, overrides).map_err(|e| match e.location {
             Some((line, _)) if line > src.lines().count() => SpecError {
                 location: None,
                 message: format!("override: {}", e.message),
@@ -231,92 +151,19 @@ impl Spec {
         let text = read_text(path)?;
         Spec::parse(&text).map_err(|e| Error::spec(path.display(), e))
     }
-
-    /// The plan of `drillsweep run`: needs `[stability]` and/or `[simulation]`.
-    ///
-    /// ```
-    /// use drillsweep_sweep::spec::Spec;
-    ///
-    /// let spec = "name = \"m\"\n[axes]\nw0 = [2e4, 3e4]\nomega0 = { from = 1.0, to = 40.0, steps = 5 }\n";
-    /// // Without an analysis there is nothing to run, and the error says what to add.
-    /// let e = Spec::parse(spec).unwrap_err();
-    /// assert!(e.to_string().contains("add a [stability], [simulation], [lobes] or [orbits] table"));
-    /// let plan = Spec::parse(&format!("{spec}[stability]\n"))?.sweep()?;
-    /// assert_eq!(plan.study.grid.len(), 10);
-    /// assert!(plan.analyses.stability().is_some() && plan.analyses.simulation().is_none());
-    /// // Every value is checked against its setting's rule, naming the key.
-    /// let e = Spec::parse(&format!("{spec}[stability]\ntolerance = -1.0\n")).unwrap_err();
-    /// assert!(e.to_string().contains("`stability.tolerance` = -1"), "{e}");
-    /// # Ok::<(), drillsweep_sweep::spec::SpecError>(())
-    /// ```
-    pub fn sweep(self) -> std::result::Result<SweepPlan, SpecError> {
-        let analyses = Analyses::of(self.stability, self.simulation).ok_or_else(|| {
-            SpecError::whole("nothing for `drillsweep run` to compute: add a [stability] and/or a [simulation] table")
-        })?;
-        Ok(SweepPlan {
-            study: self.study,
-            analyses,
-        })
-    }
-
-    /// The plan of `drillsweep lobes`: needs `[lobes]`.
-    pub fn lobes(self) -> std::result::Result<LobesPlan, SpecError> {
-        let lobes = self.lobes.ok_or_else(|| {
-            SpecError::whole("no [lobes] table: `drillsweep lobes` needs one (see the README)")
-        })?;
-        Ok(LobesPlan {
-            study: self.study,
-            lobes,
-        })
-    }
-
-    /// The plan of `drillsweep orbits`: needs `[orbits]`.
-    pub fn orbits(self) -> std::result::Result<OrbitsPlan, SpecError> {
-        let orbits = self.orbits.ok_or_else(|| {
-            SpecError::whole("no [orbits] table: `drillsweep orbits` needs one (see the README)")
-        })?;
-        Ok(OrbitsPlan {
-            study: self.study,
-            orbits,
-        })
-    }
-
-    /// The plan of `drillsweep frontier`: needs `[simulation]`, `[frontier]` and a `w0`
-    /// axis with at least 2 values.
-    pub fn frontier(self) -> std::result::Result<FrontierPlan, SpecError> {
-        let (Some(simulation), Some(tolerance)) = (self.simulation, self.frontier) else {
-            return Err(SpecError::whole("`drillsweep frontier` needs a [simulation] table and a [frontier] table with `tolerance` (N)"));
-        };
-        let axes = &self.study.grid.axes;
-        let w_axis = axes
-            .iter()
-            .position(|a| a.name == "w0")
-            .filter(|&i| axes[i].values.len() >= 2)
-            .ok_or_else(|| {
-                SpecError::whole(
-                    "`drillsweep frontier` needs a `w0` axis with at least 2 values in [axes]",
-                )
-            })?;
-        // The frontier separates the first events: every run stops at its first stick,
-        // whatever `until` says (the outcome is the same either way, at a fraction of
-        // the cost).
-        let mut simulation = simulation;
-        simulation.options.until = drillsweep_model::simulate::Until::FirstStick;
-        Ok(FrontierPlan {
-            study: self.study,
-            simulation,
-            tolerance,
-            w_axis,
-        })
-    }
 }
 
-/// Validates the raw spec; `src` is its text (for locations and the metadata).
-fn validate(raw: &RawSpec, src: &str) -> std::result::Result<Spec, SpecError> {
+/// Validates the raw spec; `src` is its text (for locations and the metadata), with the
+/// lines of `overrides` already appended.
+fn validate(
+    raw: &RawSpec,
+    src: &str,
+    overrides: &Overrides,
+) -> std::result::Result<Spec, SpecError> {
     let cx = Ctx { src };
     let name = settings::name(raw.name.get_ref())
         .map_err(|e| cx.err(Some(raw.name.span()), e.spec_message()))?;
-    let grid = grid(&cx, raw)?;
+    let grid = grid(&cx, raw, overrides.modes())?;
     let base = model(&cx, raw, &grid)?;
     let stability = raw
         .stability
@@ -331,7 +178,7 @@ fn validate(raw: &RawSpec, src: &str) -> std::result::Result<Spec, SpecError> {
     let lobes = raw
         .lobes
         .as_ref()
-        .map(|l| tables::lobes(&cx, l))
+        .map(|l| tables::lobes(&cx, l, overrides.modes()))
         .transpose()?;
     let frontier = raw
         .frontier
@@ -341,7 +188,7 @@ fn validate(raw: &RawSpec, src: &str) -> std::result::Result<Spec, SpecError> {
     let orbits = raw
         .orbits
         .as_ref()
-        .map(|o| tables::orbits(&cx, o))
+        .map(|o| tables::orbits(&cx, o, overrides.modes()))
         .transpose()?;
     if stability.is_none() && simulation.is_none() && lobes.is_none() && orbits.is_none() {
         return Err(SpecError::whole(
@@ -349,16 +196,26 @@ fn validate(raw: &RawSpec, src: &str) -> std::result::Result<Spec, SpecError> {
         ));
     }
     let out = raw.output.clone().unwrap_or_default();
-    let (output, row_group) = tables::output(&cx, &out, &name, simulation.is_some())?;
+    let serves = tables::Serves {
+        run: stability.is_some() || simulation.is_some(),
+        lobes: lobes.is_some(),
+        frontier: frontier.is_some(),
+        orbits: orbits.is_some(),
+    };
+    let (outputs, row_group) = tables::output(&cx, &out, &name, serves, simulation.is_some())?;
+    let outputs = outputs.labelled(overrides);
     Ok(Spec {
         study: Study {
             name,
             base,
             grid,
-            output,
+            output: outputs.run.clone(),
             row_group,
             source: src.to_string(),
+            kind: OutputKind::Sweep,
+            overrides: overrides.clone(),
         },
+        outputs,
         stability,
         simulation,
         lobes,
@@ -389,7 +246,7 @@ fn model(cx: &Ctx, raw: &RawSpec, grid: &Grid) -> std::result::Result<Params, Sp
         let x = as_f64(v.get_ref()).ok_or_else(|| {
             at(format!(
                 "`model.{key}` = {} must be a number (SI units)",
-                v.get_ref()
+                value_text(v.get_ref())
             ))
         })?;
         base.set(key, x)
@@ -424,12 +281,15 @@ fn model(cx: &Ctx, raw: &RawSpec, grid: &Grid) -> std::result::Result<Params, Sp
     Ok(base)
 }
 
-/// The grid of `[axes]`: N values (default one, [`DEFAULT_MODES`]) and the parameter
-/// axes in the canonical order of [`Params::NAMES`]. The number of points is checked
-/// ([`settings::grid_size`]) on the axes' lengths before any range is made.
-fn grid(cx: &Ctx, raw: &RawSpec) -> std::result::Result<Grid, SpecError> {
+/// The grid of `[axes]`: N values (default one, [`DEFAULT_MODES`], or the rig's
+/// `rig_modes`) and the parameter axes in the canonical order of [`Params::NAMES`].
+/// The number of points is checked ([`settings::grid_size`]) on the axes' lengths before
+/// any range is made; then every value of every parameter axis is checked by its
+/// parameter's own rule ([`Params::validate_field`]), so that a value that can never
+/// be valid is an error before any work, not a row of `invalid_params`.
+fn grid(cx: &Ctx, raw: &RawSpec, rig_modes: Option<usize>) -> std::result::Result<Grid, SpecError> {
     let mut defs = Vec::new();
-    let mut modes = vec![DEFAULT_MODES];
+    let mut modes = vec![rig_modes.unwrap_or(DEFAULT_MODES)];
     for (key, v) in &raw.axes {
         let def = axis_def(cx, &format!("axes.{key}"), v)?;
         if key == "modes" {
@@ -441,27 +301,48 @@ fn grid(cx: &Ctx, raw: &RawSpec) -> std::result::Result<Grid, SpecError> {
                     range.values()
                 }
             };
-            modes = values
+            let given: Vec<usize> = values
                 .iter()
                 .map(|&m| {
                     settings::modes(m, Setting::Modes)
                         .map_err(|e| cx.err(Some(v.span()), e.spec_message()))
                 })
                 .collect::<std::result::Result<_, _>>()?;
+            match rig_modes {
+                Some(r) if given.len() > 1 => {
+                    return Err(cx.err(
+                        Some(v.span()),
+                        format!(
+                            "`axes.modes` sweeps {} values of N, but the rig fixes `modes = {r}`: \
+                             remove `modes` from the rig, or from [axes]",
+                            given.len()
+                        ),
+                    ))
+                }
+                // The rig's N replaces the spec's one N.
+                Some(_) => {}
+                None => modes = given,
+            }
         } else {
-            defs.push((axis_name(cx, key, v)?, def));
+            defs.push((axis_name(cx, key, v)?, def, v));
         }
     }
     let mut lengths = vec![("modes", modes.len() as u64)];
-    lengths.extend(defs.iter().map(|(name, d)| (*name, d.len())));
+    lengths.extend(defs.iter().map(|(name, d, _)| (*name, d.len())));
     settings::grid_size(&lengths).map_err(|e| cx.err(None, e.spec_message()))?;
-    let mut axes: Vec<Axis> = defs
-        .into_iter()
-        .map(|(name, d)| Axis {
-            name,
-            values: d.values(),
-        })
-        .collect();
+    let mut axes = Vec::with_capacity(defs.len());
+    for (name, d, v) in defs {
+        let values = d.values();
+        for &x in &values {
+            Params::validate_field(name, x).map_err(|e| {
+                cx.err(
+                    Some(v.span()),
+                    format!("`axes.{name}` value {}: {e}", Num(x)),
+                )
+            })?;
+        }
+        axes.push(Axis { name, values });
+    }
     axes.sort_by_key(|a| Params::NAMES.iter().position(|n| *n == a.name));
     Ok(Grid::new(modes, axes))
 }
@@ -489,6 +370,7 @@ fn axis_name(
 
 #[cfg(test)]
 mod tests {
+    use super::text::not_utf8;
     use super::*;
     use drillsweep_model::integrate::Method;
     use std::path::PathBuf;

@@ -139,8 +139,21 @@ pub struct RawPerturbation {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawOutput {
-    /// Output Parquet path, relative to the working directory.
+    /// Output Parquet path, relative to the working directory: the file of the spec's
+    /// own command (`frontier` when it has `[frontier]`, else `run` when it has
+    /// `[stability]` or `[simulation]`, else `lobes`, else `orbits`).
     pub path: Option<Spanned<String>>,
+    /// The file of `drillsweep run` (default: `path`, or `path` with `-run` added when
+    /// the spec has a `[frontier]` table).
+    pub run: Option<Spanned<String>>,
+    /// The file of `drillsweep lobes` (default: `path` with `-lobes` added, unless
+    /// it is the spec's own command).
+    pub lobes: Option<Spanned<String>>,
+    /// The file of `drillsweep frontier` (default: `path`).
+    pub frontier: Option<Spanned<String>>,
+    /// The file of `drillsweep orbits` (default: `path` with `-orbits` added, unless
+    /// it is the spec's own command).
+    pub orbits: Option<Spanned<String>>,
     /// Rows per Parquet row group (and per resume checkpoint).
     pub row_group: Option<Spanned<i64>>,
 }

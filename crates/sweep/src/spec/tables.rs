@@ -5,8 +5,10 @@
 use super::axes::axis_values;
 use super::raw::{RawLobes, RawOrbits, RawOutput, RawPerturbation, RawSimulation, RawStability};
 use super::{as_f64, Ctx, SpecError};
+use crate::io::OutputKind;
 use crate::orbits::{OrbitsInput, OrbitsSettings};
-use crate::plan::SimulationPlan;
+use crate::overrides::before_extension;
+use crate::plan::{Outputs, SimulationPlan};
 use crate::settings::{
     self, InvalidSetting, LobesInput, LobesSettings, PerturbationInput, SimulationInput,
     StabilityInput, DEFAULT_SPEC_PERTURBATION,
@@ -129,20 +131,29 @@ fn window(
         }
         other => Err(cx.err(
             Some(w0.span()),
-            format!("`{key}` = {other} must be a table {{ from, to }} (N)"),
+            format!(
+                "`{key}` = {} must be a table {{ from, to }} (N)",
+                super::value_text(other)
+            ),
         )),
     }
 }
 
-/// `[orbits]`.
-pub(super) fn orbits(cx: &Ctx, o: &RawOrbits) -> Result<OrbitsSettings, SpecError> {
+/// `[orbits]`; the rig's `rig_modes` replaces `modes`.
+pub(super) fn orbits(
+    cx: &Ctx,
+    o: &RawOrbits,
+    rig_modes: Option<usize>,
+) -> Result<OrbitsSettings, SpecError> {
     use settings::Setting::*;
     let text = |v: &Option<Spanned<String>>| v.as_ref().map(|s| s.get_ref().clone());
     let input = OrbitsInput {
         omega0: axis_values(cx, "orbits.omega0", &o.omega0)?,
         parameter: text(&o.parameter),
         w0: window(cx, "orbits.w0", &o.w0)?,
-        modes: o.modes.as_ref().map(|m| *m.get_ref()),
+        modes: rig_modes
+            .map(|m| m as i64)
+            .or(o.modes.as_ref().map(|m| *m.get_ref())),
         hopf: text(&o.hopf),
         step: o.step.as_ref().map(|m| *m.get_ref()),
         min_step: o.min_step.as_ref().map(|m| *m.get_ref()),
@@ -154,7 +165,7 @@ pub(super) fn orbits(cx: &Ctx, o: &RawOrbits) -> Result<OrbitsSettings, SpecErro
     };
     input.settings().map_err(|e| {
         let where_ = match e.setting {
-            OrbitsOmega0 => Some(o.omega0.span()),
+            OrbitsOmega0 | OrbitsOmega0Values => Some(o.omega0.span()),
             OrbitsW0 => Some(o.w0.span()),
             OrbitsParameter => span(&o.parameter),
             OrbitsHopf => span(&o.hopf),
@@ -170,13 +181,19 @@ pub(super) fn orbits(cx: &Ctx, o: &RawOrbits) -> Result<OrbitsSettings, SpecErro
     })
 }
 
-/// `[lobes]`.
-pub(super) fn lobes(cx: &Ctx, l: &RawLobes) -> Result<LobesSettings, SpecError> {
+/// `[lobes]`; the rig's `rig_modes` replaces `modes`.
+pub(super) fn lobes(
+    cx: &Ctx,
+    l: &RawLobes,
+    rig_modes: Option<usize>,
+) -> Result<LobesSettings, SpecError> {
     use settings::Setting::*;
     let input = LobesInput {
         omega0: axis_values(cx, "lobes.omega0", &l.omega0)?,
         w0: window(cx, "lobes.w0", &l.w0)?,
-        modes: l.modes.as_ref().map(|m| *m.get_ref()),
+        modes: rig_modes
+            .map(|m| m as i64)
+            .or(l.modes.as_ref().map(|m| *m.get_ref())),
         scan: l.scan.as_ref().map(|m| *m.get_ref()),
         tolerance: l.tolerance.as_ref().map(|m| *m.get_ref()),
         resolution: l.resolution.as_ref().map(|m| *m.get_ref()),
@@ -184,7 +201,7 @@ pub(super) fn lobes(cx: &Ctx, l: &RawLobes) -> Result<LobesSettings, SpecError> 
     };
     input.settings().map_err(|e| {
         let where_ = match e.setting {
-            LobesOmega0 => Some(l.omega0.span()),
+            LobesOmega0 | LobesOmega0Values => Some(l.omega0.span()),
             LobesW0 => Some(l.w0.span()),
             LobesModes => span(&l.modes),
             LobesScan => span(&l.scan),
@@ -202,16 +219,87 @@ pub(super) fn frontier(cx: &Ctx, tolerance: &Spanned<f64>) -> Result<f64, SpecEr
         .map_err(|e| cx.err(Some(tolerance.span()), e.spec_message()))
 }
 
-/// `[output]`: the path and the rows per row group.
+/// The commands a spec serves: `run` with `[stability]` or `[simulation]`, and each of
+/// `lobes`, `frontier`, `orbits` with its table.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Serves {
+    pub run: bool,
+    pub lobes: bool,
+    pub frontier: bool,
+    pub orbits: bool,
+}
+
+/// `[output]`: the file of each command, and the rows per row group. `path` (default
+/// `results/<name>.parquet`) is the file of the spec's own command: `frontier` when it
+/// has a `[frontier]` table, else `run` when it has `[stability]` or `[simulation]`,
+/// else `lobes`, else `orbits`. Every command may be given its own file (`run`, `lobes`,
+/// `frontier`, `orbits` keys); without, the others write `path` with `-<command>`
+/// before the extension. Two commands the spec serves may not share a file.
 pub(super) fn output(
     cx: &Ctx,
     out: &RawOutput,
     name: &str,
+    serves: Serves,
     simulation: bool,
-) -> Result<(PathBuf, usize), SpecError> {
+) -> Result<(Outputs, usize), SpecError> {
     let path = settings::output_path(out.path.as_ref().map(|p| p.get_ref().as_str()), name)
         .map_err(|e| cx.err(span(&out.path), e.spec_message()))?;
+    let first = if serves.frontier {
+        OutputKind::Frontier
+    } else if serves.run {
+        OutputKind::Sweep
+    } else if serves.lobes {
+        OutputKind::Lobes
+    } else {
+        OutputKind::Orbits
+    };
+    let of = |kind: OutputKind, key: &Option<Spanned<String>>| -> Result<PathBuf, SpecError> {
+        match key {
+            Some(p) => settings::output_path(Some(p.get_ref()), name).map_err(|e| {
+                cx.err(
+                    Some(p.span()),
+                    e.spec_message()
+                        .replace("output.path", &format!("output.{}", kind.command())),
+                )
+            }),
+            None if kind == first => Ok(path.clone()),
+            None => Ok(before_extension(&path, &format!("-{}", kind.command()))),
+        }
+    };
+    let outputs = Outputs {
+        own: first,
+        run: of(OutputKind::Sweep, &out.run)?,
+        lobes: of(OutputKind::Lobes, &out.lobes)?,
+        frontier: of(OutputKind::Frontier, &out.frontier)?,
+        orbits: of(OutputKind::Orbits, &out.orbits)?,
+    };
+    let served: Vec<(OutputKind, &Option<Spanned<String>>)> = [
+        (serves.run, OutputKind::Sweep, &out.run),
+        (serves.lobes, OutputKind::Lobes, &out.lobes),
+        (serves.frontier, OutputKind::Frontier, &out.frontier),
+        (serves.orbits, OutputKind::Orbits, &out.orbits),
+    ]
+    .into_iter()
+    .filter(|(on, _, _)| *on)
+    .map(|(_, k, key)| (k, key))
+    .collect();
+    for (i, (a, _)) in served.iter().enumerate() {
+        for (b, key) in &served[i + 1..] {
+            if outputs.of(*a) == outputs.of(*b) {
+                return Err(cx.err(
+                    span(key).or_else(|| span(&out.path)),
+                    format!(
+                        "`drillsweep {}` and `drillsweep {}` would both write {}: give `output.{}` another path",
+                        a.command(),
+                        b.command(),
+                        outputs.of(*a).display(),
+                        b.command()
+                    ),
+                ));
+            }
+        }
+    }
     let row_group = settings::row_group(out.row_group.as_ref().map(|r| *r.get_ref()), simulation)
         .map_err(|e| cx.err(span(&out.row_group), e.spec_message()))?;
-    Ok((path, row_group))
+    Ok((outputs, row_group))
 }

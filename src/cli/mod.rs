@@ -4,19 +4,13 @@
 //! every library setting has its flag here ([`flag_of`], [`plot_flag`]). The defaults
 //! shown by `--help` are the libraries' own. The commands live in [`crate::commands`].
 
-use crate::error::CliError;
+mod point;
+
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
-use drillsweep_model::integrate::Method;
-use drillsweep_model::params::fmt_num;
-use drillsweep_model::simulate::{SimOptions, Until};
-use drillsweep_model::stability::{StabilityMethod, StabilityOptions};
-use drillsweep_model::Params;
 use drillsweep_plot::{ColourScale, Kind, PlotOption, PlotOptions, DEFAULT_HEIGHT, DEFAULT_WIDTH};
-use drillsweep_sweep::settings::{
-    self, PerturbationInput, Setting, SimulationInput, StabilityInput, DEFAULT_MODES,
-    DEFAULT_SAMPLE_DT,
-};
+use drillsweep_sweep::settings::Setting;
+pub use point::{SimulateArgs, StabilityArgs, StudyArgs};
 use std::path::PathBuf;
 
 /// drillsweep: bifurcation and parameter-sweep engine for drill-string vibrations.
@@ -74,7 +68,10 @@ pub enum Command {
 /// `drillsweep params`.
 #[derive(Debug, Clone, Args)]
 pub struct ParamsArgs {
-    /// Print one JSON array instead of a table.
+    /// The rig and overrides whose effective values (and derived quantities) to show.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Print one JSON array instead of a table (with --rig or --set, one JSON object).
     #[arg(long)]
     pub json: bool,
 }
@@ -85,6 +82,9 @@ pub struct CheckArgs {
     /// The spec (TOML).
     #[arg(value_name = "SPEC")]
     pub spec: PathBuf,
+    /// The rig and overrides to check the spec with, as the commands would take them.
+    #[command(flatten)]
+    pub study: StudyArgs,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -123,9 +123,15 @@ pub struct SpecArgs {
     /// The spec (TOML).
     #[arg(value_name = "SPEC")]
     pub spec: std::path::PathBuf,
-    /// Write here instead of `[output].path`.
+    /// Write here instead of the spec's [output] file of this command.
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<std::path::PathBuf>,
+    /// The rig and overrides.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Replace the output even if it holds another kind of file or another study's.
+    #[arg(long)]
+    pub force: bool,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "K")]
     pub threads: Option<usize>,
@@ -152,11 +158,12 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long, short = 'q')]
     pub quiet: bool,
-    /// Override a `[model]` parameter of the spec by name, in SI units (repeatable),
-    /// e.g. `--set xi=0.05`; refused for a parameter swept in `[axes]`. Names: see
-    /// `drillsweep params`.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
+    /// The rig and overrides.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Replace the output even if it holds another kind of file or another study's.
+    #[arg(long)]
+    pub force: bool,
     /// Run only shard K of N (0 <= K < N): the points with id % N == K, written to
     /// `<[output].path without extension>/part-K-of-N.parquet`.
     #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
@@ -172,6 +179,9 @@ pub struct MergeArgs {
     /// Write here instead of `<DIR>.parquet`.
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<PathBuf>,
+    /// Replace the output even if it holds another kind of file or another study's.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `drillsweep slurm`.
@@ -195,228 +205,9 @@ pub struct SlurmArgs {
     /// Submit both jobs with sbatch and print their ids.
     #[arg(long)]
     pub submit: bool,
-}
-
-/// The parameters of one point: W0, Omega0, N and any override by name.
-#[derive(Debug, Clone, Args)]
-pub struct PointArgs {
-    /// Weight on bit W0 (N) [default: 30000, the model's].
-    #[arg(long, value_name = "N", allow_hyphen_values = true)]
-    pub w0: Option<f64>,
-    /// Top-drive speed Omega0 (rad/s) [default: 9.425, the model's].
-    #[arg(long, value_name = "RAD_PER_S", allow_hyphen_values = true)]
-    pub omega0: Option<f64>,
-    /// Number of Galerkin modes N (state dimension N + 4).
-    #[arg(long, default_value_t = DEFAULT_MODES as u32, value_name = "N")]
-    pub modes: u32,
-    /// Override a model parameter by name, in SI units (repeatable), e.g. `--set xi=0.05`.
-    /// Names: ka, mass, kt, inertia, a, l, eps, sigma, mu, zeta, xi, kappa, blades,
-    /// gamma, w0, omega0.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
-}
-
-impl PointArgs {
-    /// The resolved, validated parameters and N: the model defaults, then every
-    /// `--set`, `--w0` and `--omega0`. A parameter given twice (`--w0 30000 --set
-    /// w0=40000`, or two `--set xi=...`) is refused, naming both.
-    pub fn resolve(&self) -> Result<(Params, usize), CliError> {
-        let mut p = Params::default();
-        let mut given: Vec<(&str, String)> = Vec::new();
-        let mut give = |name: &'static str,
-                        flag: &'static str,
-                        value: String,
-                        as_written: String|
-         -> Result<(), CliError> {
-            if let Some((_, first)) = given.iter().find(|(n, _)| *n == name) {
-                return Err(CliError::flag(
-                    flag,
-                    value,
-                    format!("`{name}` is also given by `{first}`: give it once"),
-                ));
-            }
-            given.push((name, as_written));
-            Ok(())
-        };
-        for s in &self.set {
-            let (name, value) = parse_assignment(s)?;
-            give(name, "--set", s.clone(), format!("--set {s}"))?;
-            p.set(name, value)?;
-        }
-        if let Some(w0) = self.w0 {
-            give("w0", "--w0", fmt_num(w0), format!("--w0 {}", fmt_num(w0)))?;
-            p.w0 = w0;
-        }
-        if let Some(om) = self.omega0 {
-            give(
-                "omega0",
-                "--omega0",
-                fmt_num(om),
-                format!("--omega0 {}", fmt_num(om)),
-            )?;
-            p.omega0 = om;
-        }
-        p.validate()?;
-        let n = settings::modes(self.modes as f64, Setting::Modes)?;
-        Ok((p, n))
-    }
-}
-
-/// Splits `NAME=VALUE` (NAME one of the parameters, VALUE a real number).
-pub fn parse_assignment(s: &str) -> Result<(&'static str, f64), CliError> {
-    let bad = |rule: &str| CliError::flag("--set", s, rule);
-    let (name, value) = s
-        .split_once('=')
-        .ok_or_else(|| bad("expected NAME=VALUE, e.g. xi=0.05"))?;
-    let name = name.trim();
-    let v: f64 = value
-        .trim()
-        .parse()
-        .map_err(|_| bad("VALUE must be a real number in SI units"))?;
-    if let Some(name) = Params::NAMES.iter().find(|n| **n == name) {
-        Ok((name, v))
-    } else {
-        Err(drillsweep_model::ParamError::UnknownName {
-            name: name.to_string(),
-        }
-        .into())
-    }
-}
-
-/// `drillsweep stability`.
-#[derive(Debug, Clone, Args)]
-pub struct StabilityArgs {
-    /// The point.
+    /// The rig and overrides every task runs with.
     #[command(flatten)]
-    pub point: PointArgs,
-    /// A root with Re > TOL (1/s) counts as unstable.
-    #[arg(
-        long,
-        default_value_t = StabilityOptions::default().tolerance,
-        value_name = "TOL",
-        allow_hyphen_values = true
-    )]
-    pub tolerance: f64,
-    /// How the roots are found: galerkin (the Galerkin eigenvalues, verified on det
-    /// Delta and certified by the exact count) or exact (det Delta alone, independent
-    /// of --modes).
-    #[arg(long, default_value = StabilityOptions::default().method.as_str(), value_name = "METHOD")]
-    pub method: StabilityMethod,
-    /// Print one JSON object instead of a table.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// `drillsweep simulate`.
-#[derive(Debug, Clone, Args)]
-pub struct SimulateArgs {
-    /// The point.
-    #[command(flatten)]
-    pub point: PointArgs,
-    /// Initial axial speed offset dv (m/s) [default: 0].
-    #[arg(long, value_name = "M_PER_S", allow_hyphen_values = true)]
-    pub dv: Option<f64>,
-    /// Initial bit speed offset dw (rad/s) [default: 0].
-    #[arg(long, value_name = "RAD_PER_S", allow_hyphen_values = true)]
-    pub dw: Option<f64>,
-    /// Initial axial position offset dx (m, positive downward) [default: 0].
-    #[arg(long, value_name = "M", allow_hyphen_values = true)]
-    pub dx: Option<f64>,
-    /// Start along the real part of the leading eigenvector instead, scaled so that
-    /// max(|dx|, a |dtheta|) = AMPLITUDE * c0 (-). Conflicts with --dx, --dv, --dw.
-    #[arg(long, value_name = "AMPLITUDE", allow_hyphen_values = true,
-          conflicts_with_all = ["dx", "dv", "dw"])]
-    pub eigenvector: Option<f64>,
-    /// End time of the run (s).
-    #[arg(
-        long,
-        default_value_t = SimOptions::default().horizon,
-        value_name = "S",
-        allow_hyphen_values = true
-    )]
-    pub horizon: f64,
-    /// Relative tolerance of the integrator (the absolute one, relative to the state
-    /// scales c0, V0, c0/a, V0/a, is the same number).
-    #[arg(
-        long,
-        default_value_t = SimOptions::default().rtol,
-        value_name = "RTOL",
-        allow_hyphen_values = true
-    )]
-    pub rtol: f64,
-    /// The integrator: dop853 (Dormand-Prince 8(5,3), 7th-order dense output), dopri5
-    /// (5(4), 4th-order dense output) or expo (exponential collocation in the angle clock:
-    /// steps bounded by the mechanics, not by the fastest surface mode; dop853 near and
-    /// in the stick phase).
-    #[arg(long, default_value = SimOptions::default().method.as_str(), value_name = "METHOD")]
-    pub method: Method,
-    /// The step budget: the run ends with termination `max_steps` after this many
-    /// attempted (accepted + rejected) steps (>= 1).
-    #[arg(long, default_value_t = SimOptions::default().max_steps as i64, value_name = "STEPS",
-          allow_hyphen_values = true)]
-    pub max_steps: i64,
-    /// Where the run stops: horizon (on through stick and slip; the long-run statistics
-    /// of the analysis window) or first_stick (the first-event study).
-    #[arg(long, default_value = SimOptions::default().until.as_str(), value_name = "UNTIL")]
-    pub until: Until,
-    /// The analysis window of the long-run statistics: the last WINDOW x horizon
-    /// seconds (a fraction in (0, 1]).
-    #[arg(long, default_value_t = SimOptions::default().window, value_name = "FRACTION",
-          allow_hyphen_values = true)]
-    pub window: f64,
-    /// Print one JSON object instead of a table.
-    #[arg(long)]
-    pub json: bool,
-    /// Write the trajectory (t, every state variable, phase, chip, bit_speed) to this
-    /// Parquet file.
-    #[arg(long, value_name = "PATH")]
-    pub trajectory: Option<PathBuf>,
-    /// Trajectory sampling interval (s); needs --trajectory [default: 0.01].
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
-    pub sample_dt: Option<f64>,
-}
-
-impl StabilityArgs {
-    /// The stability settings of these flags.
-    pub fn input(&self) -> StabilityInput {
-        StabilityInput {
-            tolerance: Some(self.tolerance),
-            method: Some(self.method),
-            ..StabilityInput::default()
-        }
-    }
-}
-
-impl SimulateArgs {
-    /// The simulation settings of these flags (a sampling interval only with a
-    /// trajectory, [`DEFAULT_SAMPLE_DT`] unless given).
-    pub fn input(&self) -> Result<SimulationInput, CliError> {
-        if let (Some(dt), None) = (self.sample_dt, &self.trajectory) {
-            return Err(CliError::flag("--sample-dt", dt, "needs --trajectory PATH"));
-        }
-        Ok(SimulationInput {
-            horizon: Some(self.horizon),
-            rtol: Some(self.rtol),
-            method: Some(self.method),
-            sample_dt: self
-                .trajectory
-                .as_ref()
-                .map(|_| self.sample_dt.unwrap_or(DEFAULT_SAMPLE_DT)),
-            max_steps: Some(self.max_steps),
-            until: Some(self.until),
-            window: Some(self.window),
-        })
-    }
-
-    /// The perturbation of these flags (offsets are 0 unless given).
-    pub fn perturbation(&self) -> PerturbationInput {
-        PerturbationInput {
-            dx: self.dx,
-            dv: self.dv,
-            dw: self.dw,
-            eigenvector: self.eigenvector,
-        }
-    }
+    pub study: StudyArgs,
 }
 
 /// `drillsweep plot`.
@@ -540,6 +331,10 @@ pub fn plot_flag(option: PlotOption) -> &'static str {
 mod tests {
     use super::*;
     use clap::CommandFactory;
+    use drillsweep_model::simulate::SimOptions;
+    use drillsweep_model::stability::StabilityOptions;
+    use drillsweep_model::Params;
+    use drillsweep_sweep::settings::{DEFAULT_MODES, DEFAULT_SAMPLE_DT};
 
     #[test]
     fn the_command_line_is_consistent() {
@@ -554,7 +349,7 @@ mod tests {
         };
         let o = a.input().unwrap().options().unwrap();
         assert_eq!(o, SimOptions::default());
-        assert_eq!(a.point.modes as usize, DEFAULT_MODES);
+        assert_eq!(a.point.resolve().unwrap().1, DEFAULT_MODES);
         let cli = Cli::try_parse_from(["drillsweep", "stability"]).unwrap();
         let Command::Stability(a) = cli.command else {
             panic!("stability")
@@ -581,42 +376,9 @@ mod tests {
             format!("[default: {}, the model's]", d.omega0),
             format!("[default: {DEFAULT_SAMPLE_DT}]"),
             format!("[default: {}]", SimOptions::default().horizon),
-            format!("[default: {DEFAULT_MODES}]"),
+            format!("[default: {DEFAULT_MODES}, or the rig's"),
         ] {
             assert!(help.contains(&needle), "{needle} not in\n{help}");
         }
-    }
-
-    #[test]
-    fn assignments_name_the_rule() {
-        assert_eq!(parse_assignment("xi=0.05").unwrap(), ("xi", 0.05));
-        for bad in ["xi", "xi=abc"] {
-            let e = parse_assignment(bad).unwrap_err().to_string();
-            assert!(e.starts_with(&format!("--set {bad:?}")), "{e}");
-        }
-        assert!(parse_assignment("nope=1").is_err());
-    }
-
-    fn point(args: &[&str]) -> Result<(Params, usize), CliError> {
-        let mut argv = vec!["drillsweep", "stability"];
-        argv.extend_from_slice(args);
-        let Command::Stability(a) = Cli::try_parse_from(argv).unwrap().command else {
-            panic!("stability")
-        };
-        a.point.resolve()
-    }
-
-    #[test]
-    fn a_parameter_given_twice_is_refused_naming_both() {
-        let e = point(&["--w0", "30000", "--set", "w0=40000"]).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "--w0 \"30000\": `w0` is also given by `--set w0=40000`: give it once"
-        );
-        assert_eq!(e.exit_code(), crate::error::EXIT_USAGE);
-        let e = point(&["--set", "xi=0.1", "--set", "xi=0.2"]).unwrap_err();
-        assert!(e.to_string().contains("`--set xi=0.1`"), "{e}");
-        let (p, _) = point(&["--w0", "40000", "--set", "xi=0.05"]).unwrap();
-        assert_eq!((p.w0, p.xi), (40000.0, 0.05));
     }
 }

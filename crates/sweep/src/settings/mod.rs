@@ -13,11 +13,14 @@
 //! with the spec key and the line and column ([`InvalidSetting::spec_message`]), the
 //! binary with the flag.
 
+mod lobes;
+
 use crate::shard::Shard;
 use drillsweep_model::integrate::Method;
 use drillsweep_model::params::{fmt_num, validate_modes, MAX_MODES};
 use drillsweep_model::simulate::{Perturbation, SimError, SimOptions};
 use drillsweep_model::stability::{StabilityMethod, StabilityOptions};
+pub use lobes::*;
 use std::path::PathBuf;
 
 /// Default number of Galerkin modes N: `--modes`, `[axes] modes`, `[lobes] modes`.
@@ -31,11 +34,6 @@ pub const DEFAULT_SPEC_PERTURBATION: Perturbation = Perturbation::Offsets {
     dv: 0.01,
     dw: 0.0,
 };
-/// Default `[lobes] resolution`: chords of at most 1/250 of each axis (about 3 px on a
-/// default chart).
-pub const DEFAULT_LOBE_RESOLUTION: f64 = 0.004;
-/// Default `[lobes] scan` (accepted for old specs, not used).
-pub const DEFAULT_LOBE_SCAN: usize = 60;
 /// Largest `[output] row_group` (rows).
 pub const MAX_ROW_GROUP: usize = 1 << 20;
 /// Largest grid accepted (points), checked on the axis lengths before any axis is
@@ -76,6 +74,8 @@ pub enum Setting {
     Modes,
     /// An item of `[lobes] omega0` (rad/s).
     LobesOmega0,
+    /// The number of `[lobes] omega0` values.
+    LobesOmega0Values,
     /// `[lobes] w0 = { from, to }` (N).
     LobesW0,
     /// `[lobes] modes`.
@@ -119,6 +119,8 @@ pub enum Setting {
     CompareAtol,
     /// An item of `[orbits] omega0` (rad/s).
     OrbitsOmega0,
+    /// The number of `[orbits] omega0` values.
+    OrbitsOmega0Values,
     /// `[orbits] parameter`: the parameter continued.
     OrbitsParameter,
     /// `[orbits] w0 = { from, to }` (N).
@@ -176,7 +178,7 @@ impl Setting {
             Until => "simulation.until",
             Window => "simulation.window",
             Modes => "axes.modes",
-            LobesOmega0 => "lobes.omega0",
+            LobesOmega0 | LobesOmega0Values => "lobes.omega0",
             LobesW0 => "lobes.w0",
             LobesModes => "lobes.modes",
             LobesScan => "lobes.scan",
@@ -186,7 +188,7 @@ impl Setting {
             FrontierTolerance => "frontier.tolerance",
             OutputPath => "output.path",
             RowGroup => "output.row_group",
-            OrbitsOmega0 => "orbits.omega0",
+            OrbitsOmega0 | OrbitsOmega0Values => "orbits.omega0",
             OrbitsParameter => "orbits.parameter",
             OrbitsW0 => "orbits.w0",
             OrbitsModes => "orbits.modes",
@@ -229,9 +231,12 @@ impl Setting {
             | Setting::OrbitsStopAfter
             | Setting::LobesCriticality => ValueKind::Text,
             Setting::Modes | Setting::LobesOmega0 | Setting::OrbitsOmega0 => ValueKind::Item,
-            Setting::Name | Setting::OutputPath | Setting::Perturbation | Setting::GridSize => {
-                ValueKind::Hidden
-            }
+            Setting::Name
+            | Setting::OutputPath
+            | Setting::Perturbation
+            | Setting::GridSize
+            | Setting::LobesOmega0Values
+            | Setting::OrbitsOmega0Values => ValueKind::Hidden,
             _ => ValueKind::Number,
         }
     }
@@ -291,8 +296,8 @@ impl InvalidSetting {
     /// A value refused by a model validator whose `message` starts with the field and
     /// the value (`` `tolerance` = -1 must be ...``): the rule is the rest.
     fn from_message(setting: Setting, field: &str, value: f64, message: String) -> Self {
-        // The model writes the value with `{}`.
-        let subject = format!("`{field}` = {value} ");
+        // The model writes the value as `Num` does.
+        let subject = format!("`{field}` = {} ", drillsweep_model::params::Num(value));
         let rule = message
             .strip_prefix(&subject)
             .map_or_else(|| message.clone(), str::to_string);
@@ -491,6 +496,41 @@ pub fn modes(value: f64, setting: Setting) -> Result<usize, InvalidSetting> {
     })
 }
 
+/// A list setting of at most `max` values; `why` says what each value costs.
+pub(crate) fn at_most(
+    setting: Setting,
+    len: usize,
+    max: usize,
+    why: &str,
+) -> Result<(), InvalidSetting> {
+    if len <= max {
+        return Ok(());
+    }
+    Err(InvalidSetting::new(
+        setting,
+        len,
+        format!("has {len} values, more than {max}: {why}"),
+    ))
+}
+
+/// A W0 window `{ from, to }` (N) as given: finite, with `0 < from < to`.
+pub(crate) fn w0_window(
+    setting: Setting,
+    w0: (Option<f64>, Option<f64>),
+) -> Result<(f64, f64), InvalidSetting> {
+    match w0 {
+        (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => Ok((a, b)),
+        (a, b) => {
+            let text = |x: Option<f64>| x.map_or_else(|| "(missing)".to_string(), fmt_num);
+            Err(InvalidSetting::new(
+                setting,
+                format!("{{ from = {}, to = {} }}", text(a), text(b)),
+                "must have finite from and to with 0 < from < to (N)",
+            ))
+        }
+    }
+}
+
 /// A spec's `name`: not blank (surrounding space removed).
 pub fn name(value: &str) -> Result<String, InvalidSetting> {
     let name = value.trim();
@@ -502,138 +542,6 @@ pub fn name(value: &str) -> Result<String, InvalidSetting> {
         ))
     } else {
         Ok(name.to_string())
-    }
-}
-
-/// The settings of a `[lobes]` table as given.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct LobesInput {
-    /// The Omega0 values (rad/s).
-    pub omega0: Vec<f64>,
-    /// The W0 window `{ from, to }` (N), as far as given.
-    pub w0: (Option<f64>, Option<f64>),
-    /// Modes for the `modes` column.
-    pub modes: Option<i64>,
-    /// The former coarse scan's points per Omega0.
-    pub scan: Option<i64>,
-    /// Real-part tolerance of `on_boundary` (1/s).
-    pub tolerance: Option<f64>,
-    /// Longest chord, a fraction of each axis of the window (-).
-    pub resolution: Option<f64>,
-    /// `all`, `boundary` or `none`.
-    pub criticality: Option<String>,
-}
-
-/// At which Hopf points of a lobe diagram the criticality is computed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum CriticalityScope {
-    /// Every Hopf point (the default).
-    All,
-    /// The Hopf points on the stability boundary.
-    Boundary,
-    /// None: the diagram alone, at its own cost.
-    None,
-}
-
-impl CriticalityScope {
-    /// The name in a spec.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            CriticalityScope::All => "all",
-            CriticalityScope::Boundary => "boundary",
-            CriticalityScope::None => "none",
-        }
-    }
-}
-
-/// Validated `[lobes]`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LobesSettings {
-    /// The Omega0 values (rad/s): the diagram spans the smallest to the largest, and
-    /// holds the exact Hopf points at each value besides.
-    pub omega0: Vec<f64>,
-    /// The W0 window (N).
-    pub w0_range: (f64, f64),
-    /// N for the `modes` column (the exact curves do not depend on it).
-    pub modes: usize,
-    /// The former coarse scan's W0 points per Omega0 (validated, not used).
-    pub scan: usize,
-    /// Real-part tolerance of `on_boundary` (1/s).
-    pub tolerance: f64,
-    /// Longest chord between samples, a fraction of each axis of the window (-).
-    pub resolution: f64,
-    /// Where the criticality columns are computed.
-    pub criticality: CriticalityScope,
-}
-
-impl LobesInput {
-    /// The validated settings, with their defaults.
-    pub fn settings(&self) -> Result<LobesSettings, InvalidSetting> {
-        if let Some(bad) = self.omega0.iter().find(|x| !(**x > 0.0)) {
-            return Err(InvalidSetting::new(
-                Setting::LobesOmega0,
-                fmt_num(*bad),
-                "must be > 0 (rad/s)",
-            ));
-        }
-        let w0_range = match self.w0 {
-            (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => (a, b),
-            (a, b) => {
-                let text = |x: Option<f64>| x.map_or_else(|| "(missing)".to_string(), fmt_num);
-                return Err(InvalidSetting::new(
-                    Setting::LobesW0,
-                    format!("{{ from = {}, to = {} }}", text(a), text(b)),
-                    "must have finite from and to with 0 < from < to (N)",
-                ));
-            }
-        };
-        let modes = match self.modes {
-            None => DEFAULT_MODES,
-            Some(m) => modes(m as f64, Setting::LobesModes)?,
-        };
-        let scan = match self.scan {
-            None => DEFAULT_LOBE_SCAN,
-            Some(v) if (2..=100_000).contains(&v) => v as usize,
-            Some(v) => {
-                return Err(InvalidSetting::new(
-                    Setting::LobesScan,
-                    v,
-                    "must be in 2..=100000",
-                ))
-            }
-        };
-        let resolution = match self.resolution {
-            None => DEFAULT_LOBE_RESOLUTION,
-            Some(r) if r.is_finite() && r > 0.0 && r <= 0.1 => r,
-            Some(r) => {
-                return Err(InvalidSetting::new(
-                    Setting::LobesResolution,
-                    fmt_num(r),
-                    "must be in (0, 0.1]",
-                ))
-            }
-        };
-        let criticality = match self.criticality.as_deref() {
-            None | Some("all") => CriticalityScope::All,
-            Some("boundary") => CriticalityScope::Boundary,
-            Some("none") => CriticalityScope::None,
-            Some(other) => {
-                return Err(InvalidSetting::new(
-                    Setting::LobesCriticality,
-                    other,
-                    "use \"all\" (every Hopf point), \"boundary\" or \"none\"",
-                ))
-            }
-        };
-        Ok(LobesSettings {
-            omega0: self.omega0.clone(),
-            w0_range,
-            modes,
-            scan,
-            tolerance: lobes_tolerance(self.tolerance)?,
-            resolution,
-            criticality,
-        })
     }
 }
 
@@ -878,32 +786,6 @@ mod tests {
         assert_eq!(
             e.spec_message(),
             "`simulation.perturbation.dv` = NaN must be finite"
-        );
-    }
-
-    #[test]
-    fn lobes_settings_take_their_defaults() {
-        let l = LobesInput {
-            omega0: vec![1.0, 2.0],
-            w0: (Some(1e4), Some(2e4)),
-            ..Default::default()
-        }
-        .settings()
-        .unwrap();
-        assert_eq!(
-            (l.modes, l.scan, l.tolerance, l.resolution),
-            (DEFAULT_MODES, 60, 1e-9, 0.004)
-        );
-        let e = LobesInput {
-            omega0: vec![-1.0],
-            w0: (Some(1e4), Some(2e4)),
-            ..Default::default()
-        }
-        .settings()
-        .unwrap_err();
-        assert_eq!(
-            e.spec_message(),
-            "`lobes.omega0` value -1 must be > 0 (rad/s)"
         );
     }
 

@@ -146,7 +146,8 @@ pub struct RunArgs {
     /// The sweep spec (TOML). Without one, the embedded NW2013 stability map runs.
     #[arg(value_name = "SPEC")]
     pub spec: Option<std::path::PathBuf>,
-    /// Write here instead of `[output].path`.
+    /// Write here instead of the spec's file of `run` (`[output] path`, or `run` of a
+    /// spec with a [frontier] table; named after any --rig and --set).
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<std::path::PathBuf>,
     /// Worker threads (default: all cores).
@@ -165,7 +166,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub force: bool,
     /// Run only shard K of N (0 <= K < N): the points with id % N == K, written to
-    /// `<[output].path without extension>/part-K-of-N.parquet`.
+    /// `<the run's file without extension>/part-K-of-N.parquet`.
     #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
 }

@@ -118,3 +118,29 @@ pub fn shipped_specs() -> Vec<PathBuf> {
     specs.sort();
     specs
 }
+
+/// A spec that every command that computes can run in a second: a small grid with
+/// stability and simulation, a frontier, lobes and orbits.
+pub const EVERY_COMMAND: &str = r#"
+name = "every"
+[axes]
+w0 = [30e3, 60e3]
+omega0 = [8.0, 12.0]
+modes = [8]
+[stability]
+[simulation]
+horizon = 2.0
+until = "first_stick"
+[frontier]
+tolerance = 5000.0
+[lobes]
+omega0 = [8.0, 12.0]
+w0 = { from = 10e3, to = 150e3 }
+criticality = "none"
+[orbits]
+omega0 = [12.0]
+w0 = { from = 10e3, to = 150e3 }
+max_points = 4
+[output]
+path = "out/every.parquet"
+"#;

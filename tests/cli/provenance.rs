@@ -8,28 +8,7 @@ use std::process::Command;
 
 /// Writes one file of every kind in `d`; returns their paths and kinds.
 fn every_kind(d: &std::path::Path) -> Vec<(String, &'static str)> {
-    let spec = r#"
-name = "kinds"
-[axes]
-w0 = [30e3, 60e3]
-omega0 = [8.0]
-modes = [8]
-[stability]
-[simulation]
-horizon = 2.0
-until = "first_stick"
-[frontier]
-tolerance = 5000.0
-[lobes]
-omega0 = [8.0, 12.0]
-w0 = { from = 10e3, to = 150e3 }
-criticality = "none"
-[orbits]
-omega0 = [12.0]
-w0 = { from = 10e3, to = 150e3 }
-max_points = 3
-"#;
-    std::fs::write(d.join("k.toml"), spec).unwrap();
+    std::fs::write(d.join("k.toml"), EVERY_COMMAND).unwrap();
     let mut out = Vec::new();
     for (cmd, kind) in [
         ("run", "sweep"),

@@ -99,29 +99,7 @@ fn a_bad_rig_is_refused_naming_the_file_the_field_and_the_rule() {
 fn every_command_takes_the_rig_and_set_and_records_them() {
     let d = scratch("rigs_every");
     std::fs::write(d.join("rig.toml"), RIG).unwrap();
-    let spec = r#"
-name = "every"
-[axes]
-w0 = [30e3, 60e3]
-omega0 = [8.0, 12.0]
-[stability]
-[simulation]
-horizon = 2.0
-until = "first_stick"
-[frontier]
-tolerance = 5000.0
-[lobes]
-omega0 = [8.0, 12.0]
-w0 = { from = 10e3, to = 150e3 }
-criticality = "none"
-[orbits]
-omega0 = [12.0]
-w0 = { from = 10e3, to = 150e3 }
-max_points = 4
-[output]
-path = "out/every.parquet"
-"#;
-    std::fs::write(d.join("s.toml"), spec).unwrap();
+    std::fs::write(d.join("s.toml"), EVERY_COMMAND).unwrap();
     let flags = ["--rig", "rig.toml", "--set", "xi=0.05"];
     let mut outputs = Vec::new();
     for cmd in ["run", "frontier", "lobes", "orbits"] {

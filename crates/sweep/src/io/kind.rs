@@ -109,11 +109,20 @@ pub struct Owner {
     pub overrides: String,
 }
 
-/// The `# rig:` and `# override:` comment lines of a recorded spec text.
+/// The `# rig:` and `# override:` comment lines of a recorded spec text; a rig by its
+/// hash alone (the same rig read from another path is the same study).
 pub fn override_lines(spec: &str) -> String {
     spec.lines()
-        .filter(|l| l.starts_with("# override:") || l.starts_with("# rig:"))
-        .map(|l| format!("{l}\n"))
+        .filter_map(|l| {
+            if l.starts_with("# override:") {
+                Some(format!("{l}\n"))
+            } else if l.starts_with("# rig:") {
+                let hash = l.rsplit("drillsweep.rig_hash ").next().unwrap_or(l);
+                Some(format!("# rig: {}\n", hash.trim_end_matches(')')))
+            } else {
+                None
+            }
+        })
         .collect()
 }
 

@@ -32,6 +32,10 @@ pub struct Writing {
     pub output: PathBuf,
     /// For a sweep with checkpoints: the command line that resumes it.
     pub resume: Option<String>,
+    /// Whether the output is this process's: locked, and checked to replace nothing
+    /// of another kind or study. Before that, a signal removes nothing but what this
+    /// process registered itself (see [`guard`]), for another run may own the rest.
+    pub claimed: bool,
 }
 
 /// Installs the handlers and the watcher (once): called first thing in `main`, so that
@@ -88,6 +92,12 @@ fn finish(sig: i32) -> ! {
 
 /// Removes what an interrupted write leaves that is of no use; says what is kept.
 fn clean(w: &Writing) -> String {
+    if !w.claimed {
+        return match &w.resume {
+            Some(cmd) => format!(": nothing was written; run again with:\n  {cmd}"),
+            None => format!(": {} was not written", w.output.display()),
+        };
+    }
     // The guard removed every file this process was making; these are belt and braces
     // for the files of the output.
     let _ = std::fs::remove_file(tmp_path(&w.output));
@@ -253,5 +263,29 @@ mod tests {
             resume_command(None, None, None, &[]),
             "drillsweep run --resume"
         );
+    }
+
+    #[test]
+    fn a_signal_before_the_output_is_claimed_removes_nothing_and_says_how_to_run_again() {
+        let dir = std::env::temp_dir().join(format!("drillsweep-unclaimed-{}", std::process::id()));
+        let output = dir.join("r.parquet");
+        std::fs::create_dir_all(parts_dir(&output)).unwrap();
+        // Another run's lock and checkpoint directory (it has no chunk yet).
+        std::fs::write(lock_path(&output), "pid 1").unwrap();
+        let w = Writing {
+            output: output.clone(),
+            resume: Some("drillsweep run s.toml --resume".into()),
+            claimed: false,
+        };
+        assert_eq!(
+            clean(&w),
+            ": nothing was written; run again with:\n  drillsweep run s.toml --resume"
+        );
+        assert!(lock_path(&output).exists() && parts_dir(&output).is_dir());
+        // Once claimed, the lock is this process's and the empty checkpoints go.
+        let msg = clean(&Writing { claimed: true, ..w });
+        assert!(msg.contains("no chunk was finished"), "{msg}");
+        assert!(!lock_path(&output).exists() && !parts_dir(&output).exists());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

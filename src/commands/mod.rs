@@ -85,6 +85,13 @@ fn load_with<T>(
 /// and arranges for Ctrl-C to clean up (with `resume`, the command that resumes it).
 /// The lock is held until the returned value is dropped.
 fn claim(output: &Path, resume: Option<String>, owner: &Owner, force: bool) -> Result<OutputLock> {
+    // First, so that a signal while the lock is taken (its directory made) or an old
+    // file is read still prints how to run again.
+    interrupt::guard(Writing {
+        output: output.to_path_buf(),
+        resume: resume.clone(),
+        claimed: false,
+    });
     check_target(output)?;
     let lock = OutputLock::acquire(output)?;
     if !force {
@@ -99,6 +106,7 @@ fn claim(output: &Path, resume: Option<String>, owner: &Owner, force: bool) -> R
     interrupt::guard(Writing {
         output: output.to_path_buf(),
         resume,
+        claimed: true,
     });
     Ok(lock)
 }

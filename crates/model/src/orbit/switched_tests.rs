@@ -9,7 +9,7 @@ use crate::integrate::{Method, Options};
 use crate::simulate::{
     state_scales, EventKind, SimEvent, SimOptions, Simulator, Trajectory, Until,
 };
-use crate::system::{Model, Phase};
+use crate::system::{Model, Phase, W};
 use crate::Params;
 use std::sync::OnceLock;
 
@@ -195,12 +195,24 @@ fn stable_stick_slip_cycle_is_the_attractor_of_a_simulation_through_stick() {
         (29..=31).contains(&sticks) && slips.abs_diff(sticks) <= 1,
         "{sticks} sticks, {slips} slips"
     );
-    let (period, amp) = last_cycle(&tr, 10);
+    let (period, _) = last_cycle(&tr, 10);
     assert!(
         (period - r.period).abs() <= 1e-6 * r.period,
         "{period} vs {}",
         r.period
     );
+    // The amplitude from the largest bit speed of the last period: its least is -Omega0
+    // exactly, on the plateau of the stick (a parabola through the plateau's edge would
+    // dip below it).
+    let w: Vec<f64> = (0..tr.len()).map(|k| tr.sample(k)[W]).collect();
+    let last =
+        tr.t.iter()
+            .position(|&t| t >= tr.t[tr.len() - 1] - r.period)
+            .unwrap();
+    let k = (last.max(1)..w.len() - 1)
+        .max_by(|&a, &b| w[a].total_cmp(&w[b]))
+        .unwrap();
+    let amp = 0.5 * (super::walk::vertex(&w, k).1 + b.criticality.omega0);
     assert!(
         (amp - r.amp_w).abs() <= 1e-6 * r.amp_w,
         "{amp} vs {}",
@@ -411,5 +423,33 @@ fn a_second_stick_per_period_is_located_as_a_stick_touch() {
     }
     for r in &b.rows {
         assert!(r.residual < 1e-10 && r.trivial_error < 1e-8, "{r:?}");
+    }
+}
+
+/// The bit-speed amplitude of an orbit that sticks is half of its largest bit speed
+/// plus Omega0: while stuck `w = -Omega0` exactly, so no sample near the plateau may
+/// pull the minimum below it. Checked on every sticking orbit of the branch against a
+/// finely sampled simulation of one period from its start.
+#[test]
+fn the_amplitude_of_a_sticking_orbit_has_its_minimum_at_minus_omega0() {
+    let b = nw12_through();
+    let omega0 = b.criticality.omega0;
+    let sticking: Vec<_> = b.rows.iter().filter(|r| r.stick_fraction > 0.0).collect();
+    assert!(sticking.len() >= 10, "{} sticking orbits", sticking.len());
+    for r in sticking {
+        let m = model_at(b, r.w0);
+        let (tr, _) = run_through(&m, &r.start, r.period, r.period / 8192.0);
+        let w: Vec<f64> = (0..tr.len()).map(|k| tr.sample(k)[W]).collect();
+        let k = (1..w.len() - 1)
+            .max_by(|&a, &b| w[a].total_cmp(&w[b]))
+            .unwrap();
+        let (_, hi) = super::walk::vertex(&w, k);
+        let amp = 0.5 * (hi + omega0);
+        assert!(
+            (amp - r.amp_w).abs() <= 1e-6 * r.amp_w,
+            "W0 {}: amp_w {} against {amp}",
+            r.w0,
+            r.amp_w
+        );
     }
 }

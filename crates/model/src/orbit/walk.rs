@@ -86,9 +86,14 @@ impl Problem<'_> {
             v.truncate(n);
         }
         let (amp_x, _) = extremes(&x);
-        let (amp_w, min_w) = extremes(&w);
+        let (mut amp_w, min_w) = extremes(&w);
         let (_, min_chip) = extremes(&chip);
         let omega0 = self.base.omega0;
+        if seg.stick > 0.0 {
+            // Stuck, w is -Omega0 exactly: the parabola through a sample at the edge of
+            // the plateau would dip below it and make the amplitude too large.
+            amp_w -= 0.5 * (-omega0 - min_w);
+        }
         Ok(Orbit {
             omega0,
             w0,

@@ -366,6 +366,9 @@ pub struct SimulateReport {
     /// `steady`, `oscillating`, `stick_slip`, `bit_bounce` or `stick_slip_and_bounce`;
     /// null for a run that did not reach its horizon.
     pub regime: Option<&'static str>,
+    /// Decay rate of the bit-speed oscillation over the window (1/s), negative when it
+    /// grows; null with events in the window (docs/model.md section 7).
+    pub decay_rate: Option<f64>,
     /// Work counters: accepted, rejected, rhs_calls, events.
     pub stats: SimStats,
     /// Accepted steps (`stats.accepted`), under the name of its Parquet column.
@@ -430,6 +433,7 @@ impl SimulateReport {
             severity: r.long_run.map(|l| l.severity),
             peak_speed_ratio: r.long_run.map(|l| l.peak_speed_ratio),
             regime: r.long_run.and_then(|l| l.regime).map(|g| g.as_str()),
+            decay_rate: r.long_run.and_then(|l| l.decay_rate),
             stats: r.stats,
             steps: r.stats.accepted,
             rejected_steps: r.stats.rejected,
@@ -446,7 +450,7 @@ impl SimulateReport {
         let f = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.4}"));
         let n = |x: Option<u32>| x.unwrap_or(0);
         Some(format!(
-                "window {} to {} s: regime {}; {} bounces, {} sticks, stick fraction {}, air fraction {}, severity {}, peak speed {} x Omega0",
+                "window {} to {} s: regime {}; {} bounces, {} sticks, stick fraction {}, air fraction {}, severity {}, peak speed {} x Omega0{}",
                 Num(a),
                 Num(b),
                 self.regime.unwrap_or("- (the run ended early)"),
@@ -455,7 +459,9 @@ impl SimulateReport {
                 f(self.stick_fraction),
                 f(self.air_fraction),
                 f(self.severity),
-                f(self.peak_speed_ratio)
+                f(self.peak_speed_ratio),
+                self.decay_rate
+                    .map_or(String::new(), |r| format!(", decay rate {} 1/s", Num(r)))
             ))
     }
 

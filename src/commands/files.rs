@@ -209,10 +209,12 @@ pub fn orbits(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
             "  Omega0 {omega0} rad/s, Hopf W0* {w0:.1} N: {what}\n"
         ));
     }
+    // The range is the Galerkin ODE's at both ends; the exact Hopf point printed above
+    // is not one of its ends.
     for b in &s.bistable {
         msg.push_str(&format!(
-            "  bistable at Omega0 {} rad/s: W0 {:.1} - {:.1} N (fold - Hopf)\n",
-            b.omega0, b.fold_w0, b.hopf_w0
+            "  bistable at Omega0 {} rad/s: W0 {:.1} - {:.1} N at N = {} (fold - Hopf of the Galerkin ODE; exact Hopf {:.1} N)\n",
+            b.omega0, b.fold_w0, b.hopf_w0, plan.orbits.modes, b.exact_hopf_w0
         ));
     }
     write_out(out, &msg)

@@ -103,9 +103,25 @@ fn orbits_writes_each_branch_from_hopf_through_its_fold_and_stick_touch_into_sti
         out.contains("Omega0 12 rad/s, Hopf W0* 57627.4 N: stick touch first"),
         "{out}"
     );
+    // Both ends of the range are the Galerkin ODE's, and say so; the exact Hopf point
+    // is named apart.
+    let line = out
+        .lines()
+        .find(|l| l.contains("bistable at Omega0 12 rad/s: W0 5712"))
+        .unwrap_or_else(|| panic!("{out}"));
     assert!(
-        out.contains("bistable at Omega0 12 rad/s: W0 5712"),
-        "{out}"
+        line.contains(" N at N = 8 (fold - Hopf of the Galerkin ODE; exact Hopf 57627.4 N)"),
+        "{line}"
+    );
+    let hopf: f64 = line
+        .split(" - ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("{line}"));
+    assert!(
+        hopf != 57627.4 && (hopf - 57627.4).abs() < 500.0,
+        "the range ends at the Galerkin Hopf point, not the exact one: {line}"
     );
     let b = batch(&d.join("orbits.parquet"));
     for c in [

@@ -101,6 +101,9 @@ fn reference_point_json(method: Option<&str>) {
     assert_eq!(j["termination"], "reached_horizon");
     assert!(j["first_bounce"].is_null() && j["first_stick"].is_null());
     assert_eq!(j["events"].as_array().unwrap().len(), 0);
+    // Settling: steady, with the rate at which it still decays.
+    assert_eq!(j["regime"], "steady");
+    assert!(j["decay_rate"].as_f64().is_some_and(|r| r > 0.0), "{j}");
 }
 
 #[test]

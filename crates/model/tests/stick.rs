@@ -260,6 +260,10 @@ fn until_first_stick_stops_where_the_long_run_sticks_first() {
     assert_eq!(&sim.events()[..first_events.len()], &first_events[..]);
     let lr = long.long_run.unwrap();
     assert_eq!(lr.regime, Some(Regime::StickSlipAndBounce));
+    assert_eq!(
+        lr.decay_rate, None,
+        "no oscillation decay to measure through events"
+    );
     assert!(lr.n_stick > 0 && lr.n_bounce > 0);
     assert!(lr.stick_fraction > 0.0 && lr.air_fraction > 0.0);
     assert!(lr.stick_fraction + lr.air_fraction < 1.0);
@@ -367,4 +371,38 @@ fn the_work_of_the_weight_and_the_top_drive_equals_dissipation_plus_stored_energ
         residual <= 1e-9 * scale,
         "energy residual {residual:e} J against {scale:e} J of work and loss"
     );
+}
+
+#[test]
+fn the_decay_rate_of_a_settling_run_is_the_damping_of_its_least_damped_root() {
+    use drillsweep_model::stability::{StabilityOptions, Workspace};
+    // Stable steady states at three distances from the boundary; the run starts along
+    // the leading eigenvector, so that one pair of roots sets the decay.
+    for (w0, omega0) in [(20e3, 9.425), (45e3, 12.0), (40e3, 20.0)] {
+        let p = Params {
+            w0,
+            omega0,
+            ..Params::default()
+        };
+        let m = Model::with_modes(p, 16).unwrap();
+        let st = Workspace::new(16).analyze(&m, &StabilityOptions::default());
+        let sigma = st.spectral_abscissa;
+        assert!(st.stable && sigma < 0.0, "{st:?}");
+        let horizon = (4.0 / -sigma).clamp(20.0, 400.0);
+        let r = Simulator::new(16)
+            .run(
+                &m,
+                &Perturbation::Eigenvector { amplitude: 1e-3 },
+                &long_run(horizon, 1e-10),
+                None,
+            )
+            .unwrap();
+        let lr = r.long_run.unwrap();
+        assert_eq!(lr.regime, Some(Regime::Steady), "{lr:?}");
+        let rate = lr.decay_rate.expect("a decay rate");
+        assert!(
+            (rate + sigma).abs() <= 0.03 * sigma.abs(),
+            "W0 {w0}, Omega0 {omega0}: decay rate {rate} 1/s, least damped root {sigma} 1/s"
+        );
+    }
 }

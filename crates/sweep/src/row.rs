@@ -8,7 +8,8 @@
 //! `outcome`, `first_bounce`, `first_stick`, `n_events`, `n_bounces`, `termination`,
 //! `steps`, `rejected_steps`, `rhs_calls`, `t_end`, and the long-run statistics of the
 //! analysis window `n_bounce`, `n_stick`, `stick_fraction`, `air_fraction`,
-//! `severity`, `peak_speed_ratio`, `regime` (null for `until = "first_stick"`). Each group of columns is one list
+//! `severity`, `peak_speed_ratio`, `regime`, `decay_rate` (null for `until =
+//! "first_stick"`). Each group of columns is one list
 //! ([`Column`]: the field and how to fill it from rows), so a column is added in one
 //! place.
 
@@ -249,6 +250,7 @@ fn simulation_columns() -> Vec<Column> {
         column("regime", Utf8, |r| {
             strs(r, |r| Some(lr(r)?.regime?.as_str()))
         }),
+        column("decay_rate", Float64, |r| f64s(r, |r| lr(r)?.decay_rate)),
     ]
 }
 

@@ -53,11 +53,24 @@ fn every_orbit_is_periodic_with_its_trivial_multiplier_at_one() {
     assert_eq!(b.end, BranchEnd::StickTouch, "{:?}", b.stats);
     assert_eq!(b.rows[0].special, Special::Hopf);
     assert!(b.rows.len() > 30, "{} rows", b.rows.len());
-    for r in &b.rows {
-        assert!(r.residual < 1e-10, "{r:?}");
+    for r in &b.rows[1..] {
+        assert!(r.residual <= 1e-11, "{r:?}");
         assert!(r.trivial_error < 1e-8, "{r:?}");
         assert_eq!(r.phases, "cutting");
     }
+    // The Hopf row has no orbit to close: its residual is `|Re lambda| / omega` of the
+    // located Hopf point, which the eigenvalues' round-off bounds.
+    let (c, hopf) = (&b.criticality, &b.rows[0]);
+    assert_eq!(hopf.residual, c.re_lambda.abs() / c.omega);
+    let p = Params {
+        omega0: 12.0,
+        w0: c.w0,
+        ..Params::default()
+    };
+    let model = crate::system::Model::new(p, Arc::new(Galerkin::new(16))).unwrap();
+    let a = crate::criticality::steady_jacobian(&model);
+    let bound = 64.0 * f64::EPSILON * crate::criticality::lyapunov::frobenius(&a) / c.omega;
+    assert!(hopf.residual <= bound, "{} > {bound}", hopf.residual);
 }
 
 #[test]

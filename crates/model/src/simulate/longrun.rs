@@ -83,6 +83,16 @@ pub struct LongRun {
     pub peak_speed_ratio: f64,
     /// The regime; `None` when the run ended before its horizon.
     pub regime: Option<Regime>,
+    /// Decay rate of the bit-speed oscillation over the window (1/s): `ln(a1 / a2) /
+    /// (T / 2)`, with `a1`, `a2` the half ranges of the bit speed over the window's first
+    /// and second halves and `T` its length; negative when it grows. It tells a run that
+    /// has settled (a rate near the decay of the least damped mode, amplitude at noise)
+    /// from one still decaying slowly near a fold, which the regime calls `steady` too:
+    /// its amplitude needs `ln(1 / f) / decay_rate` more seconds to shrink by `f`. `None`
+    /// with events in the window, without an oscillation to measure, or when the run
+    /// ended before its horizon.
+    #[serde(default)]
+    pub decay_rate: Option<f64>,
 }
 
 /// The running tally of one run's window.
@@ -198,24 +208,19 @@ impl Window {
         let (lo, hi) = self.speed[0];
         let (n_bounce, n_stick, n_slip) = (self.counts[0], self.counts[1], self.counts[2]);
         let (stick_t, air_t) = (self.phase_time[2], self.phase_time[1]);
-        let regime = reached.then(|| {
-            let stuck = n_stick > 0 || stick_t > 0.0;
-            let air = n_bounce > 0 || air_t > 0.0;
-            match (stuck, air) {
-                (true, true) => Regime::StickSlipAndBounce,
-                (true, false) => Regime::StickSlip,
-                (false, true) => Regime::BitBounce,
-                (false, false) => {
-                    let amp = |(lo, hi): (f64, f64)| if hi >= lo { 0.5 * (hi - lo) } else { 0.0 };
-                    let (a1, a2) = (amp(self.speed[1]), amp(self.speed[2]));
-                    if a2 <= 0.999 * a1 || a2 <= 1e-9 * self.omega0 {
-                        Regime::Steady
-                    } else {
-                        Regime::Oscillating
-                    }
-                }
-            }
+        let stuck = n_stick > 0 || stick_t > 0.0;
+        let air = n_bounce > 0 || air_t > 0.0;
+        let amp = |(lo, hi): (f64, f64)| if hi >= lo { 0.5 * (hi - lo) } else { 0.0 };
+        let (a1, a2) = (amp(self.speed[1]), amp(self.speed[2]));
+        let regime = reached.then(|| match (stuck, air) {
+            (true, true) => Regime::StickSlipAndBounce,
+            (true, false) => Regime::StickSlip,
+            (false, true) => Regime::BitBounce,
+            (false, false) if a2 <= 0.999 * a1 || a2 <= 1e-9 * self.omega0 => Regime::Steady,
+            (false, false) => Regime::Oscillating,
         });
+        let decay_rate = (reached && !stuck && !air && a1 > 0.0 && a2 > 0.0)
+            .then(|| (a1 / a2).ln() / (0.5 * len));
         Some(LongRun {
             window_start: self.start,
             window_end: t_end,
@@ -231,6 +236,7 @@ impl Window {
             },
             peak_speed_ratio: if hi >= lo { hi / self.omega0 } else { 1.0 },
             regime,
+            decay_rate,
         })
     }
 }

@@ -69,8 +69,11 @@ pub struct Bistable {
     pub omega0: f64,
     /// The fold (N).
     pub fold_w0: f64,
-    /// The Hopf point of the Galerkin ODE (N).
+    /// The Hopf point of the Galerkin ODE (N): with `fold_w0`, the range of that ODE.
     pub hopf_w0: f64,
+    /// The Hopf point of the exact delay equation (N), which the Galerkin one converges
+    /// to as N grows.
+    pub exact_hopf_w0: f64,
 }
 
 /// What `orbits` computed.
@@ -169,6 +172,7 @@ pub fn bistable(run: &BranchRun) -> Option<Bistable> {
         omega0: run.hopf.omega0,
         fold_w0: b.rows[k].w0,
         hopf_w0: b.criticality.w0,
+        exact_hopf_w0: run.hopf.w0,
     })
 }
 

@@ -212,7 +212,7 @@ impl Window {
         let air = n_bounce > 0 || air_t > 0.0;
         let amp = |(lo, hi): (f64, f64)| if hi >= lo { 0.5 * (hi - lo) } else { 0.0 };
         let (a1, a2) = (amp(self.speed[1]), amp(self.speed[2]));
-        let regime = reached.then(|| match (stuck, air) {
+        let regime = reached.then_some(match (stuck, air) {
             (true, true) => Regime::StickSlipAndBounce,
             (true, false) => Regime::StickSlip,
             (false, true) => Regime::BitBounce,

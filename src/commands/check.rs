@@ -85,6 +85,8 @@ struct CheckReport {
     lobes_criticality: Option<&'static str>,
     frontier_tolerance: Option<f64>,
     orbits: Option<OrbitsReport>,
+    /// Settings of the spec that have no effect, one sentence each.
+    notes: Vec<String>,
     output: String,
     row_group: usize,
     chunks: u64,
@@ -194,6 +196,7 @@ fn report(path: &str, spec: &Spec, threads: usize) -> std::result::Result<CheckR
             through_switches: o.branch.through_switches,
             stop_after: o.branch.stop_after.as_str(),
         }),
+        notes: super::spec_notes(spec),
         output: spec.outputs.of(spec.outputs.own).display().to_string(),
         row_group: s.row_group,
         chunks: points.div_ceil(s.row_group as u64),
@@ -274,6 +277,9 @@ fn table(r: &CheckReport) -> String {
             if o.through_switches { "through grazing and stick" } else { "ending at the first grazing or stick touch" },
             o.stop_after
         ));
+    }
+    for n in &r.notes {
+        t.push_str(&format!("  note      {n}\n"));
     }
     for c in &r.commands {
         t.push_str(&format!("  {:<9} writes {}", c.command, c.output));

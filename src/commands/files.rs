@@ -139,6 +139,9 @@ pub fn lobes(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
         a,
         |spec| {
             note_unused_axes(&spec, "lobes");
+            for n in super::spec_notes(&spec) {
+                eprintln!("drillsweep: note: {n}");
+            }
             spec.lobes()
         },
         |p| &p.study,

@@ -61,6 +61,18 @@ pub(super) fn write_report(
     }
 }
 
+/// What a spec holds that has no effect, one sentence each: `check` lists them, the
+/// commands they concern print them as notes.
+fn spec_notes(spec: &Spec) -> Vec<String> {
+    let mut notes = Vec::new();
+    if let Some(n) = spec.lobes.as_ref().and_then(|l| l.scan) {
+        notes.push(format!(
+            "`lobes.scan` = {n} has no effect: the lobes are traced exactly, to `lobes.resolution`; the key is accepted so that older specs run"
+        ));
+    }
+    notes
+}
+
 /// Reads and validates a spec file (or the embedded default) with the command line's
 /// rig and `--set` values, and takes the plan of a command from it.
 fn load_with<T>(

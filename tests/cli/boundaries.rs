@@ -26,8 +26,17 @@ scan = 60
 path = "lobes.parquet"
 "#;
     std::fs::write(d.join("l.toml"), spec).unwrap();
+    // `scan` is a key of older specs: accepted, and said to have no effect.
+    let note = "`lobes.scan` = 60 has no effect: the lobes are traced exactly";
+    let c = run_in(&d, &["check", "l.toml"]);
+    assert!(
+        c.status.success() && stdout(&c).contains(note),
+        "{}",
+        stdout(&c)
+    );
     let o = run_in(&d, &["lobes", "l.toml", "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains(note), "{}", stderr(&o));
     assert!(stdout(&o).contains("1 double Hopf"), "{}", stdout(&o));
     let b = &read(&d.join("lobes.parquet"))[0];
     for c in ["omega0", "w0", "omega", "kind", "direction", "residual"] {

@@ -14,7 +14,7 @@
 //! ```
 //! `p` a polynomial of degree at most 24. The bit speed is handled alike: its fast part is
 //! bounded, its polynomial part certified by its Bernstein coefficients (see
-//! [`speed_floor`]).
+//! [`Speed::floor`]).
 //!
 //! [`StepFunction::first_negative`] decides where `g` is first provably negative by
 //! subdivision, every piece by one of two proofs: the Bernstein hull of `p` on the piece

@@ -3,7 +3,7 @@
 
 use super::simd::wide_vectors;
 use super::step_loop::{self, Core};
-use super::{dop853, dopri5, Event, Method, Options, Outcome, System};
+use super::{dop853, dopri5, Event, Options, Outcome, Pair, System};
 
 /// One run of [`Integrator::solve`]: where it starts and ends, its settings, and the
 /// caller's buffers for the state, the events and the samples.
@@ -31,7 +31,7 @@ pub struct SolveRequest<'a> {
 }
 
 /// An adaptive integrator owning all work buffers of both methods, so that stepping
-/// never allocates. The method is chosen per call by [`Options::method`].
+/// never allocates. The Runge-Kutta pair is chosen per call by [`Options::pair`].
 #[derive(Debug, Clone)]
 pub struct Integrator {
     pub(super) core: Core,
@@ -67,7 +67,7 @@ impl Integrator {
     }
 
     /// Integrates `req.y` in place from `req.t0` to `req.t_end` (s) with
-    /// `req.opts.method`. Every located event is pushed to `req.events`. If
+    /// `req.opts.pair`. Every located event is pushed to `req.events`. If
     /// `req.sample_dt` is Some(dt) (s), `req.observer(t_k, y(t_k))` is called for
     /// t_k = t0 + k*dt up to t_end (or up to the stop time), computed from the dense
     /// output, never by stepping to the sample times.
@@ -106,11 +106,9 @@ impl Integrator {
     #[inline(always)]
     fn solve_method<S: System>(&mut self, sys: &mut S, req: SolveRequest<'_>) -> Outcome {
         let core = &mut self.core;
-        match req.opts.method {
-            Method::Dopri5 => step_loop::solve_with(&mut self.dopri5, core, sys, req),
-            Method::Dop853 | Method::Expo => {
-                step_loop::solve_with(&mut self.dop853, core, sys, req)
-            }
+        match req.opts.pair {
+            Pair::Dopri5 => step_loop::solve_with(&mut self.dopri5, core, sys, req),
+            Pair::Dop853 => step_loop::solve_with(&mut self.dop853, core, sys, req),
         }
     }
 }

@@ -29,7 +29,7 @@ mod system;
 
 pub use crate::events::Affine;
 pub use integrator::{Integrator, SolveRequest};
-pub use options::{Method, Options};
+pub use options::{Method, Options, Pair};
 pub use simd::set_wide_vectors;
 pub(crate) use simd::Wide;
 pub use stats::{Event, Outcome, Stats, Termination};

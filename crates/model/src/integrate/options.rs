@@ -27,8 +27,8 @@ pub struct Options {
     /// Width of the final root bracket for events (s).
     pub event_tol: f64,
     /// The Runge-Kutta pair.
-    pub method: Method,
-    /// For [`Method::Dop853`] and a system with [`Observables`]: the continuous
+    pub pair: Pair,
+    /// For [`Pair::Dop853`] and a system with [`Observables`]: the continuous
     /// extension of the switching inputs from the observables chain on every step, the
     /// full extension (three right-hand sides) only at events and samples (`true`, the
     /// default). `false` builds the full extension on every step that has switching
@@ -37,8 +37,30 @@ pub struct Options {
     pub lazy_dense: bool,
 }
 
-/// The integration method: an embedded explicit Runge-Kutta pair of an [`Integrator`], or
-/// the exponential method of a simulation.
+/// The embedded explicit Runge-Kutta pair an [`Integrator`] steps with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Pair {
+    /// Dormand-Prince 5(4) with 4th-order dense output: 6 right-hand sides per step.
+    Dopri5,
+    /// Dormand-Prince 8(5,3) with 7th-order dense output: 12 right-hand sides per step
+    /// (+3 when the full dense output is needed; see [`Observables`]).
+    #[default]
+    Dop853,
+}
+
+impl Pair {
+    /// Name as in specs and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Pair::Dopri5 => "dopri5",
+            Pair::Dop853 => "dop853",
+        }
+    }
+}
+
+/// The method of a simulation: one of the Runge-Kutta pairs of an [`Integrator`], or
+/// the exponential method, which steps the angle clock itself and hands the time-clock
+/// stretches (stick, slow rotation) to dop853.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
@@ -51,9 +73,20 @@ pub enum Method {
     Dop853,
     /// Exponential collocation in the angle clock ([`crate::expo`]) while the bit turns,
     /// dop853 for the stick phase and slow rotation: steps bounded by the mechanics, not
-    /// by the fastest surface mode. A simulation method: [`super::Integrator`] itself
-    /// runs dop853 for it (the time-clock stretches).
+    /// by the fastest surface mode. A simulation method, not an [`Integrator`]'s: its
+    /// time-clock stretches are the [`Pair`] of [`Method::pair`].
     Expo,
+}
+
+impl Method {
+    /// The Runge-Kutta pair of the time-clock steps: the method itself, or dop853 for
+    /// the exponential method's stick and slow-rotation stretches.
+    pub fn pair(self) -> Pair {
+        match self {
+            Method::Dopri5 => Pair::Dopri5,
+            Method::Dop853 | Method::Expo => Pair::Dop853,
+        }
+    }
 }
 
 impl Method {
@@ -94,7 +127,7 @@ impl Default for Options {
             h_min: 1e-14,
             max_steps: 10_000_000,
             event_tol: 1e-12,
-            method: Method::default(),
+            pair: Pair::default(),
             lazy_dense: true,
         }
     }

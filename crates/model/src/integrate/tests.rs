@@ -4,7 +4,7 @@ use super::dense::Dense;
 use super::step_loop::reducible;
 use super::*;
 
-const METHODS: [Method; 2] = [Method::Dopri5, Method::Dop853];
+const METHODS: [Pair; 2] = [Pair::Dopri5, Pair::Dop853];
 
 const G: f64 = 9.81;
 
@@ -136,7 +136,7 @@ fn harmonic_oscillator_accuracy_and_convergence() {
                 &mut y,
                 20.0,
                 &Options {
-                    method,
+                    pair: method,
                     ..tol(rtol)
                 },
                 None,
@@ -158,7 +158,7 @@ fn exponential_decay_and_dense_samples() {
             &mut y,
             5.0,
             &Options {
-                method,
+                pair: method,
                 ..tol(1e-10)
             },
             Some(0.1),
@@ -174,8 +174,8 @@ fn exponential_decay_and_dense_samples() {
         // 5(4): six per attempt; 8(5,3): eleven per attempt, one per accepted step,
         // three for the dense output (on every step: the sampler reads it).
         let want = match method {
-            Method::Dopri5 => 2 + 6 * (st.accepted + st.rejected),
-            Method::Dop853 | Method::Expo => 2 + 11 * (st.accepted + st.rejected) + 4 * st.accepted,
+            Pair::Dopri5 => 2 + 6 * (st.accepted + st.rejected),
+            Pair::Dop853 => 2 + 11 * (st.accepted + st.rejected) + 4 * st.accepted,
         };
         assert_eq!(st.rhs_calls, want);
     }
@@ -183,19 +183,19 @@ fn exponential_decay_and_dense_samples() {
 
 /// One accepted step of size h of y' = -y from y = 1 with `method`; returns the
 /// full continuous extension and the new state.
-fn one_step(method: Method, h: f64) -> (Dense, f64) {
+fn one_step(method: Pair, h: f64) -> (Dense, f64) {
     let (mut s, sys) = (Integrator::new(1, 0), decay());
     let opts = Options::default();
     let y0 = [1.0];
     let c = &mut s.core;
     sys.rhs(0.0, &y0, &mut c.k1);
     match method {
-        Method::Dopri5 => {
+        Pair::Dopri5 => {
             s.dopri5.attempt(c, &sys, 0.0, h, &y0, &opts);
             s.dopri5.finish_accepted(c, &sys, h);
             s.dopri5.build_dense(c, &sys, 0.0, h, h, &y0);
         }
-        Method::Dop853 | Method::Expo => {
+        Pair::Dop853 => {
             s.dop853.attempt(c, &sys, 0.0, h, &y0, &opts);
             s.dop853.finish_accepted(c, &sys, h);
             s.dop853.build_dense(c, &sys, 0.0, h, h, &y0);
@@ -209,8 +209,8 @@ fn one_step(method: Method, h: f64) -> (Dense, f64) {
 #[test]
 fn dense_output_exact_at_ends_and_of_its_order() {
     for (method, hs, ratio) in [
-        (Method::Dopri5, [0.4, 0.2, 0.1], 20.0),
-        (Method::Dop853, [1.6, 0.8, 0.4], 150.0),
+        (Pair::Dopri5, [0.4, 0.2, 0.1], 20.0),
+        (Pair::Dop853, [1.6, 0.8, 0.4], 150.0),
     ] {
         let mut errs = Vec::new();
         for h in hs {
@@ -238,7 +238,7 @@ fn dense_output_exact_at_ends_and_of_its_order() {
 /// ~256 per halving), 5(4) with order 5 (~32): checks the tableaux as used.
 #[test]
 fn fixed_step_orders() {
-    for (method, ratio, steps) in [(Method::Dopri5, 25.0, 20), (Method::Dop853, 180.0, 4)] {
+    for (method, ratio, steps) in [(Pair::Dopri5, 25.0, 20), (Pair::Dop853, 180.0, 4)] {
         let mut errs = Vec::new();
         for k in [1, 2, 4] {
             let n_steps = steps * k;
@@ -252,10 +252,10 @@ fn fixed_step_orders() {
                 let c = &mut s.core;
                 sys.rhs(t, &y, &mut c.k1);
                 match method {
-                    Method::Dopri5 => {
+                    Pair::Dopri5 => {
                         s.dopri5.attempt(c, &sys, t, h, &y, &opts);
                     }
-                    Method::Dop853 | Method::Expo => {
+                    Pair::Dop853 => {
                         s.dop853.attempt(c, &sys, t, h, &y, &opts);
                     }
                 }
@@ -281,7 +281,7 @@ fn bouncing_ball_impact_times() {
             &mut y,
             t_end,
             &Options {
-                method,
+                pair: method,
                 ..Options::default()
             },
             None,
@@ -310,7 +310,7 @@ fn a_fired_function_does_not_refire_at_its_restart_point() {
         });
         let mut y = [1.0, 0.0];
         let o = Options {
-            method,
+            pair: method,
             ..tol(1e-12)
         };
         let (r, ev, _) = run(&mut sys, &mut y, 20.0, &o, None);
@@ -331,7 +331,7 @@ fn elastic_ball_reports_every_impact() {
     for method in METHODS {
         let mut y = [1.0, 0.0];
         let o = Options {
-            method,
+            pair: method,
             ..Options::default()
         };
         let (r, ev, _) = run(&mut ball(1.0, -1, false), &mut y, 20.0 * t1(), &o, None);
@@ -353,7 +353,7 @@ fn a_start_at_zero_with_zero_slope_is_silent() {
         let mut sys = fs(1, true, |t, _, d| d[0] = 2.0 * t);
         let mut y = [0.0];
         let o = Options {
-            method,
+            pair: method,
             ..Options::default()
         };
         let (r, ev, _) = run(&mut sys, &mut y, 2.0, &o, None);
@@ -376,7 +376,7 @@ fn a_grazing_touch_fires_nothing_or_one_pair_at_the_touch() {
             &mut y,
             3.0,
             &Options {
-                method,
+                pair: method,
                 ..Options::default()
             },
             None,
@@ -398,7 +398,7 @@ fn grazing_just_below_zero_does_not_chatter() {
         let o = Options {
             h0: Some(0.25),
             h_max: 0.25,
-            method,
+            pair: method,
             ..Options::default()
         };
         let mut y = [1.0 - 1e-14];
@@ -425,7 +425,7 @@ fn a_dip_inside_one_step_is_found_at_any_depth() {
             let o = Options {
                 h0: Some(0.4),
                 h_max: 0.4,
-                method,
+                pair: method,
                 ..tol(1e-12)
             };
             let mut y = [1.0 - depth];
@@ -588,7 +588,7 @@ fn blowup_ends_cleanly_near_singularity() {
             &mut y,
             2.0,
             &Options {
-                method,
+                pair: method,
                 ..Options::default()
             },
             None,
@@ -613,7 +613,7 @@ fn nan_in_rhs_is_reported_not_panicked() {
             &mut y,
             1.0,
             &Options {
-                method,
+                pair: method,
                 ..Options::default()
             },
             None,
@@ -637,7 +637,7 @@ fn atol_scale_is_per_component() {
         let o = Options {
             rtol: 1e-14,
             atol: 1e-6,
-            method,
+            pair: method,
             ..Options::default()
         };
         let mut solver = Integrator::new(2, 0);
@@ -677,7 +677,7 @@ fn max_steps_is_reported() {
         let mut y = [1.0, 0.0];
         let o = Options {
             max_steps: 5,
-            method,
+            pair: method,
             ..Options::default()
         };
         let (r, _, _) = run(&mut osc(), &mut y, 20.0, &o, None);
@@ -691,7 +691,7 @@ fn stop_action_ends_at_event_and_samples_up_to_it() {
     for method in METHODS {
         let mut y = [1.0, 0.0];
         let o = Options {
-            method,
+            pair: method,
             ..Options::default()
         };
         let (r, ev, smp) = run(&mut ball(0.8, -1, true), &mut y, 10.0, &o, Some(0.1));
@@ -711,7 +711,7 @@ fn observer_samples_exact_times_across_events() {
     for method in METHODS {
         let mut y = [1.0, 0.0];
         let o = Options {
-            method,
+            pair: method,
             ..Options::default()
         };
         let (r, ev, smp) = run(&mut ball(0.8, -1, false), &mut y, 1.5, &o, Some(0.01));

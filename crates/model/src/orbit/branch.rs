@@ -31,7 +31,7 @@
 //! of the drill string. With [`BranchOptions::through_switches`] the branch goes on as
 //! fixed points of the switched system's return map: the flows watch the switching
 //! functions of `simulate`, and the derivatives jump by the saltation matrix of each
-//! event (see [`super::shoot`]). The touch is a kink of the return map, which the walk
+//! event (see the `shoot` module). The touch is a kink of the return map, which the walk
 //! crosses (or turns back at: a nonsmooth fold) with the far side's Jacobian
 //! (docs/model.md section 8).
 

@@ -1,18 +1,26 @@
-//! Simulation of the switched drill-string system (docs/model.md sections 3, 5, 6): the
-//! Galerkin state of [`crate::system`] integrated by [`crate::integrate::Integrator`], with
-//! the phase switching at located events.
+//! Simulation of the switched drill-string system (docs/model.md sections 3, 5, 6, 7):
+//! the Galerkin state of [`crate::system`] integrated by [`crate::integrate::Integrator`]
+//! (or, with [`crate::integrate::Method::Expo`], by the exponential method of
+//! [`crate::expo`] while the bit turns), with the phase switching at located events.
 //!
 //! # Events
-//! Two switching functions are watched on every step, on the dense output:
+//! Three switching functions are watched on every step, on the dense output; which of
+//! them is live, and the phase after each, is the automaton of [`Phase`]:
 //! - contact, `g_c = a1 + x` (m). While cutting, `g_c` falling through 0 is a
 //!   [`EventKind::Bounce`] and the phase becomes [`Phase::Interrupted`]; while
 //!   interrupted, `g_c` rising through 0 is a [`EventKind::Recontact`] and cutting
-//!   resumes. The integrator sees the phase-oriented function `+g_c` (cutting) or
-//!   `-g_c` (interrupted), so that the event is always a falling crossing; `a0` is
-//!   continuous at both switches because `a0 = -x = a1` there, so the state is not
-//!   changed at an event.
-//! - bit speed, `g_s = Omega0 + w` (rad/s), falling through 0: [`EventKind::Stick`].
-//!   The model cannot go past it, so the run ends there with [`SimTermination::Stick`].
+//!   resumes; while stuck, `g_c` falling through 0 is a [`EventKind::LiftOff`]. The
+//!   integrator sees the phase-oriented function `+g_c` (cutting, stuck) or `-g_c`
+//!   (interrupted), so that the event is always a falling crossing; `a0` is continuous
+//!   at these switches because `a0 = -x = a1` there, so the state is not changed at an
+//!   event.
+//! - bit speed, `g_s = Omega0 + w` (rad/s), falling through 0 while cutting:
+//!   [`EventKind::Stick`], and the stick phase begins (`w = -Omega0` held). With
+//!   [`Until::FirstStick`] the run ends there instead ([`SimTermination::Stick`]). While
+//!   interrupted, the bit speed falling through 0 is a reverse rotation, which ends the
+//!   run ([`SimTermination::ReverseRotation`]).
+//! - slip, while stuck: the string torque `-K_t theta` rising through the bit's torque
+//!   capacity is an [`EventKind::Slip`], and cutting resumes from zero bit speed.
 //!
 //! Both are affine in the state, so on every step they are polynomials of the dense
 //! output, and [`crate::events`] finds their zeros exactly (certified root isolation on
@@ -47,7 +55,8 @@ pub(crate) mod switched;
 
 pub use longrun::{LongRun, Regime, SPEED_PROBES};
 pub use options::{
-    default_h_max_tau0, state_scales, Perturbation, SimError, SimOptions, Until, MAX_SAMPLES,
+    default_h_max_tau0, state_scales, Perturbation, SimError, SimOptions, Until, MAX_HORIZON,
+    MAX_SAMPLES, MAX_STEPS, MIN_HORIZON,
 };
 pub use result::{
     state_names, EventKind, Outcome, SampleSink, SimEvent, SimResult, SimStats, SimTermination,

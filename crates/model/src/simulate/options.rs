@@ -192,7 +192,7 @@ impl SimOptions {
                 * model.derived.tau0,
             max_steps: self.max_steps,
             event_tol: self.event_tol,
-            method: self.method,
+            pair: self.method.pair(),
             lazy_dense: self.lazy_dense,
             ..Options::default()
         }

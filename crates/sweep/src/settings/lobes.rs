@@ -31,8 +31,6 @@ pub fn lobe_points_bound(candidates: f64, resolution: f64, omega0_values: usize)
     candidates * (2.0 / resolution + omega0_values as f64)
 }
 
-/// Default `[lobes] scan` (accepted for old specs, not used).
-pub const DEFAULT_LOBE_SCAN: usize = 60;
 /// The settings of a `[lobes]` table as given.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LobesInput {
@@ -84,8 +82,10 @@ pub struct LobesSettings {
     pub w0_range: (f64, f64),
     /// N for the `modes` column (the exact curves do not depend on it).
     pub modes: usize,
-    /// The former coarse scan's W0 points per Omega0 (validated, not used).
-    pub scan: usize,
+    /// `[lobes] scan`, the W0 points per Omega0 of a coarse scan that the exact lobes
+    /// replaced: still accepted (and validated) so that older specs run, but without
+    /// effect; the binary says so when it is given.
+    pub scan: Option<usize>,
     /// Real-part tolerance of `on_boundary` (1/s).
     pub tolerance: f64,
     /// Longest chord between samples, a fraction of each axis of the window (-).
@@ -116,8 +116,8 @@ impl LobesInput {
             Some(m) => modes(m as f64, Setting::LobesModes)?,
         };
         let scan = match self.scan {
-            None => DEFAULT_LOBE_SCAN,
-            Some(v) if (2..=100_000).contains(&v) => v as usize,
+            None => None,
+            Some(v) if (2..=100_000).contains(&v) => Some(v as usize),
             Some(v) => {
                 return Err(InvalidSetting::new(
                     Setting::LobesScan,
@@ -177,7 +177,7 @@ mod tests {
         .unwrap();
         assert_eq!(
             (l.modes, l.scan, l.tolerance, l.resolution),
-            (DEFAULT_MODES, 60, 1e-9, 0.004)
+            (DEFAULT_MODES, None, 1e-9, 0.004)
         );
         let e = LobesInput {
             omega0: vec![-1.0],

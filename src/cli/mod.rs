@@ -1,5 +1,5 @@
 //! The `drillsweep` command line: the clap definitions, and where the flags meet the
-//! libraries: every flag's value becomes a library setting here ([`PointArgs::resolve`],
+//! libraries: every flag's value becomes a library setting here ([`point::PointArgs::resolve`],
 //! [`StabilityArgs::input`], [`SimulateArgs::input`], [`PlotArgs::options`]), and
 //! every library setting has its flag here ([`flag_of`], [`plot_flag`]). The defaults
 //! shown by `--help` are the libraries' own. The commands live in [`crate::commands`].

@@ -50,8 +50,8 @@ pub mod table;
 pub mod trajectory;
 
 use categories::*;
-pub use colour::*;
-pub use data::*;
+use colour::*;
+use data::*;
 use draw::*;
 use draw_line::*;
 use draw_lobes::*;
@@ -61,9 +61,9 @@ use trajectory::*;
 // Explicit, so that it wins over the `DrawResult` of plotters' prelude.
 use draw::DrawResult;
 pub use error::{Error, PlotOption, Result};
-pub use grid::*;
+use grid::*;
 pub use plane::{parse_where, AxisInfo, Plane};
-pub use table::*;
+use table::*;
 
 /// The embedded font (DejaVu Sans, see `assets/LICENSE-DejaVu.txt`).
 const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");

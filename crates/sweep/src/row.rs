@@ -10,7 +10,7 @@
 //! analysis window `n_bounce`, `n_stick`, `stick_fraction`, `air_fraction`,
 //! `severity`, `peak_speed_ratio`, `regime`, `decay_rate` (null for `until =
 //! "first_stick"`). Each group of columns is one list
-//! ([`Column`]: the field and how to fill it from rows), so a column is added in one
+//! (`Column`: the field and how to fill it from rows), so a column is added in one
 //! place.
 
 use crate::io::Metadata;

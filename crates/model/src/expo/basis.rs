@@ -58,12 +58,6 @@ impl Lagrange {
         self.points.len()
     }
 
-    /// Whether the basis is empty (never, for a basis built by [`Lagrange::new`] from
-    /// points).
-    pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
-    }
-
     /// `l_i(z)` for every `i` into `out`.
     pub fn values(&self, z: f64, out: &mut [f64]) {
         for (o, c) in out.iter_mut().zip(&self.coef) {

@@ -1,13 +1,13 @@
 //! Exponential collocation in the rotation-angle clock (docs/model.md section 9).
 
-pub mod basis;
-pub mod colloc;
-pub mod dense;
-pub mod integrals;
-pub mod level;
-pub mod modal;
-pub mod run;
-pub mod split;
+pub(crate) mod basis;
+pub(crate) mod colloc;
+pub(crate) mod dense;
+pub(crate) mod integrals;
+pub(crate) mod level;
+pub(crate) mod modal;
+pub(crate) mod run;
+pub(crate) mod split;
 mod stepping;
 
 pub use run::{Expo, ExpoError, ExpoOptions, ExpoStats};

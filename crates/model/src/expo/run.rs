@@ -340,7 +340,7 @@ impl Expo {
             .to_physical(&self.c, &mut u[A1..A1 + n]);
     }
 
-    /// Changes the phase at the current state (after a [`StepEnd::Contact`]): the surface
+    /// Changes the phase at the current state (after a contact step end): the surface
     /// moves to the new phase's modal basis (it is continuous, `q` is unchanged), and
     /// the next step does not count the contact function's start, which is at zero.
     pub fn switch_phase(&mut self, model: &Model, phase: Phase) -> Result<(), ExpoError> {

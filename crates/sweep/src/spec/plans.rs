@@ -49,7 +49,7 @@ impl Spec {
     }
 
     /// The plan of `drillsweep lobes`: needs `[lobes]`, and sweeps no other parameter
-    /// than W0 and Omega0 ([`Spec::one_parameter_set`]).
+    /// than W0 and Omega0 (`Spec::one_parameter_set`).
     pub fn lobes(self) -> std::result::Result<LobesPlan, SpecError> {
         let Some(lobes) = self.lobes.clone() else {
             return Err(SpecError::whole(
@@ -76,7 +76,7 @@ impl Spec {
     }
 
     /// The plan of `drillsweep orbits`: needs `[orbits]`, and sweeps no other parameter
-    /// than W0 and Omega0 ([`Spec::one_parameter_set`]).
+    /// than W0 and Omega0 (`Spec::one_parameter_set`).
     pub fn orbits(self) -> std::result::Result<OrbitsPlan, SpecError> {
         let Some(orbits) = self.orbits.clone() else {
             return Err(SpecError::whole(

@@ -247,21 +247,11 @@ impl Simulator {
         opts: &SimOptions,
         trajectory: Option<&mut Trajectory>,
     ) -> Result<SimResult, SimError> {
-        opts.validate()?;
-        self.prepare_expo(model, opts)?;
-        if trajectory.is_some() && opts.sample_dt.is_none() {
-            return Err(SimError::Option {
-                field: "sample_dt",
-                value: f64::NAN,
-                rule: "must be set when a trajectory is requested",
-            });
-        }
-        let mut y = std::mem::take(&mut self.y);
-        let init = self.initial_state(model, pert, &mut y);
-        self.y = y;
-        init?;
-        let sink = trajectory.map(|t| t as &mut dyn SampleSink);
-        Ok(self.integrate(model, opts, sink, None))
+        let out = match trajectory {
+            Some(t) => Output::Samples(t),
+            None => Output::Nothing,
+        };
+        self.execute(model, Start::Perturbed(pert), opts, out)
     }
 
     /// As [`Simulator::run`], handing each sample to `sink` as it is made instead of
@@ -274,25 +264,12 @@ impl Simulator {
         opts: &SimOptions,
         sink: &mut dyn SampleSink,
     ) -> Result<SimResult, SimError> {
-        opts.validate()?;
-        self.prepare_expo(model, opts)?;
-        if opts.sample_dt.is_none() {
-            return Err(SimError::Option {
-                field: "sample_dt",
-                value: f64::NAN,
-                rule: "must be set when a trajectory is requested",
-            });
-        }
-        let mut y = std::mem::take(&mut self.y);
-        let init = self.initial_state(model, pert, &mut y);
-        self.y = y;
-        init?;
-        Ok(self.integrate(model, opts, Some(sink), None))
+        self.execute(model, Start::Perturbed(pert), opts, Output::Samples(sink))
     }
 
     /// As [`Simulator::run`] without a trajectory, calling `on_step` after every accepted
     /// step with its dense output, forms and sides (for checks of the event location
-    /// against the dense output itself).
+    /// against the dense output itself). Runge-Kutta methods only.
     pub fn run_observed(
         &mut self,
         model: &Model,
@@ -300,19 +277,7 @@ impl Simulator {
         opts: &SimOptions,
         on_step: StepObserver<'_>,
     ) -> Result<SimResult, SimError> {
-        opts.validate()?;
-        if opts.method == crate::integrate::Method::Expo {
-            return Err(SimError::Option {
-                field: "method",
-                value: f64::NAN,
-                rule: "must be a Runge-Kutta pair (dop853 or dopri5) for observed steps",
-            });
-        }
-        let mut y = std::mem::take(&mut self.y);
-        let init = self.initial_state(model, pert, &mut y);
-        self.y = y;
-        init?;
-        Ok(self.integrate(model, opts, None, Some(on_step)))
+        self.execute(model, Start::Perturbed(pert), opts, Output::Steps(on_step))
     }
 
     /// Runs from the given initial state `u0` (length N + 4, SI units) in `phase`
@@ -328,20 +293,73 @@ impl Simulator {
         opts: &SimOptions,
         trajectory: Option<&mut Trajectory>,
     ) -> Result<SimResult, SimError> {
+        let out = match trajectory {
+            Some(t) => Output::Samples(t),
+            None => Output::Nothing,
+        };
+        self.execute(model, Start::From(u0, phase), opts, out)
+    }
+
+    /// The one set-up of every run: the options, the method's parts, the output, the
+    /// initial state and its phase, each checked before any step; then the run.
+    fn execute(
+        &mut self,
+        model: &Model,
+        start: Start<'_>,
+        opts: &SimOptions,
+        out: Output<'_, '_>,
+    ) -> Result<SimResult, SimError> {
         opts.validate()?;
-        self.prepare_expo(model, opts)?;
+        if let Output::Steps(_) = out {
+            if opts.method == crate::integrate::Method::Expo {
+                return Err(SimError::Option {
+                    field: "method",
+                    value: f64::NAN,
+                    rule: "must be a Runge-Kutta pair (dop853 or dopri5) for observed steps",
+                });
+            }
+        } else {
+            self.prepare_expo(model, opts)?;
+        }
+        if let (Output::Samples(_), None) = (&out, opts.sample_dt) {
+            return Err(SimError::Option {
+                field: "sample_dt",
+                value: f64::NAN,
+                rule: "must be set when a trajectory is requested",
+            });
+        }
+        let phase = match start {
+            Start::Perturbed(pert) => {
+                let mut y = std::mem::take(&mut self.y);
+                let init = self.initial_state(model, pert, &mut y);
+                self.y = y;
+                init?;
+                if Model::contact(&self.y) > 0.0 {
+                    Phase::Cutting
+                } else {
+                    Phase::Interrupted
+                }
+            }
+            Start::From(u0, phase) => {
+                self.check_start(model, u0, phase)?;
+                self.y.copy_from_slice(u0);
+                phase
+            }
+        };
+        Ok(match out {
+            Output::Nothing => self.run_in(model, opts, None, None, phase),
+            Output::Samples(sink) => self.run_in(model, opts, Some(sink), None, phase),
+            Output::Steps(on_step) => self.run_in(model, opts, None, Some(on_step), phase),
+        })
+    }
+
+    /// Checks a given initial state: its length, and that `phase` holds at it.
+    fn check_start(&self, model: &Model, u0: &[f64], phase: Phase) -> Result<(), SimError> {
         self.check_modes(model)?;
         if u0.len() != self.y.len() {
             return Err(SimError::ModesMismatch {
                 simulator: self.modes,
                 model: u0.len().saturating_sub(4),
-            });
-        }
-        if trajectory.is_some() && opts.sample_dt.is_none() {
-            return Err(SimError::Option {
-                field: "sample_dt",
-                value: f64::NAN,
-                rule: "must be set when a trajectory is requested",
             });
         }
         let bit_speed = model.bit_speed(u0);
@@ -358,24 +376,7 @@ impl Simulator {
                 bit_speed,
             });
         }
-        self.y.copy_from_slice(u0);
-        let sink = trajectory.map(|t| t as &mut dyn SampleSink);
-        Ok(self.run_in(model, opts, sink, None, phase))
-    }
-
-    fn integrate(
-        &mut self,
-        model: &Model,
-        opts: &SimOptions,
-        trajectory: Option<&mut dyn SampleSink>,
-        on_step: Option<StepObserver<'_>>,
-    ) -> SimResult {
-        let phase = if Model::contact(&self.y) > 0.0 {
-            Phase::Cutting
-        } else {
-            Phase::Interrupted
-        };
-        self.run_in(model, opts, trajectory, on_step, phase)
+        Ok(())
     }
 
     fn run_in(
@@ -460,6 +461,23 @@ impl Simulator {
             long_run,
         )
     }
+}
+
+/// Where a run starts.
+enum Start<'a> {
+    /// The steady state plus a perturbation, in the phase its contact gives.
+    Perturbed(&'a Perturbation),
+    /// A given state, in a given phase.
+    From(&'a [f64], Phase),
+}
+
+/// What a run hands out besides its result.
+enum Output<'s, 'o> {
+    Nothing,
+    /// Samples every `sample_dt`.
+    Samples(&'s mut dyn SampleSink),
+    /// Every accepted step (Runge-Kutta methods).
+    Steps(StepObserver<'o>),
 }
 
 #[cfg(test)]

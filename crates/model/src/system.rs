@@ -82,6 +82,20 @@ impl Model {
         Self::new(params, Arc::new(Galerkin::new(n)))
     }
 
+    /// The default parameter set (NW2013, [`Params::default`]) at weight on bit `w0`
+    /// (N) and top-drive speed `omega0` (rad/s), with `modes` Galerkin modes: the point
+    /// of a stability chart.
+    pub fn at(w0: f64, omega0: f64, modes: usize) -> Result<Self, ParamError> {
+        Self::with_modes(
+            Params {
+                w0,
+                omega0,
+                ..Params::default()
+            },
+            modes,
+        )
+    }
+
     /// Number of Galerkin modes N.
     pub fn modes(&self) -> usize {
         self.galerkin.modes()

@@ -5,18 +5,10 @@
 use drillsweep_model::integrate::{Affine, StepView};
 use drillsweep_model::simulate::*;
 use drillsweep_model::system::{A1, W, X};
-use drillsweep_model::{Model, Params};
+use drillsweep_model::Model;
 
 fn model(w0: f64, omega0: f64, n: usize) -> Model {
-    Model::with_modes(
-        Params {
-            w0,
-            omega0,
-            ..Params::default()
-        },
-        n,
-    )
-    .unwrap()
+    Model::at(w0, omega0, n).unwrap()
 }
 
 /// Points per step of the brute-force scan.

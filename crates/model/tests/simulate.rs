@@ -7,18 +7,10 @@ use drillsweep_model::integrate::Method;
 use drillsweep_model::simulate::*;
 use drillsweep_model::stability::{StabilityOptions, Workspace};
 use drillsweep_model::system::{Phase, A1, THETA, W, X};
-use drillsweep_model::{Model, Params};
+use drillsweep_model::Model;
 
 fn model(w0: f64, omega0: f64, n: usize) -> Model {
-    Model::with_modes(
-        Params {
-            w0,
-            omega0,
-            ..Params::default()
-        },
-        n,
-    )
-    .unwrap()
+    Model::at(w0, omega0, n).unwrap()
 }
 
 /// Method of steps for the linearised delay equation of docs/model.md section 4, in

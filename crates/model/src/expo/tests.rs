@@ -3,18 +3,10 @@
 use super::run::StepEnd;
 use super::*;
 use crate::simulate::{state_scales, Perturbation, SimOptions, Simulator, Until};
-use crate::{Model, Params, Phase};
+use crate::{Model, Phase};
 
 fn model(w0: f64, omega0: f64, n: usize) -> Model {
-    Model::with_modes(
-        Params {
-            w0,
-            omega0,
-            ..Params::default()
-        },
-        n,
-    )
-    .unwrap()
+    Model::at(w0, omega0, n).unwrap()
 }
 
 /// dop853's state at `horizon` from the steady state with `dv` added (no event on the

@@ -497,18 +497,9 @@ fn dedupe(roots: &mut [Root], order: &mut Vec<usize>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Params;
 
     fn model(w0: f64, omega0: f64, n: usize) -> Model {
-        Model::with_modes(
-            Params {
-                w0,
-                omega0,
-                ..Params::default()
-            },
-            n,
-        )
-        .unwrap()
+        Model::at(w0, omega0, n).unwrap()
     }
 
     #[test]

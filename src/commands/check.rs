@@ -318,8 +318,17 @@ pub fn check(a: &CheckArgs, out: &mut dyn Write) -> Result<()> {
     let threads = drillsweep_sweep::settings::threads(None)?;
     let path = a.spec.display().to_string();
     let overrides = a.study.overrides()?;
-    let r = load_with(Some(&a.spec), &overrides, |spec| {
-        report(&path, &spec, threads)
+    let (r, study) = load_with(Some(&a.spec), &overrides, |spec| {
+        let r = report(&path, &spec, threads)?;
+        Ok((r, spec.study))
     })?;
+    // `run` and `frontier` refuse a grid without a valid point before any work, with
+    // this error: `check` says the same.
+    if r.commands
+        .iter()
+        .any(|c| matches!(c.command, "run" | "frontier"))
+    {
+        study.check_points()?;
+    }
     write_report(out, a.json, &r, table(&r))
 }

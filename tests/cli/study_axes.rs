@@ -111,8 +111,13 @@ fn a_grid_without_a_valid_point_is_refused_before_any_work() {
         "f.toml",
         &spec("[simulation]\nhorizon = 1.0\n[frontier]\ntolerance = 50\n"),
     );
-    for cmd in ["frontier", "run"] {
-        let o = run_in(&d, &[cmd, "f.toml", "-q"]);
+    for cmd in ["frontier", "run", "check"] {
+        let args: &[&str] = if cmd == "check" {
+            &[cmd, "f.toml"]
+        } else {
+            &[cmd, "f.toml", "-q"]
+        };
+        let o = run_in(&d, args);
         refused(
             &o,
             &[

@@ -108,7 +108,7 @@ impl Study {
     }
 }
 
-/// The file each command of a spec writes (`[output]`; see the README).
+/// The file each command of a spec writes (`[output]`; docs/cli.md, "Which file each command writes").
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outputs {
     /// The spec's own command, whose file `[output] path` is.

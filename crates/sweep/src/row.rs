@@ -1,6 +1,6 @@
 //! One result row per grid point, and the Arrow schema and batches built from rows.
 //!
-//! The columns are a contract (see the README's "Parquet schema"): `point_id`, `modes`,
+//! The columns are a contract (docs/columns.md, "Parquet schema"): `point_id`, `modes`,
 //! `w0`, `omega0` and every other swept parameter, `status`, `message`, `d0`, `phi_s`,
 //! `tau0`; with stability `stable`, `n_unstable`, `spectral_abscissa`, `rightmost_re`,
 //! `rightmost_im`, `rightmost_kind`, `rightmost_error`, `stability_status`,

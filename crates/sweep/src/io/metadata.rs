@@ -1,6 +1,6 @@
 //! The one output-metadata type: the file-level key-value pairs of every file drillsweep
 //! writes, in the order they are written. The keys of a run's file are a contract
-//! (README, "Parquet schema"): `drillsweep.name`, `drillsweep.spec`,
+//! (docs/columns.md, "File metadata"): `drillsweep.name`, `drillsweep.spec`,
 //! `drillsweep.spec_hash`, `drillsweep.params`, `drillsweep.version`,
 //! `drillsweep.points`, `drillsweep.git_revision` (when known), `drillsweep.kind` and,
 //! for a shard, `drillsweep.shard`; with a rig or `--set`, `drillsweep.overrides`, and

@@ -53,7 +53,7 @@ impl Spec {
     pub fn lobes(self) -> std::result::Result<LobesPlan, SpecError> {
         let Some(lobes) = self.lobes.clone() else {
             return Err(SpecError::whole(
-                "no [lobes] table: `drillsweep lobes` needs one (see the README)",
+                "no [lobes] table: `drillsweep lobes` needs one (see docs/spec.md)",
             ));
         };
         let study = self.one_parameter_set("lobes", OutputKind::Lobes)?;
@@ -80,7 +80,7 @@ impl Spec {
     pub fn orbits(self) -> std::result::Result<OrbitsPlan, SpecError> {
         let Some(orbits) = self.orbits.clone() else {
             return Err(SpecError::whole(
-                "no [orbits] table: `drillsweep orbits` needs one (see the README)",
+                "no [orbits] table: `drillsweep orbits` needs one (see docs/spec.md)",
             ));
         };
         let study = self.one_parameter_set("orbits", OutputKind::Orbits)?;

@@ -38,12 +38,14 @@ use std::time::Instant;
 
 mod categories;
 pub mod colour;
+mod convergence;
 pub mod data;
 mod draw;
 mod draw_line;
 mod draw_lobes;
 pub mod error;
 pub mod grid;
+mod lobe_data;
 pub mod orbits;
 pub mod plane;
 pub mod table;
@@ -51,10 +53,12 @@ pub mod trajectory;
 
 use categories::*;
 use colour::*;
+use convergence::*;
 use data::*;
 use draw::*;
 use draw_line::*;
 use draw_lobes::*;
+use lobe_data::*;
 use orbits::*;
 use plane::pick_plane;
 use trajectory::*;

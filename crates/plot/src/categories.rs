@@ -115,7 +115,7 @@ fn long_run_values(
     Ok(match which {
         LongRunMap::Regimes => {
             let cats = regime_categories();
-            let regime = t.strs("regime")?;
+            let regime = t.strs(columns::REGIME)?;
             let idx = regime
                 .iter()
                 .map(|r| {
@@ -126,7 +126,7 @@ fn long_run_values(
             (cats, "regime", "Regime", idx)
         }
         LongRunMap::Severity => {
-            let sev = t.f64s("severity")?;
+            let sev = t.f64s(columns::SEVERITY)?;
             let idx = sev
                 .iter()
                 .map(|s| s.filter(|s| s.is_finite()).map(severity_band))
@@ -148,10 +148,10 @@ fn own_boundary(
     rows: &[usize],
     (xv, yv): (&[f64], &[f64]),
 ) -> Result<Vec<[(f64, f64); 2]>> {
-    if !t.has("spectral_abscissa") {
+    if !t.has(columns::SPECTRAL_ABSCISSA) {
         return Ok(vec![]);
     }
-    let sa = t.f64s("spectral_abscissa")?;
+    let sa = t.f64s(columns::SPECTRAL_ABSCISSA)?;
     let pts: Vec<(f64, f64, Option<f64>)> = rows
         .iter()
         .map(|&i| (xv[i], yv[i], sa[i].filter(|v| v.is_finite())))
@@ -169,7 +169,7 @@ pub(super) fn category_chart(
     notes: &mut Vec<String>,
 ) -> Result<(ChartData, String)> {
     let (plane, nlabel) = plane_of(t, a, notes)?;
-    let status = t.strs("status")?;
+    let status = t.strs(columns::STATUS)?;
     let xv = t.f64s_required(&plane.x.column)?;
     let (categories, heading, title, values) = long_run_values(t, which)?;
     let base = categories.len() - 3;

@@ -142,17 +142,17 @@ pub(super) fn convergence_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData
         });
     }
     let modes = t.modes()?;
-    let om = t.f64s_required("omega0")?;
-    let w0 = t.f64s_required("w0")?;
+    let om = t.f64s_required(columns::OMEGA0)?;
+    let w0 = t.f64s_required(columns::W0)?;
     let list = all
         .iter()
         .map(|n| n.to_string())
         .collect::<Vec<_>>()
         .join(", ");
-    if !t.has("rightmost_re") && t.has("outcome") {
+    if !t.has(columns::RIGHTMOST_RE) && t.has(columns::OUTCOME) {
         // A first-event map: how its classes converge.
-        let outcome = t.strs("outcome")?;
-        let status = t.strs("status")?;
+        let outcome = t.strs(columns::OUTCOME)?;
+        let status = t.strs(columns::STATUS)?;
         let rows: Vec<ClassRow> = (0..om.len())
             .map(|i| {
                 let ok = status[i].as_deref() == Some("ok");
@@ -178,8 +178,8 @@ pub(super) fn convergence_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData
             title,
         ));
     }
-    let re = t.f64s("rightmost_re")?;
-    let err = t.f64s("rightmost_error")?;
+    let re = t.f64s(columns::RIGHTMOST_RE)?;
+    let err = t.f64s(columns::RIGHTMOST_ERROR)?;
     let rows: Vec<_> = (0..om.len())
         .map(|i| (w0[i], om[i], modes[i], re[i], err[i]))
         .collect();

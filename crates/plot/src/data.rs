@@ -1,6 +1,6 @@
 //! What each chart shows, picked from a file: the grids and events, with notes on what
-//! was chosen (the boundary drawn on top is [`super::lobe_data`]'s, the convergence
-//! series [`super::convergence`]'s).
+//! was chosen (the boundary drawn on top is `lobe_data`'s, the convergence
+//! series `convergence`'s).
 
 use super::*;
 
@@ -115,7 +115,7 @@ pub(super) fn pick_modes(
     want: Option<u32>,
     notes: &mut Vec<String>,
 ) -> Result<(u32, String)> {
-    if !t.has("modes") {
+    if !t.has(columns::MODES) {
         // A file without the column has no N to name (and nothing for --modes to pick).
         if let Some(n) = want {
             return Err(Error::Option {
@@ -206,7 +206,7 @@ pub(super) fn stability_chart(
     notes: &mut Vec<String>,
 ) -> Result<(ChartData, String)> {
     let (plane, nlabel) = plane_of(t, a, notes)?;
-    let sa = t.f64s("spectral_abscissa")?;
+    let sa = t.f64s(columns::SPECTRAL_ABSCISSA)?;
     let xv = t.f64s_required(&plane.x.column)?;
     let Some(yaxis) = plane.y.clone() else {
         let points = plane
@@ -270,8 +270,8 @@ pub(super) fn events_chart(
     notes: &mut Vec<String>,
 ) -> Result<(ChartData, String)> {
     let (plane, nlabel) = plane_of(t, a, notes)?;
-    let status = t.strs("status")?;
-    let outcome = t.strs("outcome")?;
+    let status = t.strs(columns::STATUS)?;
+    let outcome = t.strs(columns::OUTCOME)?;
     let event = |i: usize| Event::of(status[i].as_deref(), outcome[i].as_deref());
     let xv = t.f64s_required(&plane.x.column)?;
     let Some(yaxis) = plane.y.clone() else {

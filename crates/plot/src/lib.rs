@@ -28,6 +28,7 @@
 //! detection, rendering and [`plot`].
 
 use arrow_array::{Array, Float64Array, StringArray, UInt32Array};
+use drillsweep_sweep::columns;
 use drillsweep_sweep::io::{read_file, write_atomic, ReadBack};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -311,21 +312,35 @@ pub struct PlotSummary {
 /// when no chart fits.
 pub fn detect_kind(columns: &[&str], distinct_modes: usize) -> Option<Kind> {
     let has = |c: &str| columns.contains(&c);
-    if has("spectral_abscissa") && has("w0") && has("omega0") {
-        if distinct_modes > 1 && has("rightmost_re") {
+    if has(columns::SPECTRAL_ABSCISSA) && has(columns::W0) && has(columns::OMEGA0) {
+        if distinct_modes > 1 && has(columns::RIGHTMOST_RE) {
             Some(Kind::Convergence)
         } else {
             Some(Kind::Stability)
         }
-    } else if has("outcome") && has("w0") && has("omega0") {
+    } else if has(columns::OUTCOME) && has(columns::W0) && has(columns::OMEGA0) {
         Some(Kind::Events)
-    } else if has("special") && has("floquet_max") && has("amp_w") && has("branch") {
+    } else if has(columns::SPECIAL)
+        && has(columns::FLOQUET_MAX)
+        && has(columns::AMP_W)
+        && has(columns::BRANCH)
+    {
         Some(Kind::Orbits)
-    } else if has("omega0") && has("w0") && has("kind") && has("direction") {
+    } else if has(columns::OMEGA0)
+        && has(columns::W0)
+        && has(columns::KIND)
+        && has(columns::DIRECTION)
+    {
         Some(Kind::Lobes)
-    } else if ["t", "v", "phase", "chip", "bit_speed"]
-        .iter()
-        .all(|c| has(c))
+    } else if [
+        columns::T,
+        columns::V,
+        columns::PHASE,
+        columns::CHIP,
+        columns::BIT_SPEED,
+    ]
+    .iter()
+    .all(|c| has(c))
     {
         Some(Kind::Trajectory)
     } else {
@@ -336,14 +351,61 @@ pub fn detect_kind(columns: &[&str], distinct_modes: usize) -> Option<Kind> {
 /// The columns a kind needs.
 fn required(kind: Kind) -> &'static [&'static str] {
     match kind {
-        Kind::Stability => &["omega0", "w0", "modes", "spectral_abscissa"],
-        Kind::Events => &["omega0", "w0", "modes", "status", "outcome"],
-        Kind::Convergence => &["omega0", "w0", "modes", "rightmost_re", "rightmost_error"],
-        Kind::Lobes => &["omega0", "w0", "kind", "direction"],
-        Kind::Trajectory => &["t", "v", "phase", "chip", "bit_speed"],
-        Kind::Regimes => &["omega0", "w0", "modes", "status", "regime"],
-        Kind::Severity => &["omega0", "w0", "modes", "status", "severity"],
-        Kind::Orbits => &["branch", "omega0", "w0", "special", "stable", "amp_w"],
+        Kind::Stability => &[
+            columns::OMEGA0,
+            columns::W0,
+            columns::MODES,
+            columns::SPECTRAL_ABSCISSA,
+        ],
+        Kind::Events => &[
+            columns::OMEGA0,
+            columns::W0,
+            columns::MODES,
+            columns::STATUS,
+            columns::OUTCOME,
+        ],
+        Kind::Convergence => &[
+            columns::OMEGA0,
+            columns::W0,
+            columns::MODES,
+            columns::RIGHTMOST_RE,
+            columns::RIGHTMOST_ERROR,
+        ],
+        Kind::Lobes => &[
+            columns::OMEGA0,
+            columns::W0,
+            columns::KIND,
+            columns::DIRECTION,
+        ],
+        Kind::Trajectory => &[
+            columns::T,
+            columns::V,
+            columns::PHASE,
+            columns::CHIP,
+            columns::BIT_SPEED,
+        ],
+        Kind::Regimes => &[
+            columns::OMEGA0,
+            columns::W0,
+            columns::MODES,
+            columns::STATUS,
+            columns::REGIME,
+        ],
+        Kind::Severity => &[
+            columns::OMEGA0,
+            columns::W0,
+            columns::MODES,
+            columns::STATUS,
+            columns::SEVERITY,
+        ],
+        Kind::Orbits => &[
+            columns::BRANCH,
+            columns::OMEGA0,
+            columns::W0,
+            columns::SPECIAL,
+            columns::STABLE,
+            columns::AMP_W,
+        ],
     }
 }
 
@@ -427,9 +489,15 @@ fn choose_kind(t: &Table, a: &PlotOptions) -> Result<Kind> {
     match (a.kind, detect_kind(&names, t.distinct_modes()?.len())) {
         // A first-event map over several N makes a class convergence plot.
         (Some(Kind::Convergence), _)
-            if ["omega0", "w0", "modes", "status", "outcome"]
-                .iter()
-                .all(|c| t.has(c)) =>
+            if [
+                columns::OMEGA0,
+                columns::W0,
+                columns::MODES,
+                columns::STATUS,
+                columns::OUTCOME,
+            ]
+            .iter()
+            .all(|c| t.has(c)) =>
         {
             Ok(Kind::Convergence)
         }
@@ -443,7 +511,7 @@ fn choose_kind(t: &Table, a: &PlotOptions) -> Result<Kind> {
         },
         (None, Some(k)) => Ok(k),
         (None, None) => {
-            let rule = if t.has("w0_low") {
+            let rule = if t.has(columns::W0_LOW) {
                 "is a `drillsweep frontier` file: draw it over its sweep with `drillsweep plot SWEEP --frontier FILE`".to_string()
             } else {
                 format!(

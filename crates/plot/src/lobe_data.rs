@@ -73,13 +73,18 @@ pub(super) fn read_boundary(t: &Table, option: PlotOption) -> Result<Boundary> {
             });
         }
     }
-    let om = t.f64s_required("omega0")?;
-    let w0 = t.f64s_required("w0")?;
-    let kind = t.strs("kind")?;
-    let dir = t.strs("direction")?;
-    if ["lobe", "piece", "on_boundary", "omega"]
-        .iter()
-        .all(|c| t.has(c))
+    let om = t.f64s_required(columns::OMEGA0)?;
+    let w0 = t.f64s_required(columns::W0)?;
+    let kind = t.strs(columns::KIND)?;
+    let dir = t.strs(columns::DIRECTION)?;
+    if [
+        columns::LOBE,
+        columns::PIECE,
+        columns::ON_BOUNDARY,
+        columns::OMEGA,
+    ]
+    .iter()
+    .all(|c| t.has(c))
     {
         return read_lobes(t, &om, &w0, &kind, &dir);
     }
@@ -117,10 +122,10 @@ fn read_lobes(
     kind: &[Option<String>],
     dir: &[Option<String>],
 ) -> Result<Boundary> {
-    let omega = t.f64s_required("omega")?;
-    let lobe = t.u32s("lobe")?;
-    let piece = t.u32s("piece")?;
-    let on = t.bools("on_boundary")?;
+    let omega = t.f64s_required(columns::OMEGA)?;
+    let lobe = t.u32s(columns::LOBE)?;
+    let piece = t.u32s(columns::PIECE)?;
+    let on = t.bools(columns::ON_BOUNDARY)?;
     let mut by: BTreeMap<(u32, u32), Vec<usize>> = BTreeMap::new();
     let mut dh = Vec::new();
     for i in 0..om.len() {
@@ -197,7 +202,13 @@ pub(super) fn frontier_overlay(
     notes: &mut Vec<String>,
 ) -> Result<(Curves, usize)> {
     let ft = Table::read(p)?;
-    for c in ["omega0", "w0_low", "w0_high", "outcome_low", "outcome_high"] {
+    for c in [
+        columns::OMEGA0,
+        columns::W0_LOW,
+        columns::W0_HIGH,
+        columns::OUTCOME_LOW,
+        columns::OUTCOME_HIGH,
+    ] {
         if !ft.has(c) {
             return Err(Error::Option {
                 option: PlotOption::Frontier,
@@ -206,11 +217,11 @@ pub(super) fn frontier_overlay(
             });
         }
     }
-    let fo = ft.f64s_required("omega0")?;
-    let lo = ft.f64s_required("w0_low")?;
-    let hi = ft.f64s_required("w0_high")?;
-    let ol = ft.strs("outcome_low")?;
-    let oh = ft.strs("outcome_high")?;
+    let fo = ft.f64s_required(columns::OMEGA0)?;
+    let lo = ft.f64s_required(columns::W0_LOW)?;
+    let hi = ft.f64s_required(columns::W0_HIGH)?;
+    let ol = ft.strs(columns::OUTCOME_LOW)?;
+    let oh = ft.strs(columns::OUTCOME_HIGH)?;
     let fm = ft.modes()?;
     let pts: Vec<(f64, f64, String)> = (0..fo.len())
         .filter(|&i| fm[i] == n || fm[i] == 0)

@@ -8,12 +8,18 @@ use super::*;
 
 /// The measures a bifurcation diagram can show (`--y`), with their axis labels.
 pub const MEASURES: [(&str, &str); 6] = [
-    ("amp_w", "amp_w, bit-speed amplitude (rad/s)"),
-    ("amp_x", "amp_x, axial amplitude (m)"),
-    ("period", "period (s)"),
-    ("min_chip", "min_chip, least chip / c0 (-)"),
-    ("min_speed", "min_speed, least bit speed / Omega0 (-)"),
-    ("floquet_max", "floquet_max, largest multiplier modulus (-)"),
+    (columns::AMP_W, "amp_w, bit-speed amplitude (rad/s)"),
+    (columns::AMP_X, "amp_x, axial amplitude (m)"),
+    (columns::PERIOD, "period (s)"),
+    (columns::MIN_CHIP, "min_chip, least chip / c0 (-)"),
+    (
+        columns::MIN_SPEED,
+        "min_speed, least bit speed / Omega0 (-)",
+    ),
+    (
+        columns::FLOQUET_MAX,
+        "floquet_max, largest multiplier modulus (-)",
+    ),
 ];
 
 /// One branch: its Omega0, its points `(W0 in kN, measure, stable)` in arclength
@@ -39,10 +45,10 @@ pub(super) struct Bistable {
 
 /// The rows of each branch of an orbits file, in file order.
 fn branch_rows(t: &Table) -> Result<BTreeMap<u32, Vec<usize>>> {
-    let branch = t.u32s("branch")?;
+    let branch = t.u32s(columns::BRANCH)?;
     let mut by: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
     for (i, b) in branch.iter().enumerate() {
-        let b = b.ok_or_else(|| t.bad("branch", "has a null".into()))?;
+        let b = b.ok_or_else(|| t.bad(columns::BRANCH, "has a null".into()))?;
         by.entry(b).or_default().push(i);
     }
     Ok(by)
@@ -64,7 +70,7 @@ fn measure(a: &PlotOptions) -> Result<(&'static str, &'static str)> {
             "is for maps of sweep files; an orbits file draws every branch",
         ));
     }
-    let want = a.y.as_deref().unwrap_or("amp_w");
+    let want = a.y.as_deref().unwrap_or(columns::AMP_W);
     MEASURES
         .iter()
         .find(|(c, _)| *c == want)
@@ -90,12 +96,12 @@ pub(super) fn orbits_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, Str
     }
     let (column, label) = measure(a)?;
     let (w0, om, y) = (
-        t.f64s_required("w0")?,
-        t.f64s_required("omega0")?,
+        t.f64s_required(columns::W0)?,
+        t.f64s_required(columns::OMEGA0)?,
         t.f64s_required(column)?,
     );
-    let stable = t.bools("stable")?;
-    let special = t.strs("special")?;
+    let stable = t.bools(columns::STABLE)?;
+    let special = t.strs(columns::SPECIAL)?;
     let branches = branch_rows(t)?
         .into_values()
         .map(|rows| BranchLine {
@@ -128,13 +134,13 @@ pub(super) fn orbits_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, Str
 pub(super) fn read_bistable(path: &Path) -> Result<Bistable> {
     let t = Table::read(path)?;
     let needed = [
-        "branch",
-        "omega0",
-        "w0",
-        "special",
-        "stable",
-        "criticality",
-        "hopf_on_boundary",
+        columns::BRANCH,
+        columns::OMEGA0,
+        columns::W0,
+        columns::SPECIAL,
+        columns::STABLE,
+        columns::CRITICALITY,
+        columns::HOPF_ON_BOUNDARY,
     ];
     if let Some(c) = needed.iter().find(|c| !t.has(c)) {
         return Err(bad(
@@ -143,15 +149,18 @@ pub(super) fn read_bistable(path: &Path) -> Result<Bistable> {
             format!("is not a `drillsweep orbits` file (no column `{c}`)"),
         ));
     }
-    let (w0, om) = (t.f64s_required("w0")?, t.f64s_required("omega0")?);
+    let (w0, om) = (
+        t.f64s_required(columns::W0)?,
+        t.f64s_required(columns::OMEGA0)?,
+    );
     let (stable, special, crit) = (
-        t.bools("stable")?,
-        t.strs("special")?,
-        t.strs("criticality")?,
+        t.bools(columns::STABLE)?,
+        t.strs(columns::SPECIAL)?,
+        t.strs(columns::CRITICALITY)?,
     );
     // Files of `hopf = "all"` hold branches from Hopf points off the boundary, where
     // steady drilling is unstable on both sides: no bistability there.
-    let on = t.bools("hopf_on_boundary")?;
+    let on = t.bools(columns::HOPF_ON_BOUNDARY)?;
     let is = |i: usize, s: &str| special[i].as_deref() == Some(s);
     let mut bands = Vec::new();
     for rows in branch_rows(&t)?.into_values() {

@@ -92,13 +92,13 @@ impl Table {
     }
 
     pub(super) fn modes(&self) -> Result<Vec<u32>> {
-        if !self.has("modes") {
+        if !self.has(columns::MODES) {
             return Ok(vec![0; self.rb.rows]);
         }
-        self.u32s("modes")?
+        self.u32s(columns::MODES)?
             .into_iter()
             .enumerate()
-            .map(|(i, v)| v.ok_or_else(|| self.bad("modes", format!("null at row {i}"))))
+            .map(|(i, v)| v.ok_or_else(|| self.bad(columns::MODES, format!("null at row {i}"))))
             .collect()
     }
 

@@ -104,11 +104,11 @@ fn refuse_map_options(t: &Table, a: &PlotOptions) -> Result<()> {
 /// The trajectory chart of a file, and its title.
 pub(super) fn trajectory_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, String)> {
     refuse_map_options(t, a)?;
-    let time = t.f64s_required("t")?;
-    let v = t.f64s_required("v")?;
-    let chip = t.f64s_required("chip")?;
-    let bit = t.f64s_required("bit_speed")?;
-    let phase = t.strs("phase")?;
+    let time = t.f64s_required(columns::T)?;
+    let v = t.f64s_required(columns::V)?;
+    let chip = t.f64s_required(columns::CHIP)?;
+    let bit = t.f64s_required(columns::BIT_SPEED)?;
+    let phase = t.strs(columns::PHASE)?;
     let params: Option<Params> = t
         .meta("drillsweep.params")
         .and_then(|s| serde_json::from_str(s).ok());

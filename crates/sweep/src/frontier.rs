@@ -221,12 +221,12 @@ fn other_axes(plan: &FrontierPlan) -> Vec<&'static str> {
 pub fn schema(plan: &FrontierPlan, meta: &Metadata) -> SchemaRef {
     let f = |n: &str, t: DataType| Field::new(n, t, false);
     let mut fields = vec![
-        f("omega0", DataType::Float64),
-        f("w0_low", DataType::Float64),
-        f("w0_high", DataType::Float64),
-        f("outcome_low", DataType::Utf8),
-        f("outcome_high", DataType::Utf8),
-        f("modes", DataType::UInt32),
+        f(crate::columns::OMEGA0, DataType::Float64),
+        f(crate::columns::W0_LOW, DataType::Float64),
+        f(crate::columns::W0_HIGH, DataType::Float64),
+        f(crate::columns::OUTCOME_LOW, DataType::Utf8),
+        f(crate::columns::OUTCOME_HIGH, DataType::Utf8),
+        f(crate::columns::MODES, DataType::UInt32),
     ];
     for o in &other_axes(plan) {
         fields.push(f(o, DataType::Float64));

@@ -170,12 +170,14 @@ fn stability_columns() -> Vec<Column> {
         r.stability
     }
     vec![
-        column("stable", Boolean, |r| bools(r, |r| st(r)?.stable)),
+        column(crate::columns::STABLE, Boolean, |r| {
+            bools(r, |r| st(r)?.stable)
+        }),
         column("n_unstable", UInt32, |r| u32s(r, |r| st(r)?.n_unstable)),
-        column("spectral_abscissa", Float64, |r| {
+        column(crate::columns::SPECTRAL_ABSCISSA, Float64, |r| {
             f64s(r, |r| st(r)?.spectral_abscissa)
         }),
-        column("rightmost_re", Float64, |r| {
+        column(crate::columns::RIGHTMOST_RE, Float64, |r| {
             f64s(r, |r| st(r)?.rightmost_re)
         }),
         column("rightmost_im", Float64, |r| {
@@ -184,7 +186,7 @@ fn stability_columns() -> Vec<Column> {
         column("rightmost_kind", Utf8, |r| {
             strs(r, |r| st(r)?.rightmost_kind)
         }),
-        column("rightmost_error", Float64, |r| {
+        column(crate::columns::RIGHTMOST_ERROR, Float64, |r| {
             f64s(r, |r| st(r)?.rightmost_error)
         }),
         column("stability_status", Utf8, |r| {
@@ -215,7 +217,9 @@ fn simulation_columns() -> Vec<Column> {
         r.simulation?.long_run
     }
     vec![
-        column("outcome", Utf8, |r| strs(r, |r| Some(sim(r)?.outcome))),
+        column(crate::columns::OUTCOME, Utf8, |r| {
+            strs(r, |r| Some(sim(r)?.outcome))
+        }),
         column("first_bounce", Float64, |r| {
             f64s(r, |r| sim(r)?.first_bounce)
         }),
@@ -243,11 +247,13 @@ fn simulation_columns() -> Vec<Column> {
         column("air_fraction", Float64, |r| {
             f64s(r, |r| Some(lr(r)?.air_fraction))
         }),
-        column("severity", Float64, |r| f64s(r, |r| Some(lr(r)?.severity))),
+        column(crate::columns::SEVERITY, Float64, |r| {
+            f64s(r, |r| Some(lr(r)?.severity))
+        }),
         column("peak_speed_ratio", Float64, |r| {
             f64s(r, |r| Some(lr(r)?.peak_speed_ratio))
         }),
-        column("regime", Utf8, |r| {
+        column(crate::columns::REGIME, Utf8, |r| {
             strs(r, |r| Some(lr(r)?.regime?.as_str()))
         }),
         column("decay_rate", Float64, |r| f64s(r, |r| lr(r)?.decay_rate)),
@@ -269,7 +275,7 @@ impl Layout {
     /// every other swept one, in the order of [`Params::NAMES`]) and `status`.
     pub fn new(plan: &SweepPlan, metadata: &Metadata) -> Self {
         let mut params: Vec<&'static str> = plan.study.grid.axis_names();
-        for always in ["w0", "omega0"] {
+        for always in [crate::columns::W0, crate::columns::OMEGA0] {
             if !params.contains(&always) {
                 params.push(always);
             }
@@ -285,10 +291,10 @@ impl Layout {
         let required = |n: &str, t: DataType| Field::new(n, t, false);
         let mut fields = vec![
             required("point_id", DataType::UInt64),
-            required("modes", DataType::UInt32),
+            required(crate::columns::MODES, DataType::UInt32),
         ];
         fields.extend(params.iter().map(|p| required(p, DataType::Float64)));
-        fields.push(required("status", DataType::Utf8));
+        fields.push(required(crate::columns::STATUS, DataType::Utf8));
         fields.extend(columns.iter().map(|c| c.field.clone()));
         Layout {
             schema: Arc::new(Schema::new_with_metadata(fields, metadata.to_map())),

@@ -215,15 +215,19 @@ pub fn events_json(events: &[SimEvent]) -> String {
 
 /// The schema of an N-mode trajectory file.
 fn schema(modes: usize) -> SchemaRef {
-    let mut fields = vec![Field::new("t", DataType::Float64, false)];
+    let mut fields = vec![Field::new(crate::columns::T, DataType::Float64, false)];
     fields.extend(
         state_names(modes)
             .iter()
             .map(|n| Field::new(n, DataType::Float64, false)),
     );
-    fields.push(Field::new("phase", DataType::Utf8, false));
-    fields.push(Field::new("chip", DataType::Float64, false));
-    fields.push(Field::new("bit_speed", DataType::Float64, false));
+    fields.push(Field::new(crate::columns::PHASE, DataType::Utf8, false));
+    fields.push(Field::new(crate::columns::CHIP, DataType::Float64, false));
+    fields.push(Field::new(
+        crate::columns::BIT_SPEED,
+        DataType::Float64,
+        false,
+    ));
     Arc::new(Schema::new(fields))
 }
 

@@ -19,6 +19,7 @@
 //!   with dense output and events found exactly on it ([`bernstein`]: the certified root
 //!   isolation).
 
+pub mod automaton;
 pub mod bernstein;
 pub mod boundary;
 pub mod charmat;

@@ -14,12 +14,13 @@
 //! the same `S`).
 
 use super::OrbitStats;
+use crate::automaton::{form_at, transition_at, Guard};
 use crate::events::Affine;
 use crate::integrate::{
     EventAction, Integrator, Observables, Options, SolveRequest, System, Termination,
 };
 use crate::simulate::state_scales;
-use crate::simulate::switched::{self, form, transition};
+use crate::simulate::switched;
 use crate::system::{Model, Phase, W};
 use std::cell::RefCell;
 
@@ -120,12 +121,12 @@ impl Switches {
     /// (the bit speed is set to 0 exactly at a stick, as in a simulation).
     fn apply(&mut self, model: &Model, i: usize, t: f64, u: &mut [f64]) -> Switch {
         let phase = self.phase;
-        let Some((_, next)) = transition(i, phase) else {
+        let Some((_, next)) = transition_at(i, phase) else {
             // The bit speed at 0 in flight: with a bounce of the same instant it is the
             // cutting phase's stick touching the bounce (go on, as a simulation does);
             // otherwise the bit turns backwards, where the model ends.
             let same_instant = self.log.entries.last().is_some_and(|e| e.0 == t);
-            if switched::is_bit_speed(i) && phase == Phase::Interrupted && !same_instant {
+            if i == Guard::BitSpeed.index() && phase == Phase::Interrupted && !same_instant {
                 self.stopped = Some(FlowFailure::ReverseRotation);
                 return Switch::Stop;
             }
@@ -150,7 +151,7 @@ macro_rules! switched_system {
         }
 
         fn switching(&self, i: usize) -> Affine {
-            form(self.model, self.switches.phase, i)
+            form_at(self.model, self.switches.phase, i)
         }
 
         fn event_direction(&self, _i: usize) -> i8 {
@@ -274,7 +275,7 @@ impl System for Variational<'_> {
 
     fn on_event(&mut self, i: usize, _dir: i8, t: f64, y: &mut [f64]) -> EventAction {
         let d = self.model.dim();
-        let n = form(self.model, self.switches.phase, i);
+        let n = form_at(self.model, self.switches.phase, i);
         let mut located = std::mem::take(&mut self.located);
         located.copy_from_slice(&y[..d]);
         let switch = self.switches.apply(self.model, i, t, &mut y[..d]);

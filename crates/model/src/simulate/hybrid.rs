@@ -22,9 +22,10 @@
 //! output's (the transients' share of `w`, far below the tolerance).
 
 use super::longrun::Window;
-use super::switched::{transition, Switched, N_EVENTS};
+use super::switched::{Switched, N_EVENTS};
 use super::{state_scales, SampleSink, SimEvent, SimOptions, SimResult, SimTermination, Simulator};
 use super::{Until, SPEED_PROBES};
+use crate::automaton::{transition, Guard};
 use crate::expo::run::StepEnd;
 use crate::expo::{Expo, ExpoError, ExpoOptions};
 use crate::integrate::{Integrator, SolveRequest, Stats};
@@ -173,7 +174,8 @@ fn angle_segment(
         probe_speeds(parts, &mut sys.window, (before, now));
         match end {
             StepEnd::Contact => {
-                let (kind, next) = transition(0, cur).expect("contact of a turning phase");
+                let (kind, next) =
+                    transition(Guard::Contact, cur).expect("contact of a turning phase");
                 sys.events.push(SimEvent { kind, t: now });
                 clock.stats.events += 1;
                 if let Some(w) = sys.window.as_mut() {

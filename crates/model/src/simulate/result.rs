@@ -8,37 +8,7 @@ use crate::integrate;
 use crate::system::Phase;
 use serde::{Deserialize, Serialize};
 
-/// The kind of a located event.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EventKind {
-    /// Contact lost: `g_c = a1 + x` fell through 0 while cutting.
-    Bounce,
-    /// Contact regained: `g_c` rose through 0 while interrupted.
-    Recontact,
-    /// Stick onset: the bit speed `Omega0 + w` fell through 0 while cutting. Ends a run
-    /// with [`super::Until::FirstStick`]; otherwise the stick phase begins.
-    Stick,
-    /// The end of a stick: the string torque `-K_t theta` rose through the bit's torque
-    /// capacity `T_c(c) + T_f`; cutting resumes from zero bit speed.
-    Slip,
-    /// Contact lost while stuck: `g_c` fell through 0 in the stick phase; the bit,
-    /// free of the rock, is interrupted.
-    LiftOff,
-}
-
-impl EventKind {
-    /// The label used in tables, JSON and Parquet.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            EventKind::Bounce => "bounce",
-            EventKind::Recontact => "recontact",
-            EventKind::Stick => "stick",
-            EventKind::Slip => "slip",
-            EventKind::LiftOff => "lift_off",
-        }
-    }
-}
+pub use crate::automaton::EventKind;
 
 /// One located event.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

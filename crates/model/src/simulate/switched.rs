@@ -6,19 +6,14 @@ use super::longrun::Window;
 #[cfg(doc)]
 use super::Simulator;
 use super::{EventKind, SimEvent, Until};
+use crate::automaton::Guard;
 use crate::events::Affine;
 use crate::integrate::{EventAction, Observables, StepView, System};
-use crate::system::{Model, Phase, A1, THETA, W, X};
+use crate::system::{Model, Phase, W};
 use std::cell::Cell;
 
-/// Index of the contact switching function.
-const EV_CONTACT: usize = 0;
-/// Index of the bit-speed switching function.
-const EV_STICK: usize = 1;
-/// Index of the slip switching function.
-const EV_SLIP: usize = 2;
-/// Number of switching functions.
-pub(crate) const N_EVENTS: usize = 3;
+/// Number of switching functions: the automaton's guards.
+pub(crate) const N_EVENTS: usize = crate::automaton::N_GUARDS;
 
 /// The switched system as the integrator sees it.
 pub(super) struct Switched<'a, 'b> {
@@ -54,58 +49,6 @@ pub(super) struct Switched<'a, 'b> {
 /// Index of the clock switching function (with [`Switched::clock_back`]).
 pub(super) const EV_CLOCK: usize = N_EVENTS;
 
-/// Phase-oriented forms, so that every event is a fall through zero and after a
-/// switch the new form is provably positive at the restart state:
-/// - contact `g_c = a1 + x` while cutting or stuck, `-g_c` while interrupted
-///   (evaluated as `(0 + a1) + x`, bit for bit [`Model::contact`]);
-/// - bit speed `g_s = Omega0 + w` while cutting or interrupted (inactive while
-///   stuck, where it is 0 by construction);
-/// - slip, while stuck only: `-g_slip = K_t theta + T_c(a1 + x) + T_f`, the bit's
-///   torque capacity minus the string torque `-K_t theta`.
-pub(crate) fn form(model: &Model, phase: Phase, i: usize) -> Affine {
-    match i {
-        EV_CONTACT => {
-            let gc = Affine::new(0.0, &[(A1, 1.0), (X, 1.0)]);
-            match phase {
-                Phase::Cutting | Phase::Stick => gc,
-                Phase::Interrupted => gc.negated(),
-            }
-        }
-        EV_STICK => match phase {
-            Phase::Stick => Affine::inactive(),
-            _ => Affine::new(model.params.omega0, &[(W, 1.0)]),
-        },
-        _ => match phase {
-            Phase::Stick => {
-                let (p, d) = (&model.params, &model.derived);
-                Affine::new(d.t_f, &[(THETA, p.kt), (A1, d.k_torque), (X, d.k_torque)])
-            }
-            _ => Affine::inactive(),
-        },
-    }
-}
-
-/// The phase change of a located event of switching function `i` that interrupted
-/// `phase`, as [`Switched::on_event`] applies it when the run goes on: the event's kind
-/// and the next phase. `None` for a function made inactive by an event of the same
-/// instant, and for the bit speed reaching 0 while interrupted (the caller decides:
-/// a stick together with a bounce, or a reverse rotation).
-pub(crate) fn transition(i: usize, phase: Phase) -> Option<(EventKind, Phase)> {
-    match (i, phase) {
-        (EV_CONTACT, Phase::Cutting) => Some((EventKind::Bounce, Phase::Interrupted)),
-        (EV_CONTACT, Phase::Interrupted) => Some((EventKind::Recontact, Phase::Cutting)),
-        (EV_CONTACT, Phase::Stick) => Some((EventKind::LiftOff, Phase::Interrupted)),
-        (EV_STICK, Phase::Cutting) => Some((EventKind::Stick, Phase::Stick)),
-        (EV_SLIP, Phase::Stick) => Some((EventKind::Slip, Phase::Cutting)),
-        _ => None,
-    }
-}
-
-/// Whether `i` is the bit-speed switching function.
-pub(crate) fn is_bit_speed(i: usize) -> bool {
-    i == EV_STICK
-}
-
 /// A callback that sees every accepted step of a run ([`Simulator::run_observed`]).
 pub type StepObserver<'a> = &'a mut dyn FnMut(&StepView<'_>);
 
@@ -129,7 +72,7 @@ impl System for Switched<'_, '_> {
                 Phase::Stick => Affine::inactive(),
                 _ => Affine::new(threshold - self.omega0, &[(W, -1.0)]),
             },
-            _ => form(self.model, self.phase.get(), i),
+            _ => crate::automaton::form_at(self.model, self.phase.get(), i),
         }
     }
 
@@ -166,12 +109,12 @@ impl System for Switched<'_, '_> {
             self.batch = (t, phase);
         }
         let interrupted = self.batch.1;
-        let (kind, next) = match transition(i, phase) {
+        let (kind, next) = match crate::automaton::transition_at(i, phase) {
             Some(change) => change,
             // The bit speed reached 0 together with a bounce: a stick of the cutting
             // phase for a first-event run, as always; a run that goes on watches the
             // bit speed from there (zero counts as the positive side).
-            None if i == EV_STICK && phase == Phase::Interrupted => {
+            None if i == Guard::BitSpeed.index() && phase == Phase::Interrupted => {
                 if interrupted != Phase::Cutting {
                     self.reversed = true;
                     return EventAction::Stop;

@@ -48,16 +48,6 @@ pub enum Pair {
     Dop853,
 }
 
-impl Pair {
-    /// Name as in specs and on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Pair::Dopri5 => "dopri5",
-            Pair::Dop853 => "dop853",
-        }
-    }
-}
-
 /// The method of a simulation: one of the Runge-Kutta pairs of an [`Integrator`], or
 /// the exponential method, which steps the angle clock itself and hands the time-clock
 /// stretches (stick, slow rotation) to dop853.

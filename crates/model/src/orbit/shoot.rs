@@ -5,7 +5,7 @@
 //! Both integrate [`Model::rhs`] with the adaptive 8(5,3) pair from the cutting phase.
 //! On the smooth branch that is the cutting field alone (the chip unclipped); through
 //! the switches (`switched`) the flow is the drill string's: the contact, bit-speed and
-//! slip functions of `simulate` are watched on the dense output, and each located event
+//! slip guards of [`crate::automaton`] are watched on the dense output, and each located event
 //! changes the phase as a simulation does. The variational equations `Phi' = J(u) Phi`,
 //! `psi' = J(u) psi + df/dW0` use [`Model::tangents`], one transport product per column
 //! (see [`variational`]); at each event `Phi` and `psi` jump by the saltation matrix
@@ -14,13 +14,12 @@
 //! the same `S`).
 
 use super::OrbitStats;
-use crate::automaton::{form_at, transition_at, Guard};
+use crate::automaton::{form_at, transition_at, Guard, N_GUARDS};
 use crate::events::Affine;
 use crate::integrate::{
     EventAction, Integrator, Observables, Options, SolveRequest, System, Termination,
 };
 use crate::simulate::state_scales;
-use crate::simulate::switched;
 use crate::system::{Model, Phase, W};
 use std::cell::RefCell;
 
@@ -111,7 +110,7 @@ impl Switches {
 
     fn n_events(&self) -> usize {
         if self.on {
-            switched::N_EVENTS
+            N_GUARDS
         } else {
             0
         }

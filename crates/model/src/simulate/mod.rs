@@ -51,7 +51,7 @@ mod hybrid;
 mod longrun;
 mod options;
 mod result;
-pub(crate) mod switched;
+mod switched;
 
 pub use longrun::{LongRun, Regime, SPEED_PROBES};
 pub use options::{

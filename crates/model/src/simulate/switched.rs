@@ -13,7 +13,7 @@ use crate::system::{Model, Phase, W};
 use std::cell::Cell;
 
 /// Number of switching functions: the automaton's guards.
-pub(crate) const N_EVENTS: usize = crate::automaton::N_GUARDS;
+pub(super) const N_EVENTS: usize = crate::automaton::N_GUARDS;
 
 /// The switched system as the integrator sees it.
 pub(super) struct Switched<'a, 'b> {

@@ -48,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (w0_star, omega_star) = boundary_hopf(&base, omega0)?;
     let galerkin = Arc::new(Galerkin::new(16));
     let opts = BranchOptions {
-        w0_range: (40e3, 80e3),
+        window: (40e3, 80e3),
         // Through the stick touch into stick-slip, up to the first stick-slip orbit.
         stop_after: StopAfter::FoldAndTouch,
         ..BranchOptions::default()

@@ -6,6 +6,7 @@ use crate::cli::CheckArgs;
 use crate::error::Result;
 use drillsweep_model::params::fmt_num;
 use drillsweep_model::simulate::Perturbation;
+use drillsweep_model::Parameter;
 use drillsweep_sweep::cost::{self, Cost};
 use drillsweep_sweep::plan::SimulationPlan;
 use drillsweep_sweep::spec::{Spec, SpecError};
@@ -59,7 +60,16 @@ struct CommandReport {
 #[derive(Debug, Serialize)]
 struct OrbitsReport {
     omega0: usize,
-    w0: (f64, f64),
+    /// The W0 window of a branch in W0 (N); `null` for another parameter.
+    w0: Option<(f64, f64)>,
+    /// The parameter continued.
+    parameter: &'static str,
+    /// Its unit.
+    unit: &'static str,
+    /// Its window (its unit).
+    window: (f64, f64),
+    /// The W0 of a branch in another parameter (N).
+    at_w0: Option<f64>,
     modes: usize,
     hopf: &'static str,
     max_points: usize,
@@ -189,7 +199,11 @@ fn report(path: &str, spec: &Spec, threads: usize) -> std::result::Result<CheckR
         frontier_tolerance: spec.frontier,
         orbits: spec.orbits.as_ref().map(|o| OrbitsReport {
             omega0: o.omega0.len(),
-            w0: o.branch.w0_range,
+            w0: (o.parameter == Parameter::W0).then_some(o.branch.window),
+            parameter: o.parameter.name(),
+            unit: o.parameter.unit(),
+            window: o.branch.window,
+            at_w0: (o.parameter != Parameter::W0).then_some(spec.study.base.w0),
             modes: o.modes,
             hopf: o.hopf.as_str(),
             max_points: o.branch.max_points,
@@ -271,9 +285,24 @@ fn table(r: &CheckReport) -> String {
         t.push_str(&format!("  frontier  tolerance {} N\n", fmt_num(f)));
     }
     if let Some(o) = &r.orbits {
+        let window = match o.at_w0 {
+            None => format!(
+                "W0 window {}..{} N",
+                fmt_num(o.window.0),
+                fmt_num(o.window.1)
+            ),
+            Some(w0) => format!(
+                "{} window {}..{} {} at W0 = {} N",
+                o.parameter,
+                fmt_num(o.window.0),
+                fmt_num(o.window.1),
+                o.unit,
+                fmt_num(w0)
+            ),
+        };
         t.push_str(&format!(
-            "  orbits    {} Omega0 values, W0 window {}..{} N, N = {}, Hopf points: {}, at most {} rows per branch, {}, stop after: {}\n",
-            o.omega0, fmt_num(o.w0.0), fmt_num(o.w0.1), o.modes, o.hopf, o.max_points,
+            "  orbits    {} Omega0 values, {window}, N = {}, Hopf points: {}, at most {} rows per branch, {}, stop after: {}\n",
+            o.omega0, o.modes, o.hopf, o.max_points,
             if o.through_switches { "through grazing and stick" } else { "ending at the first grazing or stick touch" },
             o.stop_after
         ));

@@ -6,6 +6,8 @@ use super::{claim, load_with, write_out};
 use crate::cli::{MergeArgs, RunArgs, SlurmArgs, SpecArgs};
 use crate::error::Result;
 use crate::progress::Progress;
+use drillsweep_model::params::Num;
+use drillsweep_model::Parameter;
 use drillsweep_sweep::exec::Executor;
 use drillsweep_sweep::overrides::Overrides;
 use drillsweep_sweep::plan::Study;
@@ -203,22 +205,50 @@ pub fn orbits(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
         plan.orbits.modes,
         s.seconds
     );
-    for (omega0, w0, touch) in &s.first_touch {
+    let param = s.parameter;
+    let (name, unit) = (param.name(), param.unit());
+    let along_w0 = param == Parameter::W0;
+    for (omega0, value, touch) in &s.first_touch {
         let what = match touch {
             Some(t) => format!("{} first", t.as_str().replace('_', " ")),
             None => "neither grazing nor stick touch reached (see the `end` column)".into(),
         };
-        msg.push_str(&format!(
-            "  Omega0 {omega0} rad/s, Hopf W0* {w0:.1} N: {what}\n"
-        ));
+        if along_w0 {
+            msg.push_str(&format!(
+                "  Omega0 {omega0} rad/s, Hopf W0* {value:.1} N: {what}\n"
+            ));
+        } else {
+            msg.push_str(&format!(
+                "  Omega0 {omega0} rad/s, W0 {} N, Hopf {name}* {} {unit}: {what}\n",
+                Num(plan.study.base.w0),
+                Num(*value)
+            ));
+        }
     }
     // The range is the Galerkin ODE's at both ends; the exact Hopf point printed above
     // is not one of its ends.
     for b in &s.bistable {
-        msg.push_str(&format!(
-            "  bistable at Omega0 {} rad/s: W0 {:.1} - {:.1} N at N = {} (fold - Hopf of the Galerkin ODE; exact Hopf {:.1} N)\n",
-            b.omega0, b.fold_w0, b.hopf_w0, plan.orbits.modes, b.exact_hopf_w0
-        ));
+        if along_w0 {
+            msg.push_str(&format!(
+                "  bistable at Omega0 {} rad/s: W0 {:.1} - {:.1} N at N = {} (fold - Hopf of the Galerkin ODE; exact Hopf {:.1} N)\n",
+                b.omega0, b.fold, b.hopf, plan.orbits.modes, b.exact_hopf
+            ));
+        } else {
+            let ends = if b.fold < b.hopf {
+                "fold - Hopf"
+            } else {
+                "Hopf - fold"
+            };
+            msg.push_str(&format!(
+                "  bistable at Omega0 {} rad/s, W0 {} N: {name} {} - {} {unit} at N = {} ({ends} of the Galerkin ODE; exact Hopf {} {unit})\n",
+                b.omega0,
+                Num(b.w0),
+                Num(b.fold.min(b.hopf)),
+                Num(b.fold.max(b.hopf)),
+                plan.orbits.modes,
+                Num(b.exact_hopf)
+            ));
+        }
     }
     write_out(out, &msg)
 }

@@ -449,8 +449,16 @@ fn bad_orbits_settings_are_refused_before_any_work() {
     let d = scratch("orbits-bad");
     for (edit, needle) in [
         (
+            ("modes = 8", "modes = 8\nparameter = \"blades\""),
+            "`orbits.parameter` = \"blades\": the parameter continued must be a continuous model parameter (parameter `blades` is a whole number",
+        ),
+        (
             ("modes = 8", "modes = 8\nparameter = \"kappa\""),
-            "`orbits.parameter` = \"kappa\": the parameter continued must be \"w0\"",
+            "`orbits.w0` = { from = 40000, to = 80000 } is the window of a branch in w0; a branch in `kappa` has its window in `orbits.window`",
+        ),
+        (
+            ("modes = 8", "modes = 8\nwindow = { from = 1, to = 2 }"),
+            "`orbits.window` = { from = 1, to = 2 } is the window of a parameter other than w0",
         ),
         (
             ("modes = 8", "modes = 8\nmax_step = -1.0"),
@@ -513,4 +521,122 @@ fn bad_orbits_settings_are_refused_before_any_work() {
     let o = run_in(&d, &["orbits", "lobes.toml"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no [orbits] table"), "{}", stderr(&o));
+}
+
+const KT: &str = r#"
+name = "orbits-e2e-kt"
+[model]
+w0 = 50e3
+[orbits]
+omega0 = [12.0]
+parameter = "kt"
+window = { from = 300.0, to = 1500.0 }
+modes = 8
+stop_after = "fold_and_touch"
+[output]
+path = "kt.parquet"
+"#;
+
+/// A branch in `kt`: the rows carry the parameter and its value at the W0 of
+/// `[model]`; its Hopf point is where the certified verdict changes and lies on the
+/// closed-form lobe of that `kt` (`lobes --set kt=...`), and the file draws as a
+/// diagram against kt.
+#[test]
+fn a_branch_in_kt_starts_where_the_certified_verdict_changes_and_on_the_lobes_of_that_kt() {
+    let d = scratch("orbits-kt");
+    write(&d, "kt.toml", KT);
+    let plan = run_ok(&d, &["check", "kt.toml"]);
+    assert!(
+        plan.contains("kt window 300..1500 N m/rad at W0 = 50000 N"),
+        "{plan}"
+    );
+    let out = run_ok(&d, &["orbits", "kt.toml", "-q"]);
+    assert!(
+        out.contains("Omega0 12 rad/s, W0 50000 N, Hopf kt* 634.429 N m/rad"),
+        "{out}"
+    );
+    assert!(
+        out.contains("bistable at Omega0 12 rad/s, W0 50000 N: kt "),
+        "{out}"
+    );
+    let b = batch(&d.join("kt.parquet"));
+    assert!(strs(&b, "parameter")
+        .iter()
+        .all(|p| p.as_deref() == Some("kt")));
+    assert!(f64s(&b, "w0").iter().all(|w| *w == Some(50e3)));
+    let (value, special) = (f64s(&b, "value"), strs(&b, "special"));
+    let kt = f64s(&b, "hopf_value")[0].unwrap();
+    assert_eq!(special[0].as_deref(), Some("hopf"));
+    // The Galerkin Hopf point (N = 8) is within the truncation error of the exact one.
+    assert!(
+        (value[0].unwrap() - kt).abs() <= 1e-4 * kt,
+        "{:?} vs {kt}",
+        value[0]
+    );
+    assert!(special.iter().any(|s| s.as_deref() == Some("fold")));
+    // The certified verdict changes across kt*: stiffer is stable.
+    for (factor, stable) in [(1.0 - 1e-4, false), (1.0 + 1e-4, true)] {
+        let set = format!("kt={:.17e}", kt * factor);
+        let json = run_ok(
+            &d,
+            &[
+                "stability",
+                "--w0",
+                "50000",
+                "--omega0",
+                "12",
+                "--set",
+                &set,
+                "--json",
+            ],
+        );
+        assert!(
+            json.contains(&format!("\"stable\":{stable}")),
+            "{factor}: {json}"
+        );
+        assert!(json.contains("\"certified\":true"), "{json}");
+    }
+    // The closed-form lobes of that kt pass through (12 rad/s, 50 kN).
+    write(
+        &d,
+        "lobes.toml",
+        "name = \"kt-lobes\"\n[lobes]\nomega0 = [12.0]\nw0 = { from = 20e3, to = 120e3 }\ncriticality = \"none\"\n[output]\npath = \"kt-lobes.parquet\"\n",
+    );
+    let set = format!("kt={kt:.17e}");
+    run_ok(
+        &d,
+        &[
+            "lobes",
+            "lobes.toml",
+            "-q",
+            "--set",
+            &set,
+            "-o",
+            "kt-lobes.parquet",
+        ],
+    );
+    let l = batch(&d.join("kt-lobes.parquet"));
+    let (om, w0) = (f64s(&l, "omega0"), f64s(&l, "w0"));
+    let hit = (0..l.num_rows())
+        .any(|i| om[i] == Some(12.0) && (w0[i].unwrap() - 50e3).abs() <= 1e-9 * 50e3);
+    assert!(hit, "{w0:?}");
+    let png = run_ok(&d, &["plot", "kt.parquet", "-o", "kt.png"]);
+    assert!(png.contains("amp_w against kt"), "{png}");
+    let o = run_in(
+        &d,
+        &[
+            "plot",
+            "kt-lobes.parquet",
+            "--orbits",
+            "kt.parquet",
+            "-o",
+            "x.png",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("a parameter other than W0"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -3,13 +3,16 @@
 //! dimension N + 4 (see `docs/model.md`).
 //!
 //! The crate is organised as problem / solver / analysis:
-//! - [`params`]: parameters, validation, derived quantities;
+//! - [`params`]: parameters, validation, derived quantities; [`parameter`]: one of them
+//!   by name, as continuation and the Hopf points along it use it;
 //! - [`galerkin`]: the projection matrices, one set per N;
 //! - [`system`]: the switched vector field and its Jacobian;
 //! - [`charmat`]: the exact characteristic matrix of the linearised delay equation;
 //! - [`count`]: the certified number of its roots right of a line (argument principle);
 //! - [`locate`]: every root right of a line, found by Newton and certified by the count;
-//! - [`lobes`]: the exact lobe diagram, every Hopf curve in closed form;
+//! - [`lobes`]: the exact lobe diagram, every Hopf curve in closed form; [`hopf`]: the
+//!   Hopf points along any one parameter; [`hopf_curve`]: the Hopf curves in the plane of
+//!   any two, traced by continuation;
 //! - [`stability`]: Galerkin eigenvalues, their verification and the stability verdict;
 //! - [`criticality`]: the first Lyapunov coefficient at a Hopf point of the Galerkin ODE,
 //!   the verdict (super-, subcritical, degenerate) and the amplitude law of the cycle;
@@ -28,16 +31,20 @@ pub mod criticality;
 pub mod events;
 pub mod expo;
 pub mod galerkin;
+pub mod hopf;
+pub mod hopf_curve;
 pub mod integrate;
 pub mod lobes;
 pub mod locate;
 pub mod modeshape;
 pub mod orbit;
+pub mod parameter;
 pub mod params;
 pub mod simulate;
 pub mod stability;
 pub mod system;
 
 pub use galerkin::Galerkin;
+pub use parameter::Parameter;
 pub use params::{Derived, ParamError, Params};
 pub use system::{Model, Phase};

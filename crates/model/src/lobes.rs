@@ -40,11 +40,9 @@
 //! inside the window is one or more continuous pieces ([`LobeSample::piece`]), each
 //! starting and ending within a few ulps of `omega` of where it crosses an edge.
 
-use crate::boundary::Direction;
 use crate::charmat::{CharMatrix, C64};
-use crate::count::{count_right_of, CountStats};
+use crate::count::CountStats;
 use crate::params::Params;
-use crate::stability::RootKind;
 use std::f64::consts::PI;
 
 /// The coefficients of the closed form, for one parameter set (everything but W0 and
@@ -412,25 +410,10 @@ impl LobeModel {
     }
 }
 
-/// The exact quantities of one Hopf point: the crossing root's kind (from its null
-/// vector), the direction it crosses in as W0 grows (`Re dl/dW0` by the implicit
-/// function theorem on `det Delta`), the relative residual of `det Delta(i omega)`, and
-/// whether every other root is stable (the count right of `tolerance` is 0; `None` if
-/// the count failed).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HopfFacts {
-    /// Axial or torsional.
-    pub kind: RootKind,
-    /// As W0 grows.
-    pub direction: Direction,
-    /// `|det Delta(i omega)|` relative to its terms.
-    pub residual: f64,
-    /// No root right of the tolerance: the point is on the stability boundary.
-    pub on_boundary: Option<bool>,
-}
+pub use crate::hopf::HopfFacts;
 
-/// [`HopfFacts`] at `(omega0, w0)` for the crossing frequency `omega`; the count's work
-/// is added to `stats`.
+/// [`HopfFacts`] at `(omega0, w0)` for the crossing frequency `omega`, the direction as
+/// W0 grows; the count's work is added to `stats`.
 pub fn hopf_facts(
     model: &LobeModel,
     omega0: f64,
@@ -445,24 +428,7 @@ pub fn hopf_facts(
     let l = C64::new(0.0, omega);
     let (_, df) = cm.det_and_derivative(l);
     let f_w = cm.det_lead_derivative(l) * (cm.lead() / (w0 - d.f_f));
-    let dl = -f_w / df;
-    let (ax, tor) = cm.null_energies(l);
-    HopfFacts {
-        kind: if ax >= tor {
-            RootKind::Axial
-        } else {
-            RootKind::Torsional
-        },
-        direction: if dl.re > 0.0 {
-            Direction::Destabilising
-        } else {
-            Direction::Stabilising
-        },
-        residual: cm.relative_residual(l),
-        on_boundary: count_right_of(&cm, tolerance, stats)
-            .ok()
-            .map(|c| c.roots == 0),
-    }
+    crate::hopf::facts(&cm, omega, -f_w / df, tolerance, stats)
 }
 
 /// A crossing of two lobes (or of one lobe with itself) between samples: the lobes,

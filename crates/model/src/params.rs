@@ -90,6 +90,12 @@ pub enum ParamError {
         /// The name given.
         name: String,
     },
+    /// The parameter is a whole number (`blades`) and cannot be continued.
+    #[error("parameter `{name}` is a whole number and cannot be continued; choose a continuous parameter")]
+    NotContinuous {
+        /// The name given.
+        name: &'static str,
+    },
     /// A parameter is NaN or infinite.
     #[error("parameter `{field}` = {} must be finite", Num(*value))]
     NotFinite {
@@ -184,6 +190,7 @@ impl ParamError {
     pub fn fields(&self) -> Vec<&'static str> {
         match self {
             ParamError::UnknownName { .. } | ParamError::Modes { .. } => Vec::new(),
+            ParamError::NotContinuous { name } => vec![name],
             ParamError::NotFinite { field, .. } | ParamError::NotPositive { field, .. } => {
                 vec![field]
             }
@@ -276,6 +283,23 @@ impl Params {
             "gamma" => &mut self.gamma,
             "w0" => &mut self.w0,
             "omega0" => &mut self.omega0,
+            _ => return None,
+        })
+    }
+
+    /// The SI unit of the parameter called `name` (`-` for a pure number), or `None`
+    /// for an unknown name.
+    pub fn unit(name: &str) -> Option<&'static str> {
+        Some(match name {
+            "ka" => "N/m",
+            "mass" => "kg",
+            "kt" => "N m/rad",
+            "inertia" => "kg m^2",
+            "a" | "l" => "m",
+            "eps" | "sigma" => "Pa",
+            "mu" | "zeta" | "xi" | "kappa" | "blades" | "gamma" => "-",
+            "w0" => "N",
+            "omega0" => "rad/s",
             _ => return None,
         })
     }

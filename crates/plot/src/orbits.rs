@@ -22,8 +22,9 @@ pub const MEASURES: [(&str, &str); 6] = [
     ),
 ];
 
-/// One branch: its Omega0, its points `(W0 in kN, measure, stable)` in arclength
-/// order, and its special points `(label, (W0 in kN, measure))`.
+/// One branch: its Omega0, its points `(x, measure, stable)` in arclength order, and
+/// its special points `(label, (x, measure))`; `x` is W0 in kN, or the value of the
+/// continued parameter of a branch in another one.
 pub(super) struct BranchLine {
     omega0: f64,
     points: Vec<(f64, f64, bool)>,
@@ -34,6 +35,8 @@ pub(super) struct BranchLine {
 pub(super) struct OrbitsChart {
     branches: Vec<BranchLine>,
     label: &'static str,
+    /// The x axis: W0 in kN, or the continued parameter of the file in its unit.
+    x_label: String,
 }
 
 /// The bistable ranges of an orbits file: `(Omega0 in rad/s, fold W0 in kN, Hopf W0 in
@@ -95,11 +98,21 @@ pub(super) fn orbits_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, Str
         ));
     }
     let (column, label) = measure(a)?;
-    let (w0, om, y) = (
-        t.f64s_required(columns::W0)?,
-        t.f64s_required(columns::OMEGA0)?,
-        t.f64s_required(column)?,
-    );
+    // A branch in another parameter than W0 has it in `value`, named in `parameter`.
+    let (x, x_label, against) = match t.strs(columns::PARAMETER) {
+        Ok(names) if t.has(columns::VALUE) => {
+            let name = names.iter().flatten().next().cloned().unwrap_or_default();
+            let unit = drillsweep_model::Params::unit(&name).unwrap_or("?");
+            let x = t.f64s_required(columns::VALUE)?;
+            (x, format!("{name} ({unit})"), name)
+        }
+        _ => {
+            let w0 = t.f64s_required(columns::W0)?;
+            let kn = w0.iter().map(|w| w / 1e3).collect();
+            (kn, "W0, weight on bit (kN)".to_string(), "W0".to_string())
+        }
+    };
+    let (om, y) = (t.f64s_required(columns::OMEGA0)?, t.f64s_required(column)?);
     let stable = t.bools(columns::STABLE)?;
     let special = t.strs(columns::SPECIAL)?;
     let branches = branch_rows(t)?
@@ -108,24 +121,29 @@ pub(super) fn orbits_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, Str
             omega0: om[rows[0]],
             points: rows
                 .iter()
-                .map(|&i| (w0[i] / 1e3, y[i], stable[i] == Some(true)))
+                .map(|&i| (x[i], y[i], stable[i] == Some(true)))
                 .collect(),
             specials: rows
                 .iter()
                 .filter_map(|&i| {
                     let s = special[i].clone()?;
-                    (s != "none").then_some((s, (w0[i] / 1e3, y[i])))
+                    (s != "none").then_some((s, (x[i], y[i])))
                 })
                 .collect(),
         })
         .collect();
     let n = t.modes()?.first().copied().unwrap_or(0);
     let title = titled(
-        &format!("Periodic orbits: {column} against W0"),
+        &format!("Periodic orbits: {column} against {against}"),
         &t.parameter_set(),
         &format!("N = {n}"),
     );
-    Ok((ChartData::Orbits(OrbitsChart { branches, label }), title))
+    let chart = OrbitsChart {
+        branches,
+        label,
+        x_label,
+    };
+    Ok((ChartData::Orbits(chart), title))
 }
 
 /// The bistable ranges of the orbits file `path` (the `--orbits` overlay): for each
@@ -147,6 +165,13 @@ pub(super) fn read_bistable(path: &Path) -> Result<Bistable> {
             PlotOption::Orbits,
             path.display(),
             format!("is not a `drillsweep orbits` file (no column `{c}`)"),
+        ));
+    }
+    if t.has(columns::PARAMETER) {
+        return Err(bad(
+            PlotOption::Orbits,
+            path.display(),
+            "holds branches in a parameter other than W0; the overlay draws bistable W0 ranges over the (Omega0, W0) plane",
         ));
     }
     let (w0, om) = (
@@ -336,7 +361,7 @@ where
         .build_cartesian_2d(xs, ys)?;
     chart
         .configure_mesh()
-        .x_desc("W0, weight on bit (kN)")
+        .x_desc(c.x_label.as_str())
         .y_desc(c.label)
         .label_style(font(13))
         .axis_desc_style(font(15))

@@ -76,6 +76,11 @@ pub const MIN_CHIP: &str = "min_chip";
 pub const MIN_SPEED: &str = "min_speed";
 /// `floquet_max`: the largest modulus of the nontrivial Floquet multipliers (-).
 pub const FLOQUET_MAX: &str = "floquet_max";
+/// Orbits file of a branch in a parameter other than W0: the parameter's name.
+pub const PARAMETER: &str = "parameter";
+/// Orbits file of a branch in a parameter other than W0: the row's value of it (its
+/// unit).
+pub const VALUE: &str = "value";
 
 // Trajectory files.
 /// `t`: time (s).

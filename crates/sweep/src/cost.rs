@@ -29,6 +29,7 @@ use drillsweep_model::lobes::{LobeModel, LobeWindow};
 use drillsweep_model::orbit::StopAfter;
 use drillsweep_model::simulate::Until;
 use drillsweep_model::stability::{StabilityMethod, StabilityOptions};
+use drillsweep_model::Parameter;
 
 /// Measured Galerkin stability points (N, microseconds on one core).
 pub const GALERKIN_US: [(f64, f64); 4] = [(4.0, 20.8), (16.0, 98.9), (32.0, 311.8), (64.0, 1478.0)];
@@ -82,6 +83,10 @@ pub const ORBIT_S: [(StopAfter, f64); 2] =
 /// Orbits per branch with `stop_after = "fold_and_touch"` (the mean of
 /// `sweeps/nw2013-orbits.toml`: 2244 on 39 branches).
 pub const ORBITS_PER_STOPPED_BRANCH: f64 = 57.5;
+/// Seconds of one sample of the Hopf scan along a parameter other than W0 (the roots
+/// located and certified at one value): 2.6 ms for 200 samples at 12 rad/s, 50 kN along
+/// kt (Dec 21 2026, this VM).
+pub const HOPF_SCAN_S: f64 = 13e-6;
 
 /// A value at N from its values at N = 16 and 64, log-log.
 fn at_modes(v: [f64; 2], n: usize) -> f64 {
@@ -335,15 +340,20 @@ pub fn lobes(plan: &LobesPlan) -> Cost {
 
 /// The branches of an orbits run: at each Omega0 the Hopf points of the window (all
 /// of them, or with `hopf = "boundary"` the lowest, where the boundary usually is).
+/// Along a parameter other than W0 they are found as the run finds them (the scan is
+/// cheap: [`HOPF_SCAN_S`] a sample), so the count is exact.
 pub fn orbit_branches(plan: &OrbitsPlan) -> u64 {
     let o = &plan.orbits;
+    if o.parameter != Parameter::W0 {
+        return crate::orbits::hopf_starts(plan).len() as u64;
+    }
     let model = LobeModel::new(&plan.study.base);
     o.omega0
         .iter()
         .map(|&om| {
             let win = LobeWindow {
                 omega0: (om, om),
-                w0: o.branch.w0_range,
+                w0: o.branch.window,
                 resolution: crate::settings::DEFAULT_LOBE_RESOLUTION,
             };
             let here: u64 = model
@@ -368,18 +378,28 @@ pub fn orbits(plan: &OrbitsPlan) -> Cost {
         StopAfter::None => o.branch.max_points as f64,
     };
     let orbits = branches as f64 * per_branch;
-    Cost::of(
-        orbits as u64,
-        vec![part(
-            format!("orbits at N = {}", o.modes),
-            orbits,
-            ORBIT_S
-                .iter()
-                .find(|(stop, _)| *stop == o.branch.stop_after)
-                .map_or(ORBIT_S[0].1, |r| r.1)
-                * (o.modes as f64 / 16.0).powf(1.3),
-        )],
-    )
+    let mut parts = vec![part(
+        format!("orbits at N = {}", o.modes),
+        orbits,
+        ORBIT_S
+            .iter()
+            .find(|(stop, _)| *stop == o.branch.stop_after)
+            .map_or(ORBIT_S[0].1, |r| r.1)
+            * (o.modes as f64 / 16.0).powf(1.3),
+    )];
+    if o.parameter != Parameter::W0 {
+        let lines = if o.parameter.name() == "omega0" {
+            1
+        } else {
+            o.omega0.len()
+        };
+        parts.push(part(
+            format!("Hopf scan samples along {}", o.parameter.name()),
+            (lines * o.scan) as f64,
+            HOPF_SCAN_S,
+        ));
+    }
+    Cost::of(orbits as u64, parts)
 }
 
 #[cfg(test)]

@@ -29,27 +29,28 @@ pub struct ParamInfo {
     pub set_by: &'static str,
 }
 
-/// Unit and meaning of a parameter of [`Params::NAMES`].
+/// Unit ([`Params::unit`]) and meaning of a parameter of [`Params::NAMES`].
 fn unit_and_description(name: &str) -> (&'static str, &'static str) {
-    match name {
-        "ka" => ("N/m", "axial stiffness K_a"),
-        "mass" => ("kg", "axial mass M"),
-        "kt" => ("N m/rad", "torsional stiffness K_t"),
-        "inertia" => ("kg m^2", "rotational inertia I"),
-        "a" => ("m", "bit radius a"),
-        "l" => ("m", "wear-flat length l"),
-        "eps" => ("Pa", "rock intrinsic specific energy eps"),
-        "sigma" => ("Pa", "contact stress sigma"),
-        "mu" => ("-", "friction coefficient mu"),
-        "zeta" => ("-", "cutter inclination zeta"),
-        "xi" => ("-", "axial damping ratio xi"),
-        "kappa" => ("-", "torsional damping ratio kappa"),
-        "blades" => ("-", "number of blades n"),
-        "gamma" => ("-", "bit geometry number gamma"),
-        "w0" => ("N", "weight on bit W0"),
-        "omega0" => ("rad/s", "top-drive speed Omega0"),
-        _ => ("?", "?"),
-    }
+    let description = match name {
+        "ka" => "axial stiffness K_a",
+        "mass" => "axial mass M",
+        "kt" => "torsional stiffness K_t",
+        "inertia" => "rotational inertia I",
+        "a" => "bit radius a",
+        "l" => "wear-flat length l",
+        "eps" => "rock intrinsic specific energy eps",
+        "sigma" => "contact stress sigma",
+        "mu" => "friction coefficient mu",
+        "zeta" => "cutter inclination zeta",
+        "xi" => "axial damping ratio xi",
+        "kappa" => "torsional damping ratio kappa",
+        "blades" => "number of blades n",
+        "gamma" => "bit geometry number gamma",
+        "w0" => "weight on bit W0",
+        "omega0" => "top-drive speed Omega0",
+        _ => "?",
+    };
+    (Params::unit(name).unwrap_or("?"), description)
 }
 
 /// The rule of a parameter of [`Params::NAMES`], as [`Params::validate`] applies it.

@@ -25,6 +25,12 @@
 //! through the steady chip `c0` in the column of `w`:
 //! `dA/dW0 = -(n / 2 pi) (dc0/dW0) M^-1 Q e_w^T`, `dc0/dW0 = c0 / (W0 - F_f)`.
 //!
+//! Along any other parameter `p` ([`hopf_normal_form_along`], for a branch continued
+//! in `p`) the same Newton runs on `Re lambda(p)`, with `dA/dp` by a central difference
+//! of the steady-state Jacobians at `p (1 +- 1e-6)`: it sets the Newton step only, the
+//! residual `Re lambda` is the eigenvalue's own. `alpha'`, `omega'` and `k_w` are then
+//! per unit of `p`.
+//!
 //! # Normalisation and units
 //! `l1` is Kuznetsov's (see [`lyapunov`]): `A q = i w q`, `<q, q> = 1` in the Euclidean
 //! norm of the state vector *in its SI components* (m, m/s, rad, rad/s, m, ...), phase
@@ -61,6 +67,7 @@
 pub mod lyapunov;
 
 use crate::charmat::C64;
+use crate::parameter::Parameter;
 use crate::params::{ParamError, Params};
 use crate::stability::evd_params;
 use crate::system::{Model, Phase, A1, B, W, X};
@@ -268,8 +275,14 @@ pub struct HopfCriticality {
     pub w0_exact: f64,
     /// The exact crossing frequency (rad/s).
     pub omega_exact: f64,
-    /// `W0_G`, the Hopf point of the Galerkin ODE (N).
+    /// `W0_G`, the Hopf point of the Galerkin ODE (N); on an analysis along another
+    /// parameter, the fixed W0.
     pub w0: f64,
+    /// The exact Hopf point's value of the parameter the analysis is along (its unit):
+    /// `w0_exact` along W0.
+    pub value_exact: f64,
+    /// The Galerkin Hopf point's value of that parameter: `w0` along W0.
+    pub value: f64,
     /// The Galerkin crossing frequency `w = Im lambda` there (rad/s).
     pub omega: f64,
     /// `Re lambda` of the Galerkin pair at `w0` (1/s): the Newton residual.
@@ -285,14 +298,17 @@ pub struct HopfCriticality {
     pub l1_w: f64,
     /// The verdict.
     pub criticality: Option<Criticality>,
-    /// `alpha' = d Re lambda / d W0` at `w0` (1/(s N)), from `<p, (dA/dW0) q>`.
+    /// `alpha' = d Re lambda / d W0` at `w0` (1/(s N)), from `<p, (dA/dW0) q>`; along
+    /// another parameter, per unit of it.
     pub alpha_prime: f64,
-    /// `d Im lambda / d W0` at `w0` (rad/(s N)).
+    /// `d Im lambda / d W0` at `w0` (rad/(s N)); along another parameter, per unit of
+    /// it.
     pub omega_prime: f64,
     /// `|q_w|`, the bit-speed component of the normalised `q` (-, in the units of the
     /// normalisation).
     pub q_w: f64,
-    /// `k_w = -4 |q_w|^2 alpha' / (w l1)` (rad^2 s^-2 N^-1): `A_w^2 = k_w (W0 - w0)`.
+    /// `k_w = -4 |q_w|^2 alpha' / (w l1)` (rad^2 s^-2 N^-1): `A_w^2 = k_w (W0 - w0)`;
+    /// along another parameter `A_w^2 = k_w (p - value)`, per unit of `p`.
     pub k_w: f64,
     /// Relative residual of the eigenvectors (-).
     pub eigen_residual: f64,
@@ -304,20 +320,12 @@ pub struct HopfCriticality {
 /// point, its Jacobian and the coefficient with its vectors (`q`, `p`, `w20`, `w11`).
 #[derive(Debug, Clone)]
 pub struct HopfNormalForm {
-    /// The model at `W0_G`.
+    /// The model at the Galerkin Hopf point.
     pub model: Model,
     /// The Jacobian of the steady state there (1/s).
     pub jacobian: Mat<f64>,
     /// The coefficient and the vectors of the centre manifold.
     pub lyapunov: Lyapunov,
-}
-
-fn with(base: &Params, omega0: f64, w0: f64) -> Params {
-    Params {
-        omega0,
-        w0,
-        ..*base
-    }
 }
 
 /// Eigenvalues of `a` (sequential faer).
@@ -398,16 +406,34 @@ pub fn hopf_normal_form(
     omega_exact: f64,
     opts: &CriticalityOptions,
 ) -> Result<(HopfCriticality, Option<HopfNormalForm>), CriticalityError> {
+    let base = Params { omega0, ..*base };
+    hopf_normal_form_along(&base, galerkin, Parameter::W0, w0_exact, omega_exact, opts)
+}
+
+/// [`hopf_normal_form`] at the Hopf point `(p*, omega*) = (value_exact, omega_exact)`
+/// of `det Delta` along the parameter `param`, the others those of `base` (from
+/// [`crate::hopf::hopf_points_along`]): the Galerkin Hopf point is found along `param`
+/// (module docs).
+pub fn hopf_normal_form_along(
+    base: &Params,
+    galerkin: &Arc<Galerkin>,
+    param: Parameter,
+    value_exact: f64,
+    omega_exact: f64,
+    opts: &CriticalityOptions,
+) -> Result<(HopfCriticality, Option<HopfNormalForm>), CriticalityError> {
     opts.validate()?;
-    for (field, value) in [("w0", w0_exact), ("omega", omega_exact)] {
+    for (field, value) in [(param.name(), value_exact), ("omega", omega_exact)] {
         if !(value.is_finite() && value > 0.0) {
             return Err(CriticalityError::Point { field, value });
         }
     }
-    with(base, omega0, w0_exact).validate()?;
-    let mut row = HopfCriticality::unreached(omega0, galerkin.modes(), w0_exact, omega_exact);
+    let at = param.set(base, value_exact);
+    at.validate()?;
+    let mut row = HopfCriticality::unreached(at.omega0, galerkin.modes(), at.w0, omega_exact);
+    row.value_exact = value_exact;
     let mut work = LinearAlgebraWork::default();
-    let found = galerkin_hopf(base, galerkin, opts, &mut row, &mut work);
+    let found = galerkin_hopf(base, param, galerkin, opts, &mut row, &mut work);
     let lya = found.and_then(|(model, a, pair, dlambda)| {
         let b = |p: &[C64], q: &[C64], out: &mut [C64]| quadratic_form(&model, p, q, out);
         let lya = lyapunov::first_lyapunov_with(&a, pair, &b, None, &mut work)?;
@@ -433,11 +459,41 @@ pub fn hopf_normal_form(
     ))
 }
 
-/// Newton on `Re lambda(W0)` from `W0*`; fills `w0`, `omega`, `re_lambda`,
-/// `eigen_residual` and the Newton counters of `row`. Returns the model, its Jacobian,
-/// the eigenpair and `d lambda / d W0` at the converged point.
+/// `<p, (dA/dv) q>` along `param` at the parameters `at` (value `v`), with `dA/dv` by
+/// a central difference of the steady-state Jacobians (module docs); `None` where a
+/// neighbour is not valid.
+fn eigenvalue_derivative_along(
+    at: &Params,
+    param: Parameter,
+    galerkin: &Arc<Galerkin>,
+    p: &[C64],
+    q: &[C64],
+) -> Option<C64> {
+    let v = param.of(at);
+    let h = 1e-6 * v.abs();
+    let jac = |x: f64| {
+        Model::new(param.set(at, x), galerkin.clone())
+            .ok()
+            .map(|m| steady_jacobian(&m))
+    };
+    let (plus, minus) = (jac(v + h)?, jac(v - h)?);
+    let n = plus.nrows();
+    let mut s = C64::new(0.0, 0.0);
+    for i in 0..n {
+        let row: C64 = (0..n)
+            .map(|j| q[j] * ((plus[(i, j)] - minus[(i, j)]) / (2.0 * h)))
+            .sum();
+        s += p[i].conj() * row;
+    }
+    Some(s)
+}
+
+/// Newton on `Re lambda(p)` along `param` from the exact value; fills `w0`, `value`,
+/// `omega`, `re_lambda`, `eigen_residual` and the Newton counters of `row`. Returns the
+/// model, its Jacobian, the eigenpair and `d lambda / d p` at the converged point.
 fn galerkin_hopf(
     base: &Params,
+    param: Parameter,
     galerkin: &Arc<Galerkin>,
     opts: &CriticalityOptions,
     row: &mut HopfCriticality,
@@ -445,12 +501,13 @@ fn galerkin_hopf(
 ) -> Result<(Model, Mat<f64>, EigenPair, C64), CriticalityStatus> {
     let mut spectrum = Spectrum::new(galerkin.dim());
     let axis = C64::new(0.0, row.omega_exact);
-    let (mut w0, mut target) = (row.w0_exact, axis);
+    let (mut v, mut target) = (row.value_exact, axis);
     let radius = opts.pair_radius * row.omega_exact;
     for _ in 0..opts.newton_max_iter {
         row.stats.newton_iterations += 1;
-        let model = Model::new(with(base, row.omega0, w0), galerkin.clone())
-            .map_err(|_| CriticalityStatus::NoPairOnAxis)?;
+        let at = param.set(base, v);
+        let model =
+            Model::new(at, galerkin.clone()).map_err(|_| CriticalityStatus::NoPairOnAxis)?;
         let a = steady_jacobian(&model);
         row.stats.eigen_decompositions += 1;
         let lambda = spectrum
@@ -460,8 +517,13 @@ fn galerkin_hopf(
             return Err(CriticalityStatus::NoPairOnAxis);
         }
         let pair = lyapunov::eigenpair(&a, lambda, work)?;
-        let dl = eigenvalue_w0_derivative(&model, &pair.p, &pair.q);
-        (row.w0, row.omega, row.re_lambda) = (w0, lambda.im, lambda.re);
+        let dl = if param.enters_as_a_constant() {
+            eigenvalue_w0_derivative(&model, &pair.p, &pair.q)
+        } else {
+            eigenvalue_derivative_along(&at, param, galerkin, &pair.p, &pair.q)
+                .ok_or(CriticalityStatus::NoPairOnAxis)?
+        };
+        (row.w0, row.value, row.omega, row.re_lambda) = (at.w0, v, lambda.im, lambda.re);
         row.eigen_residual = pair.residual;
         if !(dl.re.is_finite() && dl.re != 0.0) {
             return Err(CriticalityStatus::NoPairOnAxis);
@@ -470,10 +532,10 @@ fn galerkin_hopf(
         // Re lambda is known to the round-off of the eigenvalue solver (~eps |A|_F), so
         // a step below that resolution (or below 1e-12 relative) ends the iteration.
         let noise = 64.0 * f64::EPSILON * lyapunov::frobenius(&a) / dl.re.abs();
-        if step.abs() <= (1e-12 * w0).max(noise) {
+        if step.abs() <= (1e-12 * v).max(noise) {
             return Ok((model, a, pair, dl));
         }
-        w0 += step;
+        v += step;
         target = lambda + dl * step;
     }
     Err(CriticalityStatus::NoConvergence)
@@ -490,6 +552,8 @@ impl HopfCriticality {
             w0_exact,
             omega_exact,
             w0: nan,
+            value_exact: w0_exact,
+            value: nan,
             omega: nan,
             re_lambda: nan,
             l1: nan,

@@ -1,4 +1,12 @@
 use super::*;
+
+fn with(base: &Params, omega0: f64, w0: f64) -> Params {
+    Params {
+        omega0,
+        w0,
+        ..*base
+    }
+}
 use crate::boundary::{hopf_points, BoundaryOptions, Direction, PointKind};
 use crate::charmat::CharMatrix;
 use crate::stability::{RootKind, StabilityOptions, Workspace};

@@ -1,4 +1,5 @@
-//! The branch of cycles born at a Hopf point, continued in W0 by pseudo-arclength.
+//! The branch of cycles born at a Hopf point, continued in W0 (or any continuous
+//! parameter, [`continue_along`]) by pseudo-arclength.
 //!
 //! # Unknowns and equations
 //! The unknowns are `z = (u0 / sigma_u, T / sigma_T, W0 / sigma_p)`, scaled by the
@@ -36,13 +37,16 @@
 //! (docs/model.md section 8).
 
 use super::floquet::Multipliers;
-use super::shoot::{flow, variational, FlowFailure, Linearised, PhaseLog, DERIVATIVE_SCALE};
-use super::{Orbit, OrbitStats, Special};
+pub use super::options::{BranchOptions, OrbitError, StopAfter};
+use super::shoot::{
+    flow, variational, FlowFailure, Linearised, PhaseLog, Sensitivity, DERIVATIVE_SCALE,
+};
+use super::{Orbit, OrbitStats};
 use crate::criticality::{
-    hopf_normal_form, CriticalityError, CriticalityOptions, CriticalityStatus, HopfCriticality,
-    HopfNormalForm,
+    hopf_normal_form_along, CriticalityStatus, HopfCriticality, HopfNormalForm,
 };
 use crate::integrate::Options;
+use crate::parameter::Parameter;
 use crate::params::Params;
 use crate::simulate::state_scales;
 use crate::system::{Model, Phase, W};
@@ -54,166 +58,13 @@ use std::cell::Cell;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-/// Settings of a branch.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct BranchOptions {
-    /// The W0 window the branch may visit (N): it ends when it leaves it.
-    pub w0_range: (f64, f64),
-    /// First arclength step (-, orbit-scaled units; see the module docs).
-    pub step: f64,
-    /// Smallest step: a corrector that fails below it ends the branch (-).
-    pub min_step: f64,
-    /// Largest step (-).
-    pub max_step: f64,
-    /// Rows at most, the Hopf row included (>= 2); the special points located in the
-    /// last step may add to it.
-    pub max_points: usize,
-    /// Relative tolerance of every flow (the absolute one is `rtol` times the state
-    /// scales of `simulate`).
-    pub rtol: f64,
-    /// The corrector stops when the residual (see [`Orbit::residual`]) is below this.
-    pub newton_tol: f64,
-    /// Corrector iterations per step at most.
-    pub newton_max_iter: u32,
-    /// Bit-speed amplitude of the first orbit, a fraction of Omega0 (-).
-    pub start_amplitude: f64,
-    /// Samples per period for the amplitudes and minima (>= 64).
-    pub samples: usize,
-    /// The criticality analysis at the start.
-    pub criticality: CriticalityOptions,
-    /// Whether the branch goes on through grazing and stick touch as orbits of the
-    /// switched system (bit-bounce and stick segments; module docs). If not, it ends at
-    /// the first of them, as an orbit of the cutting field alone.
-    pub through_switches: bool,
-    /// When the branch stops before `max_points` or the end of the W0 window.
-    pub stop_after: StopAfter,
-}
-
-/// A rule that stops a branch early, once it has found what a study needs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StopAfter {
-    /// No early stop.
-    None,
-    /// Once the branch has a fold row and a grazing or stick-touch row, after the next
-    /// orbit: the bistable range and which of bit-bounce and stick-slip comes first.
-    FoldAndTouch,
-}
-
-impl StopAfter {
-    /// The name in specs and files.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            StopAfter::None => "none",
-            StopAfter::FoldAndTouch => "fold_and_touch",
-        }
-    }
-
-    /// Whether `rows` meet the rule.
-    pub(super) fn met(self, rows: &[Orbit]) -> bool {
-        let has = |f: fn(Special) -> bool| rows.iter().any(|r| f(r.special));
-        match self {
-            StopAfter::None => false,
-            StopAfter::FoldAndTouch => {
-                has(|s| s == Special::Fold)
-                    && has(|s| matches!(s, Special::Grazing | Special::StickTouch))
-            }
-        }
-    }
-}
-
-impl Default for BranchOptions {
-    fn default() -> Self {
-        BranchOptions {
-            w0_range: (1.0, 1e9),
-            step: 0.01,
-            min_step: 1e-7,
-            max_step: 0.1,
-            max_points: 500,
-            rtol: 1e-12,
-            newton_tol: 1e-11,
-            newton_max_iter: 16,
-            start_amplitude: 0.01,
-            samples: 2048,
-            criticality: CriticalityOptions::default(),
-            through_switches: true,
-            stop_after: StopAfter::None,
-        }
-    }
-}
-
-/// Bad settings or a bad starting point.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum OrbitError {
-    /// A setting breaks its rule.
-    #[error("orbit setting `{field}` = {} {rule}", crate::params::Num(*value))]
-    Setting {
-        /// The setting.
-        field: &'static str,
-        /// Its value.
-        value: f64,
-        /// The rule.
-        rule: &'static str,
-    },
-    /// The criticality analysis refused its input.
-    #[error(transparent)]
-    Criticality(#[from] CriticalityError),
-}
-
-impl BranchOptions {
-    /// Checks every setting against its rule.
-    pub fn validate(&self) -> Result<(), OrbitError> {
-        let bad = |field, value, rule| Err(OrbitError::Setting { field, value, rule });
-        let (lo, hi) = self.w0_range;
-        if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi) {
-            return bad("w0", lo, "must be a range with 0 < from < to (N)");
-        }
-        for (field, v) in [
-            ("step", self.step),
-            ("min_step", self.min_step),
-            ("max_step", self.max_step),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(field, v, "must be finite and > 0");
-            }
-        }
-        if !(self.min_step <= self.step && self.step <= self.max_step) {
-            return bad("step", self.step, "must lie in [min_step, max_step]");
-        }
-        if self.max_points < 2 {
-            return bad("max_points", self.max_points as f64, "must be >= 2");
-        }
-        if !(self.rtol >= 1e-14 && self.rtol <= 1e-6) {
-            return bad("rtol", self.rtol, "must be in [1e-14, 1e-6]");
-        }
-        if !(self.newton_tol > 0.0 && self.newton_tol < 1e-3) {
-            return bad("newton_tol", self.newton_tol, "must be in (0, 1e-3)");
-        }
-        if self.newton_max_iter < 1 {
-            return bad("newton_max_iter", 0.0, "must be >= 1");
-        }
-        if !(self.start_amplitude > 0.0 && self.start_amplitude < 0.5) {
-            return bad(
-                "start_amplitude",
-                self.start_amplitude,
-                "must be in (0, 0.5)",
-            );
-        }
-        if self.samples < 64 {
-            return bad("samples", self.samples as f64, "must be >= 64");
-        }
-        self.criticality.validate().map_err(OrbitError::from)
-    }
-}
-
 /// Why a branch ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BranchEnd {
     /// `max_points` rows were written.
     MaxPoints,
-    /// The branch left the W0 window.
+    /// The branch left the parameter's window.
     LeftRange,
     /// The orbit grazed (its last row): bit-bounce comes first on this branch. Only
     /// without [`BranchOptions::through_switches`].
@@ -275,11 +126,14 @@ pub(super) type Fail = BranchEnd;
 
 /// The fixed data of one continuation.
 pub(super) struct Problem<'a> {
+    /// The parameters; the continued one is set from the unknowns.
     pub(super) base: Params,
+    /// The parameter continued.
+    pub(super) param: Parameter,
     pub(super) galerkin: &'a Arc<Galerkin>,
     pub(super) opts: &'a BranchOptions,
     pub(super) flow_opts: Options,
-    /// Orbit scales: the state's, then T, then W0.
+    /// Orbit scales: the state's, then T, then the parameter.
     pub(super) sigma: Vec<f64>,
     pub(super) d: usize,
     /// Whether the flows go through the switches: from the first grazing or stick
@@ -317,16 +171,17 @@ pub(super) fn normalise(v: &mut [f64]) {
 }
 
 impl Problem<'_> {
-    pub(super) fn model(&self, w0: f64) -> Result<Model, Fail> {
-        Model::new(Params { w0, ..self.base }, self.galerkin.clone())
+    /// The model at the parameter's value `v`.
+    pub(super) fn model(&self, v: f64) -> Result<Model, Fail> {
+        Model::new(self.param.set(&self.base, v), self.galerkin.clone())
             .map_err(|_| BranchEnd::LeftRange)
     }
 
-    pub(super) fn scale(&self, u: &[f64], period: f64, w0: f64) -> Vec<f64> {
+    pub(super) fn scale(&self, u: &[f64], period: f64, v: f64) -> Vec<f64> {
         let d = self.d;
         let mut z: Vec<f64> = (0..d).map(|i| u[i] / self.sigma[i]).collect();
         z.push(period / self.sigma[d]);
-        z.push(w0 / self.sigma[d + 1]);
+        z.push(v / self.sigma[d + 1]);
         z
     }
 
@@ -386,14 +241,19 @@ impl Problem<'_> {
         stats: &mut OrbitStats,
     ) -> Result<(Mat<f64>, Linearised, PhaseLog), Fail> {
         let d = self.d;
-        let (u0, period, w0) = self.unscale(z);
-        let m = self.model(w0)?;
+        let (u0, period, v) = self.unscale(z);
+        let m = self.model(v)?;
         self.start_is_cutting(&m, &u0)?;
         let dp = 1e-4 * self.sigma[d + 1];
-        let (plus, minus) = (self.model(w0 + dp)?, self.model(w0 - dp)?);
+        let (plus, minus) = (self.model(v + dp)?, self.model(v - dp)?);
         let (lin, log) = variational(
             &m,
-            (&plus, &minus, dp),
+            Sensitivity {
+                plus: &plus,
+                minus: &minus,
+                dp,
+                constant: self.param.enters_as_a_constant(),
+            },
             &u0,
             (period, self.switched.get()),
             &self.flow_opts,
@@ -532,7 +392,7 @@ const MAX_REFRESH: u32 = 3;
 impl<'a> Problem<'a> {
     /// The problem at the Hopf point of `nf` (Hopf frequency `omega`, rad/s).
     fn new(
-        base: Params,
+        (base, param): (Params, Parameter),
         galerkin: &'a Arc<Galerkin>,
         opts: &'a BranchOptions,
         nf: &HopfNormalForm,
@@ -543,12 +403,12 @@ impl<'a> Problem<'a> {
         let q = &nf.lyapunov.pair.q;
         let mut floor = vec![0.0; d];
         state_scales(m, &mut floor);
-        let (om0, qw) = (base.omega0, q[W].norm());
+        let (om0, qw) = (m.params.omega0, q[W].norm());
         let mut sigma: Vec<f64> = (0..d)
             .map(|i| (om0 * q[i].norm() / qw).max(floor[i]))
             .collect();
         sigma.push(2.0 * PI / omega);
-        sigma.push(0.01 * m.params.w0);
+        sigma.push(0.01 * param.of(&m.params));
         let flow_opts = Options {
             rtol: opts.rtol,
             atol: opts.rtol,
@@ -556,6 +416,7 @@ impl<'a> Problem<'a> {
         };
         Problem {
             base,
+            param,
             galerkin,
             opts,
             flow_opts,
@@ -579,12 +440,34 @@ pub fn continue_from_hopf(
     omega_exact: f64,
     opts: &BranchOptions,
 ) -> Result<Branch, OrbitError> {
+    let base = Params { omega0, ..*base };
+    continue_along(
+        &base,
+        galerkin,
+        Parameter::W0,
+        (w0_exact, omega_exact),
+        opts,
+    )
+}
+
+/// The branch of cycles born at the Hopf point `(p*, omega*) = hopf` of `det Delta`
+/// along the parameter `param` (from [`crate::hopf::hopf_points_along`]), the others
+/// those of `base`, continued in `param`: [`continue_from_hopf`] for any parameter.
+/// [`BranchOptions::window`] is the window of `param` (its unit); the rows carry its
+/// value in [`Orbit::value`].
+pub fn continue_along(
+    base: &Params,
+    galerkin: &Arc<Galerkin>,
+    param: Parameter,
+    (value_exact, omega_exact): (f64, f64),
+    opts: &BranchOptions,
+) -> Result<Branch, OrbitError> {
     opts.validate()?;
-    let (crit, nf) = hopf_normal_form(
+    let (crit, nf) = hopf_normal_form_along(
         base,
         galerkin,
-        omega0,
-        w0_exact,
+        param,
+        value_exact,
         omega_exact,
         &opts.criticality,
     )?;
@@ -600,7 +483,7 @@ pub fn continue_from_hopf(
     if crit.status != CriticalityStatus::Converged || !(crit.k_w.is_finite() && crit.k_w != 0.0) {
         return Ok(branch);
     }
-    let problem = Problem::new(Params { omega0, ..*base }, galerkin, opts, &nf, crit.omega);
+    let problem = Problem::new((*base, param), galerkin, opts, &nf, crit.omega);
     branch.end = match problem.walk(&crit, &nf, &mut branch.rows, &mut branch.stats) {
         Ok(end) | Err(end) => end,
     };

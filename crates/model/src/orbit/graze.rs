@@ -30,8 +30,8 @@ impl Problem<'_> {
     /// The first orbit past the grazing orbit `t` (see the module docs).
     pub(super) fn leave_grazing(&self, t: &Point, stats: &mut OrbitStats) -> Result<Point, Fail> {
         let d = self.d;
-        let (u_g, period, w0) = self.unscale(&t.z);
-        let t_min = self.time_of_min_chip(&u_g, (period, w0), stats)?;
+        let (u_g, period, v) = self.unscale(&t.z);
+        let t_min = self.time_of_min_chip(&u_g, (period, v), stats)?;
         let tau = BOUNCE_FRACTION * period;
         let sec = self.section(&t.z)?;
         let mut y = t.z.clone();
@@ -87,15 +87,16 @@ impl Problem<'_> {
         }
     }
 
-    /// The time (s) of the smallest chip on the orbit from `u0` of `period` (s) at `w0`
-    /// (N): the smallest sample of the cutting field's flow, refined by a parabola.
+    /// The time (s) of the smallest chip on the orbit from `u0` of `period` (s) at the
+    /// parameter's value `v`: the smallest sample of the cutting field's flow, refined
+    /// by a parabola.
     fn time_of_min_chip(
         &self,
         u0: &[f64],
-        (period, w0): (f64, f64),
+        (period, v): (f64, f64),
         stats: &mut OrbitStats,
     ) -> Result<f64, Fail> {
-        let m = self.model(w0)?;
+        let m = self.model(v)?;
         let n = self.opts.samples;
         let mut chip = Vec::with_capacity(n + 1);
         let mut obs = |_: f64, u: &[f64]| chip.push(Model::contact(u));
@@ -124,12 +125,12 @@ impl Problem<'_> {
         stats: &mut OrbitStats,
     ) -> Result<Vec<f64>, Fail> {
         let d = self.d;
-        let (u0, period, w0) = self.unscale(&y[..d + 2]);
+        let (u0, period, v) = self.unscale(&y[..d + 2]);
         let t1 = y[d + 2] * self.sigma[d];
         if !(t1 > 0.0 && t1 + tau < period) {
             return Err(BranchEnd::StepTooSmall);
         }
-        let m = self.model(w0)?;
+        let m = self.model(v)?;
         let c0 = m.derived.c0;
         let mut u = u0.clone();
         let fail = |_| BranchEnd::IntegrationFailed;

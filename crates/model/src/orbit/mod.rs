@@ -1,6 +1,6 @@
 //! Periodic orbits of the cutting phase (docs/model.md section 8): one orbit found by
-//! shooting, its Floquet multipliers, and the branch of orbits continued in W0 from a
-//! Hopf point by pseudo-arclength ([`branch`]).
+//! shooting, its Floquet multipliers, and the branch of orbits continued in W0 (or any
+//! continuous parameter) from a Hopf point by pseudo-arclength ([`branch`]).
 //!
 //! # Why shooting
 //! The field is a stiff-ish ODE of dimension N + 4 whose surface modes are fast and
@@ -19,9 +19,12 @@
 //! period on the integrator's dense output, each extremum refined by a parabola
 //! through its three samples (error about `(2 pi / samples)^4` relative).
 
+#[cfg(test)]
+mod along_tests;
 pub mod branch;
 mod floquet;
 mod graze;
+mod options;
 mod shoot;
 #[cfg(test)]
 mod switched_tests;
@@ -30,7 +33,9 @@ mod tests;
 mod touch;
 mod walk;
 
-pub use branch::{continue_from_hopf, Branch, BranchEnd, BranchOptions, OrbitError, StopAfter};
+pub use branch::{
+    continue_along, continue_from_hopf, Branch, BranchEnd, BranchOptions, OrbitError, StopAfter,
+};
 pub use floquet::{eigenvalues, Multipliers};
 
 use serde::{Deserialize, Serialize};
@@ -77,6 +82,9 @@ pub struct Orbit {
     pub omega0: f64,
     /// Weight on bit (N).
     pub w0: f64,
+    /// The value of the continued parameter (its unit): `w0` on a branch in W0,
+    /// `omega0` on one in Omega0.
+    pub value: f64,
     /// Period (s).
     pub period: f64,
     /// Half of max - min of `x` over the orbit (m).

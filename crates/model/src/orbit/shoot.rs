@@ -10,8 +10,12 @@
 //! `psi' = J(u) psi + df/dW0` use [`Model::tangents`], one transport product per column
 //! (see [`variational`]); at each event `Phi` and `psi` jump by the saltation matrix
 //! `S = I + (f+ - f-) n^T / (n . f-)` (`n` the event's form, `f-` and `f+` the fields
-//! of the phases before and after; the forms do not depend on W0, so `psi` jumps by
-//! the same `S`).
+//! of the phases before and after). `psi` jumps by the same `S`, plus
+//! `(f+ - f-) (dh/dp) / (n . f-)` where the guard `h` itself moves with the parameter
+//! (the bit-speed guard with Omega0, the slip guard with `kt`; not with W0: see
+//! [`Parameter::enters_as_a_constant`]).
+//!
+//! [`Parameter::enters_as_a_constant`]: crate::parameter::Parameter::enters_as_a_constant
 
 use super::OrbitStats;
 use crate::automaton::{form_at, transition_at, Guard, N_GUARDS};
@@ -197,10 +201,8 @@ impl System for Flow<'_> {
 struct Variational<'a> {
     model: &'a Model,
     switches: Switches,
-    /// `df/dW0` of each phase (cutting, interrupted, stick; SI units per second per N):
-    /// constant, since W0 enters the field only through `W0` and `V0`, both affinely
-    /// and not multiplied by the state.
-    df_dp: [Vec<f64>; 3],
+    /// `df/dp` of the field.
+    df_dp: FieldDerivative<'a>,
     /// Scratch: the transport rate (N values).
     rate: RefCell<Vec<f64>>,
     /// Scratch for the saltation: the fields before and after an event (d values each).
@@ -208,6 +210,60 @@ struct Variational<'a> {
     after: Vec<f64>,
     /// Scratch: the state at the located event (d values).
     located: Vec<f64>,
+}
+
+/// `df/dp` of the field (SI units per second per unit of `p`).
+enum FieldDerivative<'a> {
+    /// The same at every state (W0: it enters the field only through constant terms,
+    /// affinely), one vector per phase (cutting, interrupted, stick).
+    Constant([Vec<f64>; 3]),
+    /// At each state, by a central difference of the model at `p + dp` and `p - dp`
+    /// (two fields per right-hand side; the scratch holds them).
+    AtState {
+        plus: &'a Model,
+        minus: &'a Model,
+        dp: f64,
+        scratch: RefCell<(Vec<f64>, Vec<f64>)>,
+    },
+}
+
+impl FieldDerivative<'_> {
+    /// Adds `df/dp` of `phase` at `u` to `out`.
+    fn add_to(&self, phase: Phase, u: &[f64], out: &mut [f64]) {
+        match self {
+            FieldDerivative::Constant(per_phase) => {
+                for (o, c) in out.iter_mut().zip(&per_phase[phase_index(phase)]) {
+                    *o += c;
+                }
+            }
+            FieldDerivative::AtState {
+                plus,
+                minus,
+                dp,
+                scratch,
+            } => {
+                let (fp, fm) = &mut *scratch.borrow_mut();
+                plus.rhs(phase, u, fp);
+                minus.rhs(phase, u, fm);
+                for ((o, a), b) in out.iter_mut().zip(fp.iter()).zip(fm.iter()) {
+                    *o += (a - b) / (2.0 * dp);
+                }
+            }
+        }
+    }
+
+    /// `dh/dp` of guard `i` in `phase` at `u` (0 where the guards do not move with `p`).
+    fn guard(&self, phase: Phase, i: usize, u: &[f64]) -> f64 {
+        match self {
+            FieldDerivative::Constant(_) => 0.0,
+            FieldDerivative::AtState {
+                plus, minus, dp, ..
+            } => {
+                let (hp, hm) = (form_at(plus, phase, i), form_at(minus, phase, i));
+                (hp.eval(u) - hm.eval(u)) / (2.0 * dp)
+            }
+        }
+    }
 }
 
 /// The index of a phase in per-phase tables.
@@ -223,7 +279,17 @@ impl Variational<'_> {
     /// `Phi` and `psi` (the columns after the state in `y`) times the saltation matrix
     /// of the event of form `n` from phase `old` (field `f-` at the located state
     /// `located`) to `new` (at the state after the event, in `y`).
-    fn saltation(&mut self, n: &Affine, old: Phase, new: Phase, located: &[f64], y: &mut [f64]) {
+    /// `h_p` is `dh/dp` of the event's guard at the located state.
+    #[allow(clippy::too_many_arguments)]
+    fn saltation(
+        &mut self,
+        n: &Affine,
+        h_p: f64,
+        old: Phase,
+        new: Phase,
+        located: &[f64],
+        y: &mut [f64],
+    ) {
         let m = self.model;
         let d = m.dim();
         m.rhs(old, located, &mut self.before);
@@ -237,8 +303,13 @@ impl Variational<'_> {
         for (a, b) in self.after.iter_mut().zip(&self.before) {
             *a -= b;
         }
-        for col in y[d..].chunks_exact_mut(d) {
-            let c = n.terms().iter().map(|&(j, w)| w * col[j]).sum::<f64>() / across;
+        for (k, col) in y[d..].chunks_exact_mut(d).enumerate() {
+            let mut c = n.terms().iter().map(|&(j, w)| w * col[j]).sum::<f64>();
+            // The last column is psi: the guard's own move with p shifts the event too.
+            if k == d && h_p != 0.0 {
+                c += h_p;
+            }
+            let c = c / across;
             for (x, jump) in col.iter_mut().zip(&self.after) {
                 *x += c * jump;
             }
@@ -262,12 +333,7 @@ impl System for Variational<'_> {
         let mut rate = self.rate.borrow_mut();
         m.transport_rate(u, &mut rate);
         m.tangents(phase, u, &rate, dirs, ddirs);
-        for (o, c) in ddirs[d * d..]
-            .iter_mut()
-            .zip(&self.df_dp[phase_index(phase)])
-        {
-            *o += c;
-        }
+        self.df_dp.add_to(phase, u, &mut ddirs[d * d..]);
     }
 
     switched_system!();
@@ -277,9 +343,10 @@ impl System for Variational<'_> {
         let n = form_at(self.model, self.switches.phase, i);
         let mut located = std::mem::take(&mut self.located);
         located.copy_from_slice(&y[..d]);
+        let h_p = self.df_dp.guard(self.switches.phase, i, &located);
         let switch = self.switches.apply(self.model, i, t, &mut y[..d]);
         if let Switch::Changed(old, new) = switch {
-            self.saltation(&n, old, new, &located, y);
+            self.saltation(&n, h_p, old, new, &located, y);
         }
         self.located = located;
         match switch {
@@ -425,14 +492,23 @@ pub(super) struct Linearised {
 /// [`variational`]).
 pub(super) const DERIVATIVE_SCALE: f64 = 1e6;
 
+/// The parameter of a variational flow: the model at `p + dp` and `p - dp` (`dp` in
+/// units of `p`, `> 0`), and whether `df/dp` is the same at every state
+/// ([`crate::parameter::Parameter::enters_as_a_constant`]).
+pub(super) struct Sensitivity<'a> {
+    pub plus: &'a Model,
+    pub minus: &'a Model,
+    pub dp: f64,
+    pub constant: bool,
+}
+
 /// The variational flow of `model` from `u0` over `period` (s), through the switches
-/// if `switched`. `plus` and `minus` are the model at `p + dp` and `p - dp` (`dp` in
-/// units of p, `> 0`); `deriv_scale` loosens the control of the derivatives (normally
-/// [`DERIVATIVE_SCALE`]).
+/// if `switched`, with the sensitivity to the parameter of `sens`; `deriv_scale`
+/// loosens the control of the derivatives (normally [`DERIVATIVE_SCALE`]).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn variational(
     model: &Model,
-    (plus, minus, dp): (&Model, &Model, f64),
+    sens: Sensitivity<'_>,
     u0: &[f64],
     (period, switched): (f64, bool),
     opts: &Options,
@@ -457,11 +533,27 @@ pub(super) fn variational(
     // controlled `Phi` to 1e-13 at `deriv_scale = 1e6` (test
     // `loose_derivative_control_keeps_the_multipliers`), and the run then takes the
     // plain flow's steps (a fully controlled `Phi` took 5 times as many).
-    let df = |phase| field_w0_derivative(phase, plus, minus, dp, u0);
+    let Sensitivity {
+        plus,
+        minus,
+        dp,
+        constant,
+    } = sens;
+    let df_dp = if constant {
+        let df = |phase| field_w0_derivative(phase, plus, minus, dp, u0);
+        FieldDerivative::Constant([df(Phase::Cutting), df(Phase::Interrupted), df(Phase::Stick)])
+    } else {
+        FieldDerivative::AtState {
+            plus,
+            minus,
+            dp,
+            scratch: RefCell::new((vec![0.0; d], vec![0.0; d])),
+        }
+    };
     let mut sys = Variational {
         model,
         switches: Switches::new(switched),
-        df_dp: [df(Phase::Cutting), df(Phase::Interrupted), df(Phase::Stick)],
+        df_dp,
         rate: RefCell::new(vec![0.0; n]),
         before: vec![0.0; d],
         after: vec![0.0; d],

@@ -2,7 +2,7 @@
 //! monodromy against finite differences of the switched flow, their stability against
 //! a simulation through stick and slip, and the nonsmooth fold at high Omega0.
 
-use super::shoot::{flow, variational, DERIVATIVE_SCALE};
+use super::shoot::{flow, variational, Sensitivity, DERIVATIVE_SCALE};
 use super::tests::{branch_with, kick_decay, last_cycle, nw12};
 use super::*;
 use crate::integrate::{Method, Options};
@@ -21,7 +21,7 @@ fn nw12_through() -> &'static Branch {
             12.0,
             16,
             BranchOptions {
-                w0_range: (40e3, 80e3),
+                window: (40e3, 80e3),
                 max_points: 120,
                 ..Default::default()
             },
@@ -41,7 +41,12 @@ fn model_at(b: &Branch, w0: f64) -> Model {
 /// A run of `simulate` through stick, slip, bounce and recontact from `u0` (cutting)
 /// for `horizon` (s), sampled every `dt` (s), with the other Runge-Kutta pair at rtol
 /// 1e-12: its trajectory and its events.
-fn run_through(m: &Model, u0: &[f64], horizon: f64, dt: f64) -> (Trajectory, Vec<SimEvent>) {
+pub(super) fn run_through(
+    m: &Model,
+    u0: &[f64],
+    horizon: f64,
+    dt: f64,
+) -> (Trajectory, Vec<SimEvent>) {
     let opts = SimOptions {
         horizon,
         rtol: 1e-12,
@@ -123,7 +128,12 @@ fn saltation_monodromy_matches_finite_differences_of_the_switched_flow() {
     let (plus, minus) = (model_at(b, r.w0 + dp), model_at(b, r.w0 - dp));
     let (lin, log) = variational(
         &m,
-        (&plus, &minus, dp),
+        Sensitivity {
+            plus: &plus,
+            minus: &minus,
+            dp,
+            constant: true,
+        },
         &r.start,
         (period, true),
         &opts,
@@ -242,7 +252,7 @@ fn branch_turns_back_at_the_stick_touch_into_stable_stick_slip() {
         25.0,
         16,
         BranchOptions {
-            w0_range: (30e3, 80e3),
+            window: (30e3, 80e3),
             stop_after: StopAfter::FoldAndTouch,
             ..Default::default()
         },
@@ -332,7 +342,7 @@ fn branch_goes_on_past_grazing_as_bit_bounce_orbits() {
     let (w0, om) = crossing_lobe_point(omega0);
     let g = std::sync::Arc::new(crate::Galerkin::new(16));
     let opts = BranchOptions {
-        w0_range: (10e3, 40e3),
+        window: (10e3, 40e3),
         max_points: 70,
         ..Default::default()
     };
@@ -392,7 +402,7 @@ fn a_second_stick_per_period_is_located_as_a_stick_touch() {
         12.0,
         16,
         BranchOptions {
-            w0_range: (40e3, 86e3),
+            window: (40e3, 86e3),
             max_step: 0.4,
             ..Default::default()
         },

@@ -15,7 +15,7 @@ fn branch(omega0: f64, n: usize, max_step: f64) -> Branch {
         omega0,
         n,
         BranchOptions {
-            w0_range: (40e3, 80e3),
+            window: (40e3, 80e3),
             max_step,
             through_switches: false,
             ..Default::default()
@@ -158,6 +158,22 @@ pub(super) fn last_cycle(tr: &Trajectory, periods: usize) -> (f64, f64) {
     (period, 0.5 * (refine(kmax) - refine(kmin)))
 }
 
+/// The last 10 periods of `tr` have the period and the amplitude of the orbit `r`,
+/// each to 1e-6 relative.
+pub(super) fn assert_last_cycles_are(tr: &Trajectory, r: &Orbit) {
+    let (period, amp) = last_cycle(tr, 10);
+    assert!(
+        (period - r.period).abs() <= 1e-6 * r.period,
+        "{period} vs {}",
+        r.period
+    );
+    assert!(
+        (amp - r.amp_w).abs() <= 1e-6 * r.amp_w,
+        "{amp} vs {}",
+        r.amp_w
+    );
+}
+
 fn simulate(b: &Branch, w0: f64, u0: &[f64], horizon: f64, dt: f64) -> Trajectory {
     let p = Params {
         omega0: b.criticality.omega0,
@@ -217,17 +233,7 @@ fn stable_cycle_is_an_attractor_of_simulate_beside_the_stable_steady_state() {
         .min_by(|x, y| (x.w0 - mid).abs().total_cmp(&(y.w0 - mid).abs()))
         .unwrap();
     let tr = simulate(b, r.w0, &r.start, 40.0 * r.period, r.period / 4096.0);
-    let (period, amp) = last_cycle(&tr, 10);
-    assert!(
-        (period - r.period).abs() <= 1e-6 * r.period,
-        "{period} vs {}",
-        r.period
-    );
-    assert!(
-        (amp - r.amp_w).abs() <= 1e-6 * r.amp_w,
-        "{amp} vs {}",
-        r.amp_w
-    );
+    assert_last_cycles_are(&tr, r);
 
     let p = Params {
         omega0: 12.0,
@@ -273,7 +279,7 @@ fn criticality_and_branch_agree_between_16_and_32_modes() {
 /// matrix.
 #[test]
 fn loose_derivative_control_keeps_the_multipliers() {
-    use super::shoot::{variational, DERIVATIVE_SCALE};
+    use super::shoot::{variational, Sensitivity, DERIVATIVE_SCALE};
     let b = nw12();
     let r = &b.rows[b.rows.len() / 2];
     let g = Arc::new(Galerkin::new(16));
@@ -298,7 +304,12 @@ fn loose_derivative_control_keeps_the_multipliers() {
     let mut mults = |scale| {
         let (l, _) = variational(
             &m,
-            (&mp, &mm, 1.0),
+            Sensitivity {
+                plus: &mp,
+                minus: &mm,
+                dp: 1.0,
+                constant: true,
+            },
             &r.start,
             (r.period, false),
             &opts,
@@ -328,7 +339,7 @@ fn max_points_keeps_the_rows_it_allows() {
     let (w0, om) = torsional_point(12.0);
     let g = Arc::new(Galerkin::new(16));
     let opts = BranchOptions {
-        w0_range: (40e3, 80e3),
+        window: (40e3, 80e3),
         max_points: 10,
         ..Default::default()
     };

@@ -21,11 +21,11 @@ impl Problem<'_> {
         stats: &mut OrbitStats,
     ) -> Result<Point, Fail> {
         let touch = t.row.clone();
-        let w0_in = t.tangent[self.d + 1];
+        let p_in = t.tangent[self.d + 1];
         let p = self.leave_touch(t, ds, stats);
         let turned = p
             .as_ref()
-            .is_ok_and(|p| (p.row.w0 - touch.w0) * w0_in < 0.0);
+            .is_ok_and(|p| (p.row.value - touch.value) * p_in < 0.0);
         let fold = turned.then(|| Orbit {
             special: Special::Fold,
             newton_iterations: 0,

@@ -57,8 +57,8 @@ impl Problem<'_> {
         special: Special,
         stats: &mut OrbitStats,
     ) -> Result<Orbit, Fail> {
-        let (u0, period, w0) = self.unscale(z);
-        let m = self.model(w0)?;
+        let (u0, period, value) = self.unscale(z);
+        let m = self.model(value)?;
         let n = self.opts.samples;
         let (mut x, mut w, mut chip) = (
             Vec::with_capacity(n + 1),
@@ -88,7 +88,7 @@ impl Problem<'_> {
         let (amp_x, _) = extremes(&x);
         let (mut amp_w, min_w) = extremes(&w);
         let (_, min_chip) = extremes(&chip);
-        let omega0 = self.base.omega0;
+        let omega0 = m.params.omega0;
         if seg.stick > 0.0 {
             // Stuck, w is -Omega0 exactly: the parabola through a sample at the edge of
             // the plateau would dip below it and make the amplitude too large.
@@ -96,7 +96,8 @@ impl Problem<'_> {
         }
         Ok(Orbit {
             omega0,
-            w0,
+            w0: m.params.w0,
+            value,
             period,
             amp_x,
             amp_w,
@@ -271,8 +272,9 @@ impl Problem<'_> {
             .map(|l| (l.re * period).exp())
             .fold(0.0, f64::max);
         Ok(Orbit {
-            omega0: self.base.omega0,
-            w0: crit.w0,
+            omega0: nf.model.params.omega0,
+            w0: nf.model.params.w0,
+            value: crit.value,
             period,
             amp_x: 0.0,
             amp_w: 0.0,
@@ -303,9 +305,9 @@ impl Problem<'_> {
         nf: &HopfNormalForm,
         stats: &mut OrbitStats,
     ) -> Result<Point, Fail> {
-        let a_w = self.opts.start_amplitude * self.base.omega0;
-        let w1 = crit.w0 + a_w * a_w / crit.k_w;
-        let (lo, hi) = self.opts.w0_range;
+        let a_w = self.opts.start_amplitude * nf.model.params.omega0;
+        let w1 = crit.value + a_w * a_w / crit.k_w;
+        let (lo, hi) = self.opts.window;
         if !(lo..=hi).contains(&w1) {
             return Err(BranchEnd::LeftRange);
         }
@@ -321,7 +323,7 @@ impl Problem<'_> {
         // The correction keeps the distance from the Hopf point along the prediction
         // (the amplitude), not W0: at fixed W0 the amplitude direction is nearly
         // singular near the Hopf point (its multiplier tends to 1).
-        let z_hopf = self.scale(&nf.model.steady_state(), 2.0 * PI / crit.omega, crit.w0);
+        let z_hopf = self.scale(&nf.model.steady_state(), 2.0 * PI / crit.omega, crit.value);
         let mut away: Vec<f64> = z_guess.iter().zip(&z_hopf).map(|(a, b)| a - b).collect();
         normalise(&mut away);
         let (jac, ..) = self.linearise(&z_guess, stats)?;
@@ -426,8 +428,8 @@ impl Problem<'_> {
         let mut p = self.step_to(k, ds, sec, Special::None, stats)?;
         p.row.charge(before, stats);
         *before = *stats;
-        let (lo, hi) = self.opts.w0_range;
-        if !(lo..=hi).contains(&p.row.w0) {
+        let (lo, hi) = self.opts.window;
+        if !(lo..=hi).contains(&p.row.value) {
             return Ok(None);
         }
         self.locate_in_step(k, p, sec, stats).map(Some)

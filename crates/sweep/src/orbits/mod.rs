@@ -1,9 +1,12 @@
 //! `drillsweep orbits`: the branches of periodic orbits born at the Hopf points of an
 //! `[orbits]` table ([`drillsweep_model::orbit`]), one row per orbit, with the special
 //! points (Hopf, fold, period doubling, torus, grazing, stick touch) as rows of their
-//! own. The Hopf points at each Omega0 are the exact ones of the lobe diagram
-//! ([`drillsweep_model::lobes`]), with `on_boundary` by the exact count. Branches run
-//! in parallel on the [`Executor`]; the rows do not depend on the number of threads.
+//! own. The Hopf points of a branch in W0 at each Omega0 are the exact ones of the lobe
+//! diagram ([`drillsweep_model::lobes`]); along any other parameter they are found in
+//! its window by [`drillsweep_model::hopf::hopf_points_along`], at each Omega0 with the
+//! model's W0 (or at the model's W0 alone for a branch in Omega0). `on_boundary` is by
+//! the exact count. Branches run in parallel on the [`Executor`]; the rows do not
+//! depend on the number of threads.
 
 pub mod settings;
 mod table;
@@ -17,10 +20,11 @@ use crate::sink::Sink;
 use drillsweep_model::boundary::Direction;
 use drillsweep_model::count::CountStats;
 use drillsweep_model::criticality::Criticality;
+use drillsweep_model::hopf::{hopf_points_along, AlongOptions};
 use drillsweep_model::lobes::{hopf_facts, LobeModel, LobeWindow};
-use drillsweep_model::orbit::{continue_from_hopf, Branch, BranchEnd, OrbitError, Special};
+use drillsweep_model::orbit::{continue_along, Branch, BranchEnd, OrbitError, Special};
 use drillsweep_model::stability::{RootKind, StabilityOptions};
-use drillsweep_model::Galerkin;
+use drillsweep_model::{Galerkin, Parameter, Params};
 pub use settings::{HopfChoice, OrbitsInput, OrbitsSettings};
 use std::sync::Arc;
 use std::time::Instant;
@@ -40,13 +44,16 @@ pub struct OrbitsPlan {
 pub struct HopfStart {
     /// Top-drive speed (rad/s).
     pub omega0: f64,
-    /// The exact `W0*` (N).
+    /// The exact `W0*` (N); on a branch in another parameter, the W0 it is at.
     pub w0: f64,
+    /// The exact Hopf value of the continued parameter (its unit): `w0` on a branch in
+    /// W0, `omega0` on one in Omega0.
+    pub value: f64,
     /// The exact crossing frequency (rad/s).
     pub omega: f64,
     /// Axial or torsional.
     pub kind: RootKind,
-    /// As W0 grows.
+    /// As the continued parameter grows.
     pub direction: Direction,
     /// Every other root stable (exact count).
     pub on_boundary: Option<bool>,
@@ -55,25 +62,32 @@ pub struct HopfStart {
 /// One branch with the Hopf point it started from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BranchRun {
+    /// The parameter continued.
+    pub parameter: Parameter,
     /// Where it started.
     pub hopf: HopfStart,
     /// The branch.
     pub branch: Branch,
 }
 
-/// The W0 range at one Omega0 where stable steady drilling coexists with a stable
-/// cycle: from the fold of a subcritical branch to its Hopf point.
+/// The range of the continued parameter (W0 by default) at one Omega0 where stable
+/// steady drilling coexists with a stable cycle: from the fold of a subcritical branch
+/// to its Hopf point. Values in the parameter's unit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bistable {
-    /// Top-drive speed (rad/s).
+    /// The parameter continued.
+    pub parameter: Parameter,
+    /// Top-drive speed (rad/s) of the Hopf point.
     pub omega0: f64,
-    /// The fold (N).
-    pub fold_w0: f64,
-    /// The Hopf point of the Galerkin ODE (N): with `fold_w0`, the range of that ODE.
-    pub hopf_w0: f64,
-    /// The Hopf point of the exact delay equation (N), which the Galerkin one converges
-    /// to as N grows.
-    pub exact_hopf_w0: f64,
+    /// Weight on bit (N) of the Hopf point.
+    pub w0: f64,
+    /// The fold.
+    pub fold: f64,
+    /// The Hopf point of the Galerkin ODE: with `fold`, the range of that ODE.
+    pub hopf: f64,
+    /// The Hopf point of the exact delay equation, which the Galerkin one converges to
+    /// as N grows.
+    pub exact_hopf: f64,
 }
 
 /// What `orbits` computed.
@@ -83,8 +97,11 @@ pub struct OrbitsSummary {
     pub branches: usize,
     /// Rows written.
     pub rows: usize,
-    /// Per branch: Omega0 (rad/s), the Hopf point's W0 (N), and which of grazing and
-    /// stick touch came first (`None` when the branch ended before either).
+    /// The parameter continued.
+    pub parameter: Parameter,
+    /// Per branch: Omega0 (rad/s), the Hopf point's value of the continued parameter
+    /// (W0 in N by default), and which of grazing and stick touch came first (`None`
+    /// when the branch ended before either).
     pub first_touch: Vec<(f64, f64, Option<Special>)>,
     /// The bistable ranges found.
     pub bistable: Vec<Bistable>,
@@ -94,9 +111,13 @@ pub struct OrbitsSummary {
     pub seconds: f64,
 }
 
-/// The Hopf points of `plan` at each Omega0, in Omega0 order then W0.
+/// The Hopf points of `plan` at each Omega0, in Omega0 order then by the continued
+/// parameter's value.
 pub fn hopf_starts(plan: &OrbitsPlan) -> Vec<HopfStart> {
     let o = &plan.orbits;
+    if o.parameter != Parameter::W0 {
+        return starts_along(plan);
+    }
     let model = LobeModel::new(&plan.study.base);
     // `on_boundary` with the stability verdict's default real-part tolerance (1/s).
     let tolerance = StabilityOptions::default().tolerance;
@@ -104,7 +125,7 @@ pub fn hopf_starts(plan: &OrbitsPlan) -> Vec<HopfStart> {
     for &om in &o.omega0 {
         let win = LobeWindow {
             omega0: (om, om),
-            w0: o.branch.w0_range,
+            w0: o.branch.window,
             resolution: crate::settings::DEFAULT_LOBE_RESOLUTION,
         };
         let mut here: Vec<HopfStart> = model
@@ -117,6 +138,7 @@ pub fn hopf_starts(plan: &OrbitsPlan) -> Vec<HopfStart> {
                 HopfStart {
                     omega0: s.omega0,
                     w0: s.w0,
+                    value: s.w0,
                     omega: s.omega,
                     kind: f.kind,
                     direction: f.direction,
@@ -131,6 +153,52 @@ pub fn hopf_starts(plan: &OrbitsPlan) -> Vec<HopfStart> {
     out
 }
 
+/// The parameter sets a branch in a parameter other than W0 starts from: the model's
+/// at each Omega0, or the model's alone for a branch in Omega0.
+fn lines(plan: &OrbitsPlan) -> Vec<Params> {
+    let base = plan.study.base;
+    if plan.orbits.parameter.name() == "omega0" {
+        return vec![base];
+    }
+    plan.orbits
+        .omega0
+        .iter()
+        .map(|&omega0| Params { omega0, ..base })
+        .collect()
+}
+
+/// [`hopf_starts`] along a parameter other than W0 (module docs).
+fn starts_along(plan: &OrbitsPlan) -> Vec<HopfStart> {
+    let o = &plan.orbits;
+    let opts = AlongOptions {
+        scan: o.scan,
+        tolerance: StabilityOptions::default().tolerance,
+        ..AlongOptions::default()
+    };
+    let mut out = Vec::new();
+    for line in lines(plan) {
+        let (found, _) = hopf_points_along(&line, o.parameter, o.branch.window, &opts);
+        out.extend(
+            found
+                .iter()
+                .map(|h| {
+                    let at = o.parameter.set(&line, h.value);
+                    HopfStart {
+                        omega0: at.omega0,
+                        w0: at.w0,
+                        value: h.value,
+                        omega: h.omega,
+                        kind: h.facts.kind,
+                        direction: h.facts.direction,
+                        on_boundary: h.facts.on_boundary,
+                    }
+                })
+                .filter(|h| o.hopf == HopfChoice::All || h.on_boundary == Some(true)),
+        );
+    }
+    out
+}
+
 /// Every branch of `plan`, in the order of [`hopf_starts`].
 pub fn branches(
     plan: &OrbitsPlan,
@@ -140,17 +208,26 @@ pub fn branches(
     let galerkin = Arc::new(Galerkin::new(plan.orbits.modes));
     exec.observer().begin("branches", starts.len() as u64);
     let scratch = exec.scratch::<()>();
+    let param = plan.orbits.parameter;
     let out = exec.map(&scratch, 0..starts.len() as u64, |_, i| {
         let h = starts[i as usize];
-        let b = continue_from_hopf(
-            &plan.study.base,
+        let base = Params {
+            omega0: h.omega0,
+            w0: h.w0,
+            ..plan.study.base
+        };
+        let b = continue_along(
+            &base,
             &galerkin,
-            h.omega0,
-            h.w0,
-            h.omega,
+            param,
+            (h.value, h.omega),
             &plan.orbits.branch,
         );
-        b.map(|branch| BranchRun { hopf: h, branch })
+        b.map(|branch| BranchRun {
+            parameter: param,
+            hopf: h,
+            branch,
+        })
     });
     exec.observer().end();
     out.into_iter().collect()
@@ -169,10 +246,12 @@ pub fn bistable(run: &BranchRun) -> Option<Bistable> {
     let k = b.rows.iter().position(|r| r.special == Special::Fold)?;
     let after = b.rows.get(k + 1)?;
     after.stable.then_some(Bistable {
+        parameter: run.parameter,
         omega0: run.hopf.omega0,
-        fold_w0: b.rows[k].w0,
-        hopf_w0: b.criticality.w0,
-        exact_hopf_w0: run.hopf.w0,
+        w0: run.hopf.w0,
+        fold: b.rows[k].value,
+        hopf: b.criticality.value,
+        exact_hopf: run.hopf.value,
     })
 }
 
@@ -191,7 +270,7 @@ pub fn metadata(plan: &OrbitsPlan) -> Metadata {
 pub fn run(plan: &OrbitsPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<OrbitsSummary> {
     let t = Instant::now();
     let meta = metadata(plan);
-    let schema = schema(&meta);
+    let schema = schema(&meta, plan.orbits.parameter);
     let runs = branches(plan, exec)?;
     sink.open(&schema, &meta)?;
     let b =
@@ -207,7 +286,7 @@ pub fn run(plan: &OrbitsPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<Or
                 .iter()
                 .map(|o| o.special)
                 .find(|s| matches!(s, Special::Grazing | Special::StickTouch));
-            (r.hopf.omega0, r.hopf.w0, touch)
+            (r.hopf.omega0, r.hopf.value, touch)
         })
         .collect();
     let failed = runs
@@ -224,6 +303,7 @@ pub fn run(plan: &OrbitsPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<Or
         })
         .count();
     Ok(OrbitsSummary {
+        parameter: plan.orbits.parameter,
         branches: runs.len(),
         rows: b.num_rows(),
         first_touch,

@@ -9,6 +9,7 @@ use crate::settings::{
 };
 use drillsweep_model::orbit::{BranchOptions, OrbitError, StopAfter};
 use drillsweep_model::params::fmt_num;
+use drillsweep_model::Parameter;
 
 /// Which Hopf points at each Omega0 start a branch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -33,13 +34,17 @@ impl HopfChoice {
 /// The settings of an `[orbits]` table as given; `None` takes the default.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct OrbitsInput {
-    /// The Omega0 values (rad/s).
-    pub omega0: Vec<f64>,
-    /// The parameter continued (`w0`).
+    /// The Omega0 values (rad/s); `None` when not given (a branch in Omega0).
+    pub omega0: Option<Vec<f64>>,
+    /// The parameter continued (`w0`, the default, or any continuous model parameter).
     pub parameter: Option<String>,
-    /// The W0 window `{ from, to }` (N): where Hopf points are looked for and where the
-    /// branch may go.
-    pub w0: (Option<f64>, Option<f64>),
+    /// The W0 window `{ from, to }` (N) of a branch in W0: where Hopf points are looked
+    /// for and where the branch may go. `None` when not given.
+    pub w0: Option<(Option<f64>, Option<f64>)>,
+    /// The window `{ from, to }` of a branch in another parameter (its unit).
+    pub window: Option<(Option<f64>, Option<f64>)>,
+    /// Samples of that window for its Hopf points.
+    pub scan: Option<i64>,
     /// Galerkin modes N.
     pub modes: Option<i64>,
     /// `boundary` or `all`.
@@ -63,20 +68,26 @@ pub struct OrbitsInput {
 /// Validated `[orbits]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OrbitsSettings {
-    /// The Omega0 values (rad/s), as given.
+    /// The Omega0 values (rad/s), as given; empty for a branch in Omega0 (which starts
+    /// from the model's W0 alone).
     pub omega0: Vec<f64>,
+    /// The parameter continued.
+    pub parameter: Parameter,
+    /// Samples of the window where the Hopf points along a parameter other than W0 are
+    /// looked for ([`drillsweep_model::hopf`]; along W0 the closed form is used).
+    pub scan: usize,
     /// Galerkin modes N.
     pub modes: usize,
     /// Which Hopf points start a branch.
     pub hopf: HopfChoice,
-    /// The branch settings (with the W0 window as `w0_range`).
+    /// The branch settings (with the parameter's window as `window`).
     pub branch: BranchOptions,
 }
 
 /// The setting of a field of [`BranchOptions`].
 fn setting_of(field: &str) -> Setting {
     match field {
-        "w0" => Setting::OrbitsW0,
+        "window" => Setting::OrbitsW0,
         "step" => Setting::OrbitsStep,
         "min_step" => Setting::OrbitsMinStep,
         "max_step" => Setting::OrbitsMaxStep,
@@ -86,16 +97,92 @@ fn setting_of(field: &str) -> Setting {
     }
 }
 
-/// `[orbits] parameter`: `w0`, the default.
-fn parameter(p: Option<&str>) -> Result<(), InvalidSetting> {
+/// `[orbits] parameter`: `w0` (the default) or any continuous model parameter.
+fn parameter(p: Option<&str>) -> Result<Parameter, InvalidSetting> {
     match p {
-        None | Some("w0") => Ok(()),
-        Some(other) => Err(InvalidSetting::new(
-            Setting::OrbitsParameter,
-            other,
-            "the parameter continued must be \"w0\" (the weight on bit, N)",
-        )),
+        None => Ok(Parameter::W0),
+        Some(name) => Parameter::named(name).map_err(|e| {
+            InvalidSetting::new(
+                Setting::OrbitsParameter,
+                name,
+                format!(
+                    "the parameter continued must be a continuous model parameter ({e}; `drillsweep params` lists them)"
+                ),
+            )
+        }),
     }
+}
+
+/// Samples of a window at most: each is a certified location of the roots.
+pub const MAX_ORBITS_SCAN: i64 = 100_000;
+/// The default number of samples of a window.
+pub const DEFAULT_ORBITS_SCAN: usize = 200;
+
+/// The window of the continued parameter, and the Omega0 values: which keys a branch
+/// in `param` takes, each checked by its rule.
+fn window_and_speeds(
+    input: &OrbitsInput,
+    param: Parameter,
+) -> Result<((f64, f64), Vec<f64>), InvalidSetting> {
+    let name = param.name();
+    let window = if param == Parameter::W0 {
+        if let Some(w) = input.window {
+            return Err(InvalidSetting::new(
+                Setting::OrbitsWindow,
+                window_text(w),
+                "is the window of a parameter other than w0; a branch in w0 takes its window from `orbits.w0`",
+            ));
+        }
+        let w0 = input.w0.unwrap_or((None, None));
+        w0_window(Setting::OrbitsW0, w0)?
+    } else {
+        if let Some(w) = input.w0 {
+            return Err(InvalidSetting::new(
+                Setting::OrbitsW0,
+                window_text(w),
+                format!(
+                    "is the window of a branch in w0; a branch in `{name}` has its window in `orbits.window` and the W0 of `[model] w0` (or the rig, or --set w0=...)"
+                ),
+            ));
+        }
+        match input.window.unwrap_or((None, None)) {
+            (Some(a), Some(b)) if a.is_finite() && b.is_finite() && 0.0 < a && a < b => (a, b),
+            w => {
+                return Err(InvalidSetting::new(
+                    Setting::OrbitsWindow,
+                    window_text(w),
+                    format!(
+                    "must have finite from and to with 0 < from < to ({}, the unit of `{name}`)",
+                    param.unit()
+                ),
+                ))
+            }
+        }
+    };
+    let speeds = match (&input.omega0, name) {
+        (Some(v), "omega0") => {
+            return Err(InvalidSetting::new(
+                Setting::OrbitsOmega0,
+                fmt_num(v.first().copied().unwrap_or(f64::NAN)),
+                "is not taken by a branch in omega0, which is continued over `orbits.window` from the W0 of `[model] w0`",
+            ))
+        }
+        (None, "omega0") => Vec::new(),
+        (None, _) => {
+            return Err(InvalidSetting::new(
+                Setting::OrbitsOmega0,
+                "(missing)",
+                "must list the Omega0 values (rad/s) that start branches",
+            ))
+        }
+        (Some(v), _) => v.clone(),
+    };
+    Ok((window, speeds))
+}
+
+fn window_text((a, b): (Option<f64>, Option<f64>)) -> String {
+    let text = |x: Option<f64>| x.map_or_else(|| "(missing)".to_string(), fmt_num);
+    format!("{{ from = {}, to = {} }}", text(a), text(b))
 }
 
 /// `[orbits] hopf`: `boundary` (the default) or `all`.
@@ -127,7 +214,8 @@ fn stop_after(v: Option<&str>) -> Result<StopAfter, InvalidSetting> {
 impl OrbitsInput {
     /// The validated settings, with their defaults.
     pub fn settings(&self) -> Result<OrbitsSettings, InvalidSetting> {
-        if let Some(bad) = self.omega0.iter().find(|x| !(**x > 0.0 && x.is_finite())) {
+        let omega0 = self.omega0.as_deref().unwrap_or(&[]);
+        if let Some(bad) = omega0.iter().find(|x| !(**x > 0.0 && x.is_finite())) {
             return Err(InvalidSetting::new(
                 Setting::OrbitsOmega0,
                 fmt_num(*bad),
@@ -136,14 +224,25 @@ impl OrbitsInput {
         }
         at_most(
             Setting::OrbitsOmega0Values,
-            self.omega0.len(),
+            omega0.len(),
             MAX_ORBITS_OMEGA0,
             "each starts a branch of up to max_points orbits",
         )?;
-        parameter(self.parameter.as_deref())?;
+        let parameter = parameter(self.parameter.as_deref())?;
+        let (window, speeds) = window_and_speeds(self, parameter)?;
+        let scan = match self.scan {
+            None => DEFAULT_ORBITS_SCAN,
+            Some(v) if (2..=MAX_ORBITS_SCAN).contains(&v) => v as usize,
+            Some(v) => {
+                return Err(InvalidSetting::new(
+                    Setting::OrbitsScan,
+                    v,
+                    "must be in 2..=100000 (each sample locates and certifies the roots once)",
+                ))
+            }
+        };
         let hopf = hopf(self.hopf.as_deref())?;
         let stop_after = stop_after(self.stop_after.as_deref())?;
-        let w0_range = w0_window(Setting::OrbitsW0, self.w0)?;
         let modes = match self.modes {
             None => DEFAULT_MODES,
             Some(m) => modes(m as f64, Setting::OrbitsModes)?,
@@ -161,7 +260,7 @@ impl OrbitsInput {
             }
         };
         let branch = BranchOptions {
-            w0_range,
+            window,
             step: self.step.unwrap_or(d.step),
             min_step: self.min_step.unwrap_or(d.min_step),
             max_step: self.max_step.unwrap_or(d.max_step),
@@ -181,7 +280,9 @@ impl OrbitsInput {
             other => InvalidSetting::new(Setting::OrbitsStep, "", other.to_string()),
         })?;
         Ok(OrbitsSettings {
-            omega0: self.omega0.clone(),
+            omega0: speeds,
+            parameter,
+            scan,
             modes,
             hopf,
             branch,
@@ -195,8 +296,8 @@ mod tests {
 
     fn input() -> OrbitsInput {
         OrbitsInput {
-            omega0: vec![12.0],
-            w0: (Some(40e3), Some(80e3)),
+            omega0: Some(vec![12.0]),
+            w0: Some((Some(40e3), Some(80e3))),
             ..OrbitsInput::default()
         }
     }
@@ -208,7 +309,21 @@ mod tests {
         assert_eq!(s.hopf, HopfChoice::Boundary);
         let d = BranchOptions::default();
         assert_eq!((s.branch.step, s.branch.max_points), (d.step, d.max_points));
-        assert_eq!(s.branch.w0_range, (40e3, 80e3));
+        assert_eq!(s.branch.window, (40e3, 80e3));
+        assert_eq!((s.parameter, s.scan), (Parameter::W0, DEFAULT_ORBITS_SCAN));
+        let s = OrbitsInput {
+            parameter: Some("kt".into()),
+            w0: None,
+            window: Some((Some(300.0), Some(1500.0))),
+            ..input()
+        }
+        .settings()
+        .unwrap();
+        assert_eq!(s.parameter.name(), "kt");
+        assert_eq!(
+            (s.branch.window, s.omega0.as_slice()),
+            ((300.0, 1500.0), &[12.0][..])
+        );
         assert_eq!(
             (s.branch.through_switches, s.branch.stop_after),
             (true, StopAfter::None)
@@ -231,7 +346,7 @@ mod tests {
         let cases: Vec<(OrbitsInput, Setting, &str)> = vec![
             (
                 OrbitsInput {
-                    omega0: vec![12.0, -1.0],
+                    omega0: Some(vec![12.0, -1.0]),
                     ..input()
                 },
                 Setting::OrbitsOmega0,
@@ -239,11 +354,76 @@ mod tests {
             ),
             (
                 OrbitsInput {
-                    parameter: Some("kappa".into()),
+                    parameter: Some("blades".into()),
                     ..input()
                 },
                 Setting::OrbitsParameter,
-                "\"w0\"",
+                "whole number",
+            ),
+            (
+                OrbitsInput {
+                    parameter: Some("torque".into()),
+                    ..input()
+                },
+                Setting::OrbitsParameter,
+                "unknown parameter",
+            ),
+            (
+                OrbitsInput {
+                    parameter: Some("kt".into()),
+                    ..input()
+                },
+                Setting::OrbitsW0,
+                "orbits.window",
+            ),
+            (
+                OrbitsInput {
+                    parameter: Some("kt".into()),
+                    w0: None,
+                    ..input()
+                },
+                Setting::OrbitsWindow,
+                "N m/rad",
+            ),
+            (
+                OrbitsInput {
+                    window: Some((Some(1.0), Some(2.0))),
+                    ..input()
+                },
+                Setting::OrbitsWindow,
+                "orbits.w0",
+            ),
+            (
+                OrbitsInput {
+                    parameter: Some("omega0".into()),
+                    w0: None,
+                    window: Some((Some(5.0), Some(20.0))),
+                    ..input()
+                },
+                Setting::OrbitsOmega0,
+                "not taken",
+            ),
+            (
+                OrbitsInput {
+                    parameter: Some("kappa".into()),
+                    w0: None,
+                    omega0: None,
+                    window: Some((Some(0.01), Some(0.1))),
+                    ..input()
+                },
+                Setting::OrbitsOmega0,
+                "must list",
+            ),
+            (
+                OrbitsInput {
+                    parameter: Some("kappa".into()),
+                    w0: None,
+                    window: Some((Some(0.01), Some(0.1))),
+                    scan: Some(1),
+                    ..input()
+                },
+                Setting::OrbitsScan,
+                "2..=",
             ),
             (
                 OrbitsInput {
@@ -255,7 +435,7 @@ mod tests {
             ),
             (
                 OrbitsInput {
-                    w0: (Some(5e4), Some(4e4)),
+                    w0: Some((Some(5e4), Some(4e4))),
                     ..input()
                 },
                 Setting::OrbitsW0,

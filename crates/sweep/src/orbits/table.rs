@@ -8,6 +8,7 @@ use arrow_array::{
 use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
 use drillsweep_model::criticality::HopfCriticality;
 use drillsweep_model::orbit::Orbit;
+use drillsweep_model::Parameter;
 use std::sync::Arc;
 
 /// The schema of an orbits file. Per orbit: `omega0` (rad/s), `w0` (N), `period` (s),
@@ -20,43 +21,53 @@ use std::sync::Arc;
 /// (s^2), `k_w` (rad^2 s^-2 N^-1) and `end` (why the branch ended); the work of each
 /// row: `newton_iterations` and `steps`; then per orbit `stick_fraction` and
 /// `interrupted_fraction` (-, of the period: the time stuck and out of contact).
-pub fn schema(meta: &Metadata) -> SchemaRef {
+///
+/// A branch in a parameter other than W0 adds, at the end: `parameter` (its name),
+/// `value` (the row's value of it, in its unit) and `hopf_value` (the exact Hopf value
+/// the branch started from); `w0` and `hopf_w0` are then the W0 of the branch (and
+/// `omega0` varies along a branch in Omega0).
+pub fn schema(meta: &Metadata, parameter: Parameter) -> SchemaRef {
     let f = |n: &str, t: DataType, null: bool| Field::new(n, t, null);
     use DataType::{Boolean, Float64, UInt32, UInt64, Utf8};
-    Arc::new(Schema::new_with_metadata(
-        vec![
-            f(crate::columns::OMEGA0, Float64, false),
-            f(crate::columns::W0, Float64, false),
-            f(crate::columns::PERIOD, Float64, false),
-            f(crate::columns::AMP_X, Float64, false),
-            f(crate::columns::AMP_W, Float64, false),
-            f(crate::columns::MIN_CHIP, Float64, false),
-            f(crate::columns::MIN_SPEED, Float64, false),
-            f(crate::columns::FLOQUET_MAX, Float64, false),
-            f(crate::columns::STABLE, Boolean, false),
-            f("n_unstable", UInt32, false),
-            f(crate::columns::SPECIAL, Utf8, false),
-            f("phases", Utf8, false),
-            f("residual", Float64, false),
-            f("trivial_error", Float64, false),
-            f(crate::columns::BRANCH, UInt32, false),
-            f("point", UInt32, false),
-            f(crate::columns::MODES, UInt32, false),
-            f("hopf_w0", Float64, false),
-            f("hopf_omega", Float64, false),
-            f("hopf_kind", Utf8, false),
-            f(crate::columns::HOPF_ON_BOUNDARY, Boolean, true),
-            f(crate::columns::CRITICALITY, Utf8, true),
-            f("l1_w", Float64, true),
-            f("k_w", Float64, true),
-            f("end", Utf8, false),
-            f("newton_iterations", UInt32, false),
-            f("steps", UInt64, false),
-            f("stick_fraction", Float64, false),
-            f("interrupted_fraction", Float64, false),
-        ],
-        meta.to_map(),
-    ))
+    let mut fields = vec![
+        f(crate::columns::OMEGA0, Float64, false),
+        f(crate::columns::W0, Float64, false),
+        f(crate::columns::PERIOD, Float64, false),
+        f(crate::columns::AMP_X, Float64, false),
+        f(crate::columns::AMP_W, Float64, false),
+        f(crate::columns::MIN_CHIP, Float64, false),
+        f(crate::columns::MIN_SPEED, Float64, false),
+        f(crate::columns::FLOQUET_MAX, Float64, false),
+        f(crate::columns::STABLE, Boolean, false),
+        f("n_unstable", UInt32, false),
+        f(crate::columns::SPECIAL, Utf8, false),
+        f("phases", Utf8, false),
+        f("residual", Float64, false),
+        f("trivial_error", Float64, false),
+        f(crate::columns::BRANCH, UInt32, false),
+        f("point", UInt32, false),
+        f(crate::columns::MODES, UInt32, false),
+        f("hopf_w0", Float64, false),
+        f("hopf_omega", Float64, false),
+        f("hopf_kind", Utf8, false),
+        f(crate::columns::HOPF_ON_BOUNDARY, Boolean, true),
+        f(crate::columns::CRITICALITY, Utf8, true),
+        f("l1_w", Float64, true),
+        f("k_w", Float64, true),
+        f("end", Utf8, false),
+        f("newton_iterations", UInt32, false),
+        f("steps", UInt64, false),
+        f("stick_fraction", Float64, false),
+        f("interrupted_fraction", Float64, false),
+    ];
+    if parameter != Parameter::W0 {
+        fields.extend([
+            f(crate::columns::PARAMETER, Utf8, false),
+            f(crate::columns::VALUE, Float64, false),
+            f("hopf_value", Float64, false),
+        ]);
+    }
+    Arc::new(Schema::new_with_metadata(fields, meta.to_map()))
 }
 
 /// One row: (branch index, point index, the branch, the orbit).
@@ -95,7 +106,7 @@ pub fn batch(
         let c = r.branch.criticality;
         c.criticality.is_some().then_some(c)
     }
-    let cols: Vec<ArrayRef> = vec![
+    let mut cols: Vec<ArrayRef> = vec![
         orbit_f64(|o| o.omega0),
         orbit_f64(|o| o.w0),
         orbit_f64(|o| o.period),
@@ -140,5 +151,12 @@ pub fn batch(
         orbit_f64(|o| o.stick_fraction),
         orbit_f64(|o| o.interrupted_fraction),
     ];
+    if schema.column_with_name(crate::columns::PARAMETER).is_some() {
+        cols.extend([
+            strs(&|r| Some(r.2.parameter.name().to_string())),
+            orbit_f64(|o| o.value),
+            run_f64(|r| Some(r.hopf.value)),
+        ]);
+    }
     RecordBatch::try_new(schema, cols)
 }

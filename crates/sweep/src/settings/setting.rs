@@ -88,6 +88,12 @@ pub enum Setting {
     OrbitsParameter,
     /// `[orbits] w0 = { from, to }` (N).
     OrbitsW0,
+    /// `[orbits] window = { from, to }`: the window of a parameter other than W0 (its
+    /// unit).
+    OrbitsWindow,
+    /// `[orbits] scan`: samples of the window where Hopf points along a parameter other
+    /// than W0 are looked for.
+    OrbitsScan,
     /// `[orbits] modes`.
     OrbitsModes,
     /// `[orbits] hopf`: which Hopf points start a branch.
@@ -154,6 +160,8 @@ impl Setting {
             OrbitsOmega0 | OrbitsOmega0Values => "orbits.omega0",
             OrbitsParameter => "orbits.parameter",
             OrbitsW0 => "orbits.w0",
+            OrbitsWindow => "orbits.window",
+            OrbitsScan => "orbits.scan",
             OrbitsModes => "orbits.modes",
             OrbitsHopf => "orbits.hopf",
             OrbitsStep => "orbits.step",

@@ -35,12 +35,17 @@ pub struct RawSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawOrbits {
-    /// The Omega0 values (rad/s): a list or `{ from, to, steps, spacing }`.
-    pub omega0: Spanned<Value>,
-    /// The parameter continued: `"w0"`.
+    /// The Omega0 values (rad/s): a list or `{ from, to, steps, spacing }` (not taken by
+    /// a branch in omega0).
+    pub omega0: Option<Spanned<Value>>,
+    /// The parameter continued: `"w0"` (the default) or any continuous model parameter.
     pub parameter: Option<Spanned<String>>,
-    /// The W0 window (N): `{ from, to }`.
-    pub w0: Spanned<Value>,
+    /// The W0 window (N) of a branch in W0: `{ from, to }`.
+    pub w0: Option<Spanned<Value>>,
+    /// The window of a branch in another parameter (its unit): `{ from, to }`.
+    pub window: Option<Spanned<Value>>,
+    /// Samples of that window for its Hopf points.
+    pub scan: Option<Spanned<i64>>,
     /// Galerkin modes N.
     pub modes: Option<Spanned<i64>>,
     /// Which Hopf points start a branch: `"boundary"` or `"all"`.

@@ -118,6 +118,16 @@ fn window(
     key: &str,
     w0: &Spanned<Value>,
 ) -> Result<(Option<f64>, Option<f64>), SpecError> {
+    window_in(cx, key, w0, "N")
+}
+
+/// The `{ from, to }` of `key` in `unit`, as far as given.
+fn window_in(
+    cx: &Ctx,
+    key: &str,
+    w0: &Spanned<Value>,
+    unit: &str,
+) -> Result<(Option<f64>, Option<f64>), SpecError> {
     match w0.get_ref() {
         Value::Table(t) => {
             if let Some(k) = t.keys().find(|k| *k != "from" && *k != "to") {
@@ -132,7 +142,7 @@ fn window(
         other => Err(cx.err(
             Some(w0.span()),
             format!(
-                "`{key}` = {} must be a table {{ from, to }} (N)",
+                "`{key}` = {} must be a table {{ from, to }} ({unit})",
                 super::value_text(other)
             ),
         )),
@@ -147,10 +157,27 @@ pub(super) fn orbits(
 ) -> Result<OrbitsSettings, SpecError> {
     use settings::Setting::*;
     let text = |v: &Option<Spanned<String>>| v.as_ref().map(|s| s.get_ref().clone());
+    let unit = text(&o.parameter)
+        .and_then(|p| drillsweep_model::Params::unit(&p))
+        .unwrap_or("the parameter's unit");
     let input = OrbitsInput {
-        omega0: axis_values(cx, "orbits.omega0", &o.omega0)?,
+        omega0: o
+            .omega0
+            .as_ref()
+            .map(|v| axis_values(cx, "orbits.omega0", v))
+            .transpose()?,
         parameter: text(&o.parameter),
-        w0: window(cx, "orbits.w0", &o.w0)?,
+        w0: o
+            .w0
+            .as_ref()
+            .map(|v| window(cx, "orbits.w0", v))
+            .transpose()?,
+        window: o
+            .window
+            .as_ref()
+            .map(|v| window_in(cx, "orbits.window", v, unit))
+            .transpose()?,
+        scan: o.scan.as_ref().map(|m| *m.get_ref()),
         modes: rig_modes
             .map(|m| m as i64)
             .or(o.modes.as_ref().map(|m| *m.get_ref())),
@@ -165,8 +192,10 @@ pub(super) fn orbits(
     };
     input.settings().map_err(|e| {
         let where_ = match e.setting {
-            OrbitsOmega0 | OrbitsOmega0Values => Some(o.omega0.span()),
-            OrbitsW0 => Some(o.w0.span()),
+            OrbitsOmega0 | OrbitsOmega0Values => o.omega0.as_ref().map(|v| v.span()),
+            OrbitsW0 => o.w0.as_ref().map(|v| v.span()),
+            OrbitsWindow => o.window.as_ref().map(|v| v.span()),
+            OrbitsScan => span(&o.scan),
             OrbitsParameter => span(&o.parameter),
             OrbitsHopf => span(&o.hopf),
             OrbitsModes => span(&o.modes),

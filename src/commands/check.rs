@@ -300,9 +300,14 @@ fn table(r: &CheckReport) -> String {
                 fmt_num(w0)
             ),
         };
+        let speeds = if o.parameter == "omega0" {
+            String::new()
+        } else {
+            format!("{} Omega0 values, ", o.omega0)
+        };
         t.push_str(&format!(
-            "  orbits    {} Omega0 values, {window}, N = {}, Hopf points: {}, at most {} rows per branch, {}, stop after: {}\n",
-            o.omega0, o.modes, o.hopf, o.max_points,
+            "  orbits    {speeds}{window}, N = {}, Hopf points: {}, at most {} rows per branch, {}, stop after: {}\n",
+            o.modes, o.hopf, o.max_points,
             if o.through_switches { "through grazing and stick" } else { "ending at the first grazing or stick touch" },
             o.stop_after
         ));

@@ -218,8 +218,14 @@ pub fn orbits(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
                 "  Omega0 {omega0} rad/s, Hopf W0* {value:.1} N: {what}\n"
             ));
         } else {
+            // A branch in Omega0 has no Omega0 of its own: its Hopf value is it.
+            let at = if name == "omega0" {
+                String::new()
+            } else {
+                format!("Omega0 {omega0} rad/s, ")
+            };
             msg.push_str(&format!(
-                "  Omega0 {omega0} rad/s, W0 {} N, Hopf {name}* {} {unit}: {what}\n",
+                "  {at}W0 {} N, Hopf {name}* {} {unit}: {what}\n",
                 Num(plan.study.base.w0),
                 Num(*value)
             ));
@@ -239,9 +245,13 @@ pub fn orbits(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
             } else {
                 "Hopf - fold"
             };
+            let at = if name == "omega0" {
+                String::new()
+            } else {
+                format!("Omega0 {} rad/s, ", b.omega0)
+            };
             msg.push_str(&format!(
-                "  bistable at Omega0 {} rad/s, W0 {} N: {name} {} - {} {unit} at N = {} ({ends} of the Galerkin ODE; exact Hopf {} {unit})\n",
-                b.omega0,
+                "  bistable at {at}W0 {} N: {name} {} - {} {unit} at N = {} ({ends} of the Galerkin ODE; exact Hopf {} {unit})\n",
                 Num(b.w0),
                 Num(b.fold.min(b.hopf)),
                 Num(b.fold.max(b.hopf)),

@@ -640,3 +640,45 @@ fn a_branch_in_kt_starts_where_the_certified_verdict_changes_and_on_the_lobes_of
         stderr(&o)
     );
 }
+
+/// A branch in Omega0 takes no Omega0 list; its Hopf points lie on the closed-form
+/// lobes through the W0 of `[model]` (`lobes` at that Omega0 has a Hopf point there).
+#[test]
+fn a_branch_in_omega0_starts_on_the_closed_form_lobes_through_the_model_w0() {
+    let d = scratch("orbits-omega0");
+    let spec = KT
+        .replace("omega0 = [12.0]\n", "")
+        .replace("parameter = \"kt\"", "parameter = \"omega0\"")
+        .replace(
+            "window = { from = 300.0, to = 1500.0 }",
+            "window = { from = 8.0, to = 20.0 }",
+        )
+        .replace("kt.parquet", "om.parquet");
+    write(&d, "om.toml", &spec);
+    let plan = run_ok(&d, &["check", "om.toml"]);
+    assert!(
+        plan.contains("orbits    omega0 window 8..20 rad/s at W0 = 50000 N"),
+        "{plan}"
+    );
+    let out = run_ok(&d, &["orbits", "om.toml", "-q"]);
+    assert!(out.contains("  W0 50000 N, Hopf omega0* "), "{out}");
+    let b = batch(&d.join("om.parquet"));
+    let (value, om) = (f64s(&b, "value"), f64s(&b, "omega0"));
+    assert!((0..b.num_rows()).all(|i| value[i] == om[i]));
+    let mut hopf: Vec<f64> = f64s(&b, "hopf_value").into_iter().flatten().collect();
+    hopf.dedup();
+    assert!(!hopf.is_empty());
+    for h in hopf {
+        let lobes = format!(
+            "name = \"om-lobes\"\n[lobes]\nomega0 = [{h:.17e}]\nw0 = {{ from = 20e3, to = 120e3 }}\ncriticality = \"none\"\n[output]\npath = \"om-lobes.parquet\"\n"
+        );
+        write(&d, "lobes.toml", &lobes);
+        run_ok(&d, &["lobes", "lobes.toml", "-q", "--force"]);
+        let l = batch(&d.join("om-lobes.parquet"));
+        let w0 = f64s(&l, "w0");
+        assert!(
+            w0.iter().any(|w| (w.unwrap() - 50e3).abs() <= 1e-9 * 50e3),
+            "{h}: {w0:?}"
+        );
+    }
+}

@@ -2,8 +2,8 @@
 //! against the closed-form lobes, their cycles against simulation, and the parameter
 //! sensitivity through stick against finite differences.
 
-use super::shoot::{flow, variational, Sensitivity, DERIVATIVE_SCALE};
-use super::switched_tests::run_through;
+use super::shoot::{variational, Sensitivity, DERIVATIVE_SCALE};
+use super::switched_tests::{run_through, switched_end};
 use super::tests::assert_last_cycles_are;
 use super::*;
 use crate::hopf::{hopf_points_along, AlongOptions, HopfAlong};
@@ -214,20 +214,10 @@ fn sensitivity_error(
     )
     .unwrap();
     assert_eq!(log.segments(period).phases, "cutting,stick");
-    let end = |model: &Model| {
-        let mut u = u0.to_vec();
-        flow(
-            model,
-            &mut u,
-            (period, true),
-            &opts,
-            None,
-            &mut OrbitStats::default(),
-        )
-        .unwrap();
-        u
-    };
-    let (fu, fd) = (end(plus), end(minus));
+    let (fu, fd) = (
+        switched_end(plus, u0, period, &opts),
+        switched_end(minus, u0, period, &opts),
+    );
     let mut scale = vec![0.0; m.dim()];
     state_scales(m, &mut scale);
     let unit = 0.01 * v;

@@ -38,6 +38,22 @@ fn model_at(b: &Branch, w0: f64) -> Model {
     Model::with_modes(p, b.criticality.modes).unwrap()
 }
 
+/// The end state of the plain switched flow of `model` (events located on the dense
+/// output, no derivatives integrated) from `u0` over `period` (s).
+pub(super) fn switched_end(model: &Model, u0: &[f64], period: f64, opts: &Options) -> Vec<f64> {
+    let mut u = u0.to_vec();
+    flow(
+        model,
+        &mut u,
+        (period, true),
+        opts,
+        None,
+        &mut OrbitStats::default(),
+    )
+    .unwrap();
+    u
+}
+
 /// A run of `simulate` through stick, slip, bounce and recontact from `u0` (cutting)
 /// for `horizon` (s), sampled every `dt` (s), with the other Runge-Kutta pair at rtol
 /// 1e-12: its trajectory and its events.
@@ -144,19 +160,7 @@ fn saltation_monodromy_matches_finite_differences_of_the_switched_flow() {
     assert_eq!(log.segments(period).phases, "cutting,stick");
     let mut scale = vec![0.0; d];
     state_scales(&m, &mut scale);
-    let end = |u0: &[f64], model: &Model| {
-        let mut u = u0.to_vec();
-        flow(
-            model,
-            &mut u,
-            (period, true),
-            &opts,
-            None,
-            &mut OrbitStats::default(),
-        )
-        .unwrap();
-        u
-    };
+    let end = |u0: &[f64], model: &Model| switched_end(model, u0, period, &opts);
     // The mechanical columns and the first surface modes: the ones the saltation
     // changes most (the stick resets the bit speed), at a step of 1e-5 of each scale.
     let mut worst: f64 = 0.0;

@@ -231,6 +231,13 @@ pub fn orbits(a: &SpecArgs, out: &mut dyn Write) -> Result<()> {
             ));
         }
     }
+    if s.skipped_samples > 0 {
+        msg.push_str(&format!(
+            "  note: {} samples of the {name} window were skipped: the parameters break a rule there, or the blade-passing delay spans more than {} periods of the fastest mechanical mode, where the exact count is not known to certify (Hopf points there are not looked for)\n",
+            s.skipped_samples,
+            drillsweep_model::params::CERTIFIED_DELAY.1
+        ));
+    }
     // The range is the Galerkin ODE's at both ends; the exact Hopf point printed above
     // is not one of its ends.
     for b in &s.bistable {

@@ -16,14 +16,19 @@
 //! exact determinant). An interval whose certified counts differ by more than the
 //! crossings found is halved (up to [`MAX_HALVINGS`] times), so a count change is never
 //! silently dropped; a root that leaves and comes back between two samples is not seen
-//! (the counts agree), which is the scan's resolution.
+//! (the counts agree), which is the scan's resolution. Values where the parameters break
+//! their rules, or where the blade-passing delay spans more periods of the fastest
+//! mechanical mode than the exact count is known to certify
+//! ([`crate::params::CERTIFIED_DELAY`]; its work grows with the roots it must enclose,
+//! about a second a value at 1e4 periods), are skipped and counted
+//! ([`AlongStats::skipped`]).
 
 use crate::boundary::Direction;
 use crate::charmat::{CharMatrix, C64};
 use crate::count::{count_right_of, CountStats};
 use crate::locate::{exact_roots, ExactStats, Locator};
 use crate::parameter::Parameter;
-use crate::params::Params;
+use crate::params::{Params, CERTIFIED_DELAY};
 use crate::stability::RootKind;
 
 /// The exact quantities of one Hopf point: the crossing root's kind (from its null
@@ -114,6 +119,9 @@ pub const MAX_HALVINGS: u32 = 12;
 pub struct AlongStats {
     /// Values at which the roots were located and certified.
     pub samples: u32,
+    /// Samples skipped: the parameters not valid there, the delay outside
+    /// [`CERTIFIED_DELAY`], or the count not certified.
+    pub skipped: u32,
     /// The exact machinery's work.
     pub exact: ExactStats,
 }
@@ -122,6 +130,7 @@ impl AlongStats {
     /// Adds the work of `o`.
     pub fn add(&mut self, o: &AlongStats) {
         self.samples += o.samples;
+        self.skipped += o.skipped;
         let (a, b) = (&mut self.exact, &o.exact);
         a.count.add(b.count);
         a.newton_runs += b.newton_runs;
@@ -155,7 +164,8 @@ struct Search<'a> {
 impl Search<'_> {
     fn params(&self, v: f64) -> Option<Params> {
         let p = self.param.set(self.base, v);
-        p.validate().ok().map(|_| p)
+        let (lo, hi) = CERTIFIED_DELAY;
+        (p.validate().is_ok() && (lo..=hi).contains(&p.delay_periods())).then_some(p)
     }
 
     fn charmat(&self, v: f64) -> Option<CharMatrix> {
@@ -164,6 +174,14 @@ impl Search<'_> {
     }
 
     fn sample(&mut self, v: f64) -> Option<Sample> {
+        let s = self.certified_sample(v);
+        if s.is_none() {
+            self.stats.skipped += 1;
+        }
+        s
+    }
+
+    fn certified_sample(&mut self, v: f64) -> Option<Sample> {
         let p = self.params(v)?;
         let cm = CharMatrix::from_params(&p, &p.derived());
         self.stats.samples += 1;
@@ -383,5 +401,23 @@ mod tests {
             assert!(near, "{h:?} not in {exact:?}");
             assert!(h.facts.residual <= 1e-11);
         }
+    }
+
+    /// A window that reaches far past the delays the count is known to certify (kt up
+    /// to 9.2e18 N m/rad: the torsional mode 1e4 times faster than the delay) is not
+    /// searched there: those samples are skipped and counted, at no cost.
+    #[test]
+    fn samples_beyond_the_certified_delay_are_skipped_and_counted() {
+        let base = Params {
+            omega0: 12.0,
+            w0: 50e3,
+            ..Params::default()
+        };
+        let kt = Parameter::named("kt").unwrap();
+        let (found, stats) =
+            hopf_points_along(&base, kt, (300.0, 9.2e18), &AlongOptions::default());
+        assert!(found.is_empty(), "{found:?}");
+        assert_eq!((stats.samples, stats.skipped), (1, 199), "{stats:?}");
+        assert!(stats.exact.count.evaluations > 0);
     }
 }

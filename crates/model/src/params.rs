@@ -76,6 +76,13 @@ impl Default for Params {
 /// count's delay (`tau0 = 2 pi / (n Omega0)`) stays in the range it certifies.
 pub const MAX_BLADES: f64 = 1000.0;
 
+/// The delay numbers where the exact count is known to certify (measured at the
+/// defaults, docs/model.md section 4): the blade-passing delay `tau0` spans between
+/// 1e-6 and 30 periods of the fastest mechanical mode ([`Params::delay_periods`]).
+/// Beyond it the count's work grows with the number of roots it must enclose (about a
+/// second a point at 1e4 periods).
+pub const CERTIFIED_DELAY: (f64, f64) = (1e-6, 30.0);
+
 /// Largest number of Galerkin modes accepted; beyond it the surface modes are far
 /// stiffer than any use of the model needs, and the dense eigenproblem is slow.
 pub const MAX_MODES: usize = 512;
@@ -372,6 +379,17 @@ impl Params {
             return Err(ParamError::GammaNotAboveOne { value });
         }
         Ok(())
+    }
+
+    /// The periods of the fastest mechanical mode (`max(sqrt(K_a / M), sqrt(K_t / I))`)
+    /// that the blade-passing delay `tau0 = 2 pi / (n Omega0)` spans (-); see
+    /// [`CERTIFIED_DELAY`].
+    pub fn delay_periods(&self) -> f64 {
+        let fastest = (self.ka / self.mass)
+            .sqrt()
+            .max((self.kt / self.inertia).sqrt());
+        let tau0 = 2.0 * PI / (self.blades * self.omega0);
+        tau0 * fastest / (2.0 * PI)
     }
 
     /// The derived quantities. Meaningful only for parameters that pass

@@ -70,17 +70,13 @@ pub fn stability_message(s: &Stability, p: &Params) -> Option<String> {
     }
 }
 
-/// The delay numbers where the exact count is known to certify (measured at the
-/// defaults, docs/model.md section 4): the blade-passing delay `tau0` spans between
-/// 1e-6 and 30 periods of the fastest mechanical mode.
-pub const CERTIFIED_DELAY: (f64, f64) = (1e-6, 30.0);
+pub use drillsweep_model::params::CERTIFIED_DELAY;
 
 /// Why the count may fail at `p`, when its delay is outside [`CERTIFIED_DELAY`]: the
 /// parameters that set it, named.
 fn delay_out_of_range(p: &Params) -> Option<String> {
     let d = p.derived();
-    let fastest = (p.ka / p.mass).sqrt().max((p.kt / p.inertia).sqrt());
-    let periods = d.tau0 * fastest / std::f64::consts::TAU;
+    let periods = p.delay_periods();
     let (lo, hi) = CERTIFIED_DELAY;
     (!(lo..=hi).contains(&periods)).then(|| {
         format!(

@@ -107,6 +107,9 @@ pub struct OrbitsSummary {
     pub bistable: Vec<Bistable>,
     /// Branches that ended on a failure (see the `end` column).
     pub failed: usize,
+    /// Samples of the window that the search for Hopf points along a parameter other
+    /// than W0 skipped, of `scan` per line ([`drillsweep_model::hopf::AlongStats`]).
+    pub skipped_samples: u32,
     /// Wall time (s).
     pub seconds: f64,
 }
@@ -114,6 +117,12 @@ pub struct OrbitsSummary {
 /// The Hopf points of `plan` at each Omega0, in Omega0 order then by the continued
 /// parameter's value.
 pub fn hopf_starts(plan: &OrbitsPlan) -> Vec<HopfStart> {
+    hopf_scan(plan).0
+}
+
+/// [`hopf_starts`], and the samples of the window that the search along a parameter
+/// other than W0 skipped (0 along W0; see [`drillsweep_model::hopf::AlongStats`]).
+pub fn hopf_scan(plan: &OrbitsPlan) -> (Vec<HopfStart>, u32) {
     let o = &plan.orbits;
     if o.parameter != Parameter::W0 {
         return starts_along(plan);
@@ -150,7 +159,7 @@ pub fn hopf_starts(plan: &OrbitsPlan) -> Vec<HopfStart> {
         here.sort_by(|a, b| a.w0.total_cmp(&b.w0).then(a.omega.total_cmp(&b.omega)));
         out.extend(here);
     }
-    out
+    (out, 0)
 }
 
 /// The parameter sets a branch in a parameter other than W0 starts from: the model's
@@ -167,17 +176,18 @@ fn lines(plan: &OrbitsPlan) -> Vec<Params> {
         .collect()
 }
 
-/// [`hopf_starts`] along a parameter other than W0 (module docs).
-fn starts_along(plan: &OrbitsPlan) -> Vec<HopfStart> {
+/// [`hopf_scan`] along a parameter other than W0 (module docs).
+fn starts_along(plan: &OrbitsPlan) -> (Vec<HopfStart>, u32) {
     let o = &plan.orbits;
     let opts = AlongOptions {
         scan: o.scan,
         tolerance: StabilityOptions::default().tolerance,
         ..AlongOptions::default()
     };
-    let mut out = Vec::new();
+    let (mut out, mut skipped) = (Vec::new(), 0);
     for line in lines(plan) {
-        let (found, _) = hopf_points_along(&line, o.parameter, o.branch.window, &opts);
+        let (found, stats) = hopf_points_along(&line, o.parameter, o.branch.window, &opts);
+        skipped += stats.skipped;
         out.extend(
             found
                 .iter()
@@ -196,7 +206,7 @@ fn starts_along(plan: &OrbitsPlan) -> Vec<HopfStart> {
                 .filter(|h| o.hopf == HopfChoice::All || h.on_boundary == Some(true)),
         );
     }
-    out
+    (out, skipped)
 }
 
 /// Every branch of `plan`, in the order of [`hopf_starts`].
@@ -204,7 +214,15 @@ pub fn branches(
     plan: &OrbitsPlan,
     exec: &Executor,
 ) -> std::result::Result<Vec<BranchRun>, OrbitError> {
-    let starts = hopf_starts(plan);
+    branches_from(plan, exec, hopf_starts(plan))
+}
+
+/// The branches of `plan` from `starts`, in their order.
+fn branches_from(
+    plan: &OrbitsPlan,
+    exec: &Executor,
+    starts: Vec<HopfStart>,
+) -> std::result::Result<Vec<BranchRun>, OrbitError> {
     let galerkin = Arc::new(Galerkin::new(plan.orbits.modes));
     exec.observer().begin("branches", starts.len() as u64);
     let scratch = exec.scratch::<()>();
@@ -271,7 +289,8 @@ pub fn run(plan: &OrbitsPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<Or
     let t = Instant::now();
     let meta = metadata(plan);
     let schema = schema(&meta, plan.orbits.parameter);
-    let runs = branches(plan, exec)?;
+    let (starts, skipped_samples) = hopf_scan(plan);
+    let runs = branches_from(plan, exec, starts)?;
     sink.open(&schema, &meta)?;
     let b =
         batch(&runs, plan.orbits.modes, schema).map_err(|e| Error::arrow(&plan.study.output, e))?;
@@ -309,6 +328,7 @@ pub fn run(plan: &OrbitsPlan, exec: &Executor, sink: &mut dyn Sink) -> Result<Or
         first_touch,
         bistable: runs.iter().filter_map(bistable).collect(),
         failed,
+        skipped_samples,
         seconds: t.elapsed().as_secs_f64(),
     })
 }

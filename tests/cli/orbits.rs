@@ -622,6 +622,14 @@ fn a_branch_in_kt_starts_where_the_certified_verdict_changes_and_on_the_lobes_of
     assert!(hit, "{w0:?}");
     let png = run_ok(&d, &["plot", "kt.parquet", "-o", "kt.png"]);
     assert!(png.contains("amp_w against kt"), "{png}");
+    run_ok(&d, &["plot", "kt.parquet", "--x", "kt", "-o", "kt2.png"]);
+    let o = run_in(&d, &["plot", "kt.parquet", "--x", "w0", "-o", "kt3.png"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("has its continued parameter (`kt`) on its x axis"),
+        "{}",
+        stderr(&o)
+    );
     let o = run_in(
         &d,
         &[

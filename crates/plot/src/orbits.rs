@@ -57,13 +57,14 @@ fn branch_rows(t: &Table) -> Result<BTreeMap<u32, Vec<usize>>> {
     Ok(by)
 }
 
-/// The measure of `--y` (default `amp_w`) and its label.
-fn measure(a: &PlotOptions) -> Result<(&'static str, &'static str)> {
-    if let Some(x) = a.x.as_deref().filter(|x| *x != "w0") {
+/// The measure of `--y` (default `amp_w`) and its label; `x` is the file's x axis, the
+/// continued parameter (`w0` unless the file names another).
+fn measure(a: &PlotOptions, x: &str) -> Result<(&'static str, &'static str)> {
+    if let Some(given) = a.x.as_deref().filter(|g| *g != x) {
         return Err(bad(
             PlotOption::X,
-            x,
-            "a bifurcation diagram has W0 (`w0`) on its x axis",
+            given,
+            format!("a bifurcation diagram has its continued parameter (`{x}`) on its x axis"),
         ));
     }
     if !a.fixed.is_empty() {
@@ -97,7 +98,6 @@ pub(super) fn orbits_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, Str
             "an orbits file has one N; --modes is for --kind stability or events",
         ));
     }
-    let (column, label) = measure(a)?;
     // A branch in another parameter than W0 has it in `value`, named in `parameter`.
     let (x, x_label, against) = match t.strs(columns::PARAMETER) {
         Ok(names) if t.has(columns::VALUE) => {
@@ -112,6 +112,12 @@ pub(super) fn orbits_chart(t: &Table, a: &PlotOptions) -> Result<(ChartData, Str
             (kn, "W0, weight on bit (kN)".to_string(), "W0".to_string())
         }
     };
+    let name = if against == "W0" {
+        "w0"
+    } else {
+        against.as_str()
+    };
+    let (column, label) = measure(a, name)?;
     let (om, y) = (t.f64s_required(columns::OMEGA0)?, t.f64s_required(column)?);
     let stable = t.bools(columns::STABLE)?;
     let special = t.strs(columns::SPECIAL)?;

@@ -42,7 +42,8 @@ pub enum Command {
     Lobes(SpecArgs),
     /// The bounce-first / stick-first frontier of a sweep spec, refined by bisection.
     Frontier(SpecArgs),
-    /// The branches of periodic orbits of a spec's `[orbits]` table, continued in W0
+    /// The branches of periodic orbits of a spec's `[orbits]` table, continued in W0 (or
+    /// the continuous parameter of `[orbits] parameter`)
     /// from each Hopf point through grazing and stick touch into bit-bounce and
     /// stick-slip orbits: amplitudes, Floquet multipliers (with the saltation of each
     /// switch), folds, grazing and stick touch, and the bistable range.

@@ -461,6 +461,10 @@ fn bad_orbits_settings_are_refused_before_any_work() {
             "`orbits.window` = { from = 1, to = 2 } is the window of a parameter other than w0",
         ),
         (
+            ("modes = 8", "modes = 8\nscan = 50"),
+            "`orbits.scan` = 50 is for a branch in a parameter other than w0",
+        ),
+        (
             ("modes = 8", "modes = 8\nmax_step = -1.0"),
             "`orbits.max_step` = -1 must be finite and > 0",
         ),

@@ -365,8 +365,7 @@ pub fn hopf_curves(
         let (x, y, om, dir) = starts[i];
         tr.scale[0] = om;
         let z0 = [1.0, x / tr.scale[1], y / tr.scale[2]];
-        let mut curve = tr.trace(z0, [0.0, dir[0], dir[1]]);
-        // Frequencies in the curve's own units: rescale to rad/s is done in `point`.
+        let curve = tr.trace(z0, [0.0, dir[0], dir[1]]);
         let last = *curve.points.last().expect("the start");
         for (j, s) in starts.iter().enumerate() {
             let same = |a: f64, b: f64, w: f64| (a - b).abs() <= 1e-7 * w;
@@ -379,7 +378,6 @@ pub fn hopf_curves(
             }
         }
         used[i] = true;
-        curve.points.shrink_to_fit();
         curves.push(curve);
     }
     (curves, tr.stats)

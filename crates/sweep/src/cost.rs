@@ -388,11 +388,7 @@ pub fn orbits(plan: &OrbitsPlan) -> Cost {
             * (o.modes as f64 / 16.0).powf(1.3),
     )];
     if o.parameter != Parameter::W0 {
-        let lines = if o.parameter.name() == "omega0" {
-            1
-        } else {
-            o.omega0.len()
-        };
+        let lines = crate::orbits::lines(plan).len();
         parts.push(part(
             format!("Hopf scan samples along {}", o.parameter.name()),
             (lines * o.scan) as f64,

@@ -164,7 +164,7 @@ pub fn hopf_scan(plan: &OrbitsPlan) -> (Vec<HopfStart>, u32) {
 
 /// The parameter sets a branch in a parameter other than W0 starts from: the model's
 /// at each Omega0, or the model's alone for a branch in Omega0.
-fn lines(plan: &OrbitsPlan) -> Vec<Params> {
+pub(crate) fn lines(plan: &OrbitsPlan) -> Vec<Params> {
     let base = plan.study.base;
     if plan.orbits.parameter.name() == "omega0" {
         return vec![base];

@@ -125,6 +125,13 @@ fn window_and_speeds(
     param: Parameter,
 ) -> Result<((f64, f64), Vec<f64>), InvalidSetting> {
     let name = param.name();
+    if let (Some(v), true) = (input.scan, param == Parameter::W0) {
+        return Err(InvalidSetting::new(
+            Setting::OrbitsScan,
+            v,
+            "is for a branch in a parameter other than w0; along w0 the Hopf points come from the closed-form lobes",
+        ));
+    }
     let window = if param == Parameter::W0 {
         if let Some(w) = input.window {
             return Err(InvalidSetting::new(
@@ -384,6 +391,14 @@ mod tests {
                 },
                 Setting::OrbitsWindow,
                 "N m/rad",
+            ),
+            (
+                OrbitsInput {
+                    scan: Some(100),
+                    ..input()
+                },
+                Setting::OrbitsScan,
+                "closed-form lobes",
             ),
             (
                 OrbitsInput {
